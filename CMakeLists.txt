@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.25)
+project(scanpaint VERSION 0.1.0 LANGUAGES CXX C)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SCANPAINT_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
+option(SCANPAINT_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SCANPAINT_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(SCANPAINT_BUILD_APP "Build the OpenGL painter (render/ and app/)" ON)
+# Building a subset (e.g. -DSCANPAINT_MODULES="core;io") is for working on one part at a time.
+set(SCANPAINT_MODULES core io spatial registration tracking paint session render app cli CACHE STRING
+    "Modules to build, in dependency order")
+if(NOT SCANPAINT_BUILD_APP)
+  list(REMOVE_ITEM SCANPAINT_MODULES render app)
+endif()
+option(SCANPAINT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(ScanpaintTargets)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+if(SCANPAINT_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+if(SCANPAINT_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+
+add_subdirectory(src)
+if(SCANPAINT_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(SCANPAINT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

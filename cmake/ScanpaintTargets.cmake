@@ -1,0 +1,44 @@
+# Helpers that give every scanpaint target the same language level, warnings and sanitizer flags,
+# set per target rather than through global CMAKE_CXX_FLAGS.
+
+function(scanpaint_target_defaults target)
+  target_compile_features(${target} PUBLIC cxx_std_20)
+  set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
+  target_compile_options(${target} PRIVATE
+    $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wcast-align -Wunused -Woverloaded-virtual -Wimplicit-fallthrough>)
+  if(SCANPAINT_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(SCANPAINT_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+# scanpaint_add_library(core SOURCES a.cpp b.cpp DEPS Eigen3::Eigen PRIVATE_DEPS TBB::tbb)
+# creates scanpaint_core with the alias scanpaint::core.
+function(scanpaint_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(scanpaint_${name} STATIC ${ARG_SOURCES})
+  add_library(scanpaint::${name} ALIAS scanpaint_${name})
+  target_include_directories(scanpaint_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(scanpaint_${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  scanpaint_target_defaults(scanpaint_${name})
+endfunction()
+
+# scanpaint_add_test(core SOURCES mesh_test.cpp DEPS scanpaint::core) creates the test runner
+# test_core and registers each of its tests with ctest.
+function(scanpaint_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(test_${name} ${ARG_SOURCES})
+  target_link_libraries(test_${name} PRIVATE ${ARG_DEPS} scanpaint_test_support GTest::gtest GTest::gtest_main GTest::gmock)
+  scanpaint_target_defaults(test_${name})
+  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
+endfunction()
+
+function(scanpaint_add_benchmark name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(bench_${name} ${ARG_SOURCES})
+  target_link_libraries(bench_${name} PRIVATE ${ARG_DEPS} benchmark::benchmark)
+  scanpaint_target_defaults(bench_${name})
+endfunction()

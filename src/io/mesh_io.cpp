@@ -1,0 +1,78 @@
+#include "io/mesh_io.h"
+
+#include <algorithm>
+#include <cctype>
+#include <string>
+
+#include "core/errors.h"
+#include "io/formats.h"
+#include "io/mapped_file.h"
+
+namespace scanpaint {
+
+MeshFormat format_from_extension(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext == ".ply") return MeshFormat::ply;
+  if (ext == ".obj") return MeshFormat::obj;
+  if (ext == ".off") return MeshFormat::off;
+  if (ext == ".stl") return MeshFormat::stl;
+  if (ext == ".glb") return MeshFormat::glb;
+  throw IoError(path, "unknown mesh format '" + ext + "' (expected .ply, .obj, .off, .stl or .glb)");
+}
+
+std::string_view to_string(MeshFormat format) {
+  switch (format) {
+    case MeshFormat::ply: return "ply";
+    case MeshFormat::obj: return "obj";
+    case MeshFormat::off: return "off";
+    case MeshFormat::stl: return "stl";
+    case MeshFormat::glb: return "glb";
+  }
+  return "unknown";
+}
+
+Mesh read_mesh_from_memory(std::span<const char> bytes, MeshFormat format, const std::filesystem::path& name,
+                           const ReadOptions& options) {
+  switch (format) {
+    case MeshFormat::ply: return read_ply(bytes, name, options);
+    case MeshFormat::obj: return read_obj(bytes, name, options);
+    case MeshFormat::off: return read_off(bytes, name, options);
+    case MeshFormat::stl: return read_stl(bytes, name, options);
+    case MeshFormat::glb: return read_glb(bytes, name, options);
+  }
+  throw IoError(name, "unknown mesh format");
+}
+
+Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options) {
+  const MeshFormat format = format_from_extension(path);
+  const MappedFile file(path);
+  return read_mesh_from_memory(file.bytes(), format, path, options);
+}
+
+void write_mesh_to_sink(const Mesh& mesh, MeshFormat format, ByteSink& sink, const WriteOptions& options,
+                        const std::filesystem::path& name) {
+  try {
+    mesh.validate();
+  } catch (const InvalidInput& e) {
+    throw IoError(name, std::string("refusing to write an invalid mesh: ") + e.what());
+  }
+  switch (format) {
+    case MeshFormat::ply: write_ply(mesh, sink, options); return;
+    case MeshFormat::obj: write_obj(mesh, sink, options); return;
+    case MeshFormat::off: write_off(mesh, sink, options); return;
+    case MeshFormat::glb: write_glb(mesh, sink, options); return;
+    case MeshFormat::stl: throw IoError(name, "writing STL is not supported (it cannot keep vertex order or colours)");
+  }
+}
+
+void write_mesh(const Mesh& mesh, const std::filesystem::path& path, const WriteOptions& options) {
+  const MeshFormat format = format_from_extension(path);
+  if (format == MeshFormat::stl)
+    throw IoError(path, "writing STL is not supported (it cannot keep vertex order or colours)");
+  AtomicFile file(path);
+  write_mesh_to_sink(mesh, format, file, options, path);
+  file.commit();
+}
+
+}  // namespace scanpaint

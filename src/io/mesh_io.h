@@ -1,0 +1,49 @@
+#pragma once
+// read_mesh / write_mesh: one entry point for every format, chosen by the file extension.
+//
+// Every reader parses from memory (so the fuzzers and tests can feed it bytes) and reports bad input as an
+// IoError naming the file and the line (text) or byte offset (binary): unknown format, truncated data, an
+// index out of range, a non-finite coordinate, header counts that exceed the data or are absurd (refused
+// before allocating). Every writer goes through AtomicFile: no partial output, ever.
+//
+// All formats keep vertex count and order exactly as in the file, unreferenced vertices included.
+
+#include <filesystem>
+#include <span>
+#include <string>
+
+#include "core/mesh.h"
+#include "core/progress.h"
+#include "io/byte_sink.h"
+
+namespace scanpaint {
+
+enum class MeshFormat { ply, obj, off, stl, glb };
+
+//! By extension (case-insensitive): .ply .obj .off .stl .glb. Throws IoError "unknown mesh format".
+MeshFormat format_from_extension(const std::filesystem::path& path);
+std::string_view to_string(MeshFormat format);
+
+struct ReadOptions {
+  const Progress* progress = nullptr;
+};
+
+struct WriteOptions {
+  //! PLY and OBJ/OFF are text or binary as the format allows; PLY defaults to binary little-endian.
+  bool ascii = false;
+  //! Write per-vertex normals when the mesh has them.
+  bool normals = true;
+  const Progress* progress = nullptr;
+};
+
+Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options = {});
+//! `name` is used in error messages only.
+Mesh read_mesh_from_memory(std::span<const char> bytes, MeshFormat format, const std::filesystem::path& name,
+                           const ReadOptions& options = {});
+
+//! Writes atomically; on any failure an existing file at path is left as it was.
+void write_mesh(const Mesh& mesh, const std::filesystem::path& path, const WriteOptions& options = {});
+void write_mesh_to_sink(const Mesh& mesh, MeshFormat format, ByteSink& sink, const WriteOptions& options = {},
+                        const std::filesystem::path& name = "<memory>");
+
+}  // namespace scanpaint

@@ -1,0 +1,63 @@
+#pragma once
+// Ray, occlusion and closest-point queries on a mesh's triangles, backed by Embree 3. Build once per mesh;
+// after positions change (displacement), call refit() (or rebuild() after a topology change).
+//
+// Thread safety: queries are const and may run concurrently; refit/rebuild may not overlap queries.
+
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <span>
+
+#include "core/mesh.h"
+
+namespace scanpaint {
+
+struct ClosestPoint {
+  Vec3f point;                 //!< closest point on the surface
+  std::uint32_t face = 0;      //!< triangle index
+  float u = 0, v = 0;          //!< barycentric coordinates of point in face (w.r.t. vertices 1 and 2)
+  float distance = 0;
+};
+
+struct RayHit {
+  float t = 0;                 //!< distance along the (normalized) direction
+  std::uint32_t face = 0;
+  float u = 0, v = 0;
+  Vec3f point;
+};
+
+class SurfaceQuery {
+ public:
+  //! Keeps a reference to mesh.positions and mesh.triangles: keep the mesh alive and unmoved.
+  explicit SurfaceQuery(const Mesh& mesh);
+  ~SurfaceQuery();
+  SurfaceQuery(const SurfaceQuery&) = delete;
+  SurfaceQuery& operator=(const SurfaceQuery&) = delete;
+
+  //! Closest point on any triangle within max_distance; nullopt if none (or the mesh has no faces).
+  std::optional<ClosestPoint> closest_point(const Vec3f& p,
+                                            float max_distance = std::numeric_limits<float>::infinity()) const;
+  //! First hit along origin + t * direction for t in [t_min, t_max]. The direction is normalized
+  //! internally, so t is a distance.
+  std::optional<RayHit> intersect(const Vec3f& origin, const Vec3f& direction, float t_min = 0.0f,
+                                  float t_max = std::numeric_limits<float>::infinity()) const;
+  //! True if any triangle blocks the open segment from a to b, excluding `epsilon` at each end (so a
+  //! vertex on the surface does not block itself).
+  bool occluded(const Vec3f& a, const Vec3f& b, float epsilon) const;
+  //! Batched occlusion test of segments from one point to many targets: blocked[i] for targets[i].
+  void occluded_many(const Vec3f& from, std::span<const Vec3f> targets, float epsilon,
+                     std::span<std::uint8_t> blocked) const;
+
+  //! Positions moved, topology unchanged.
+  void refit();
+  //! Triangles were added or changed.
+  void rebuild();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace scanpaint

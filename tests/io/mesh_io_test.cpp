@@ -1,0 +1,185 @@
+// Format-independent behaviour of read_mesh / write_mesh: dispatch, round trips of every writable format
+// through real files, vertex order on the bunny, and the no-partial-output guarantee.
+
+#include "io/mesh_io.h"
+
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <cstring>
+#include <fstream>
+#include <random>
+
+#include "core/errors.h"
+#include "support/temp_dir.h"
+#include "support/test_meshes.h"
+
+namespace scanpaint {
+namespace {
+
+Mesh colourful_sphere() {
+  Mesh m = test::icosphere(2);
+  // Coordinates that are not short decimals, so text formats must print round-trip digits.
+  for (auto& p : m.positions) p = p * 0.1234567f + Vec3f(1.0f / 3.0f, -2.0f / 7.0f, 1e-3f);
+  m.positions.push_back({0.1f, 0.2f, 0.3f});  // unreferenced, must survive in place
+  test::randomize_colors(m, 11);
+  return m;
+}
+
+void expect_same_geometry(const Mesh& a, const Mesh& b) {
+  ASSERT_EQ(a.vertex_count(), b.vertex_count());
+  ASSERT_EQ(a.face_count(), b.face_count());
+  for (std::size_t v = 0; v < a.vertex_count(); ++v)
+    ASSERT_EQ(std::memcmp(a.positions[v].data(), b.positions[v].data(), sizeof(Vec3f)), 0) << "vertex " << v;
+  for (std::size_t f = 0; f < a.face_count(); ++f) ASSERT_EQ(a.triangles[f], b.triangles[f]) << "face " << f;
+}
+
+TEST(MeshIo, FormatFromExtension) {
+  EXPECT_EQ(format_from_extension("a/b/c.PLY"), MeshFormat::ply);
+  EXPECT_EQ(format_from_extension("x.obj"), MeshFormat::obj);
+  EXPECT_EQ(format_from_extension("x.off"), MeshFormat::off);
+  EXPECT_EQ(format_from_extension("x.stl"), MeshFormat::stl);
+  EXPECT_EQ(format_from_extension("x.glb"), MeshFormat::glb);
+  EXPECT_THROW(format_from_extension("x.fbx"), IoError);
+  EXPECT_THROW(format_from_extension("noextension"), IoError);
+}
+
+class RoundTrip : public ::testing::TestWithParam<std::tuple<std::string, bool>> {};
+
+TEST_P(RoundTrip, PositionsBitExactColoursExactOrderKept) {
+  const auto [ext, ascii] = GetParam();
+  test::TempDir dir;
+  Mesh m = colourful_sphere();
+  const bool keeps_alpha = ext == ".ply" || ext == ".glb" || ext == ".off";
+  if (!keeps_alpha)
+    for (auto& c : m.colors) c.a = 255;
+  WriteOptions options;
+  options.ascii = ascii;
+  const auto path = dir / ("mesh" + ext);
+  write_mesh(m, path, options);
+  const Mesh back = read_mesh(path);
+  expect_same_geometry(m, back);
+  ASSERT_TRUE(back.has_colors()) << ext;
+  for (std::size_t v = 0; v < m.vertex_count(); ++v) ASSERT_EQ(back.colors[v], m.colors[v]) << ext << " vertex " << v;
+}
+
+INSTANTIATE_TEST_SUITE_P(AllWritableFormats, RoundTrip,
+                         ::testing::Values(std::tuple{".ply", false}, std::tuple{".ply", true},
+                                           std::tuple{".obj", false}, std::tuple{".off", false},
+                                           std::tuple{".glb", false}));
+
+TEST(MeshIo, MaterialsSurvivePlyAndGlb) {
+  test::TempDir dir;
+  Mesh m = colourful_sphere();
+  m.materials.resize(m.vertex_count());
+  std::mt19937 rng(3);
+  for (auto& mat : m.materials) mat = {static_cast<std::uint8_t>(rng() & 255), static_cast<std::uint8_t>(rng() & 255)};
+  for (const char* name : {"m.ply", "m.glb"}) {
+    write_mesh(m, dir / name);
+    const Mesh back = read_mesh(dir / name);
+    ASSERT_TRUE(back.has_materials()) << name;
+    for (std::size_t v = 0; v < m.vertex_count(); ++v) ASSERT_EQ(back.materials[v], m.materials[v]) << name;
+  }
+}
+
+TEST(MeshIo, Glmark2BunnyCountsAndOrderSurviveEveryFormat) {
+  const Mesh bunny = read_mesh(test::glmark2_bunny_path());
+  EXPECT_EQ(bunny.vertex_count(), 34835u);
+  EXPECT_EQ(bunny.face_count(), 69666u);
+  test::TempDir dir;
+  for (const char* name : {"b.ply", "b.glb", "b.obj", "b.off"}) {
+    write_mesh(bunny, dir / name);
+    expect_same_geometry(bunny, read_mesh(dir / name));
+  }
+}
+
+TEST(MeshIo, StanfordBunnyKeepsUnreferencedVerticesInOrder) {
+  const auto path = test::stanford_bunny_path();
+  if (!path) GTEST_SKIP() << "bun_zipper (../shared/data/stanford-bunny.obj) not present";
+  const Mesh bunny = read_mesh(*path);
+  EXPECT_EQ(bunny.vertex_count(), 35947u);
+  EXPECT_EQ(bunny.face_count(), 69451u);
+  EXPECT_EQ(count_unreferenced_vertices(bunny), 1113u);
+  test::TempDir dir;
+  for (const char* name : {"z.ply", "z.glb", "z.obj"}) {
+    write_mesh(bunny, dir / name);
+    expect_same_geometry(bunny, read_mesh(dir / name));
+  }
+}
+
+TEST(MeshIo, MissingFileAndDirectoryAreIoErrors) {
+  test::TempDir dir;
+  EXPECT_THROW(read_mesh(dir / "absent.ply"), IoError);
+  std::filesystem::create_directory(dir / "d.ply");
+  EXPECT_THROW(read_mesh(dir / "d.ply"), IoError);
+  try {
+    read_mesh(dir / "absent.obj");
+    FAIL();
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("absent.obj"), std::string::npos);
+  }
+}
+
+TEST(MeshIo, EmptyFileIsAnErrorInEveryFormat) {
+  test::TempDir dir;
+  for (const char* name : {"e.ply", "e.obj", "e.off", "e.stl", "e.glb"}) {
+    std::ofstream(dir / name).close();
+    EXPECT_THROW(read_mesh(dir / name), IoError) << name;
+  }
+}
+
+std::vector<std::filesystem::path> listing(const std::filesystem::path& dir) {
+  std::vector<std::filesystem::path> out;
+  for (auto& e : std::filesystem::directory_iterator(dir)) out.push_back(e.path().filename());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(MeshIo, FailedWriteLeavesNoFileAndKeepsTheOldOne) {
+  test::TempDir dir;
+  const Mesh good = test::tetrahedron();
+  write_mesh(good, dir / "keep.ply");
+  const auto before = listing(dir.path());
+  std::ifstream in(dir / "keep.ply", std::ios::binary);
+  const std::string old_bytes((std::istreambuf_iterator<char>(in)), {});
+
+  Mesh bad = test::tetrahedron();
+  bad.triangles.push_back({0, 1, 7});  // out of range
+  EXPECT_THROW(write_mesh(bad, dir / "keep.ply"), IoError);
+  EXPECT_THROW(write_mesh(bad, dir / "new.glb"), IoError);
+  EXPECT_THROW(write_mesh(good, dir / "no-such-dir" / "x.ply"), IoError);
+  EXPECT_THROW(write_mesh(good, dir / "x.stl"), IoError);
+  EXPECT_EQ(listing(dir.path()), before);
+  std::ifstream again(dir / "keep.ply", std::ios::binary);
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(again)), {}), old_bytes);
+}
+
+TEST(MeshIo, WriteBeyondFileSizeLimitFailsCleanly) {
+  test::TempDir dir;
+  const Mesh big = test::icosphere(5);  // ~10k vertices, ~20k faces: a few hundred kB
+  write_mesh(test::tetrahedron(), dir / "old.ply");
+  const auto old_size = std::filesystem::file_size(dir / "old.ply");
+  // Lower only the soft limit, so it can be restored afterwards; ignore SIGXFSZ to get EFBIG instead.
+  rlimit saved{};
+  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &saved), 0);
+  auto* old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  rlimit small = saved;
+  small.rlim_cur = 64 * 1024;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  bool threw = false;
+  try {
+    write_mesh(big, dir / "old.ply");
+  } catch (const IoError&) {
+    threw = true;
+  }
+  setrlimit(RLIMIT_FSIZE, &saved);
+  std::signal(SIGXFSZ, old_handler);
+  EXPECT_TRUE(threw);
+  EXPECT_EQ(std::filesystem::file_size(dir / "old.ply"), old_size);
+  EXPECT_EQ(listing(dir.path()).size(), 1u);
+}
+
+}  // namespace
+}  // namespace scanpaint
