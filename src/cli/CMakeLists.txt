@@ -5,3 +5,24 @@ add_executable(scanpaint
   cmd_info.cpp)
 target_link_libraries(scanpaint PRIVATE scanpaint::core scanpaint::io CLI11::CLI11 nlohmann_json::nlohmann_json)
 scanpaint_target_defaults(scanpaint)
+
+# The commands of each further module, present when that module is part of the build (SCANPAINT_MODULES).
+# main.cpp registers them under SCANPAINT_HAVE_<MODULE>.
+function(scanpaint_cli_commands module)
+  if(TARGET scanpaint_${module})
+    target_sources(scanpaint PRIVATE ${ARGN})
+    target_link_libraries(scanpaint PRIVATE scanpaint::${module})
+    string(TOUPPER ${module} upper)
+    target_compile_definitions(scanpaint PRIVATE SCANPAINT_HAVE_${upper})
+  endif()
+endfunction()
+# e.g. scanpaint_cli_commands(registration cmd_register.cpp)
+scanpaint_cli_commands(render cmd_render.cpp)
+scanpaint_cli_commands(app cmd_paint.cpp cmd_demo.cpp)
+# The virtual Fastrak writes its hidden truth as REG.json, so the tracking commands need registration too.
+if(TARGET scanpaint_registration)
+  scanpaint_cli_commands(tracking cmd_emulate.cpp cmd_calibrate_tip.cpp)
+  if(TARGET scanpaint_tracking)
+    target_link_libraries(scanpaint PRIVATE scanpaint::registration)
+  endif()
+endif()

@@ -2,6 +2,7 @@
 
 #include "cli/commands.h"
 #include "cli/progress_bar.h"
+#include "core/errors.h"
 #include "core/subdivide.h"
 #include "io/mesh_io.h"
 

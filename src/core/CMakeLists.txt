@@ -1,6 +1,7 @@
 scanpaint_add_library(core
   SOURCES
     errors.cpp
+    memory.cpp
     mesh.cpp
     sampling.cpp
     subdivide.cpp

@@ -4,12 +4,14 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <array>
 #include <numeric>
 
 #include "core/errors.h"
+#include "core/memory.h"
 
 namespace scanpaint {
 
@@ -26,7 +28,7 @@ namespace {
 
 // Exclusive prefix sum of counts into offsets (size n + 1); throws if the total does not fit 32 bits.
 std::vector<std::uint32_t> offsets_from_counts(const std::vector<std::uint32_t>& counts) {
-  std::vector<std::uint32_t> offsets(counts.size() + 1);
+  std::vector<std::uint32_t> offsets = make_huge_vector<std::uint32_t>(counts.size() + 1);
   std::uint64_t total = 0;
   for (std::size_t i = 0; i < counts.size(); ++i) {
     offsets[i] = static_cast<std::uint32_t>(total);
@@ -50,25 +52,59 @@ void gather_neighbours(const Mesh& mesh, const Csr& vertex_faces, std::uint32_t 
 
 }  // namespace
 
+namespace {
+
+// The distinct vertices of a face, in order, without repeats (a degenerate face may name one twice).
+int distinct_vertices(const Triangle& t, std::uint32_t out[3]) {
+  int n = 0;
+  out[n++] = t[0];
+  if (t[1] != t[0]) out[n++] = t[1];
+  if (t[2] != t[0] && t[2] != t[1]) out[n++] = t[2];
+  return n;
+}
+
+// Faces per vertex, counted in parallel.
+// Work on the faces split by vertex range: each task streams over all faces (sequential reads are cheap) and
+// handles only the vertices of its own range, so no two tasks write the same row and, since every task visits
+// faces in order, rows come out sorted by face without atomics or sorting.
+template <class Fn>
+void for_each_vertex_range(std::size_t vertex_count, Fn&& fn) {
+  const std::size_t parts = std::max<std::size_t>(1, static_cast<std::size_t>(tbb::this_task_arena::max_concurrency()));
+  tbb::parallel_for(std::size_t{0}, parts, [&](std::size_t part) {
+    fn(static_cast<std::uint32_t>(vertex_count * part / parts), static_cast<std::uint32_t>(vertex_count * (part + 1) / parts));
+  });
+}
+
+// Faces per vertex.
+std::vector<std::uint32_t> count_vertex_faces(const Mesh& mesh) {
+  std::vector<std::uint32_t> counts = make_huge_vector<std::uint32_t>(mesh.positions.size(), 0);
+  for_each_vertex_range(mesh.positions.size(), [&](std::uint32_t lo, std::uint32_t hi) {
+    std::uint32_t vs[3];
+    for (const Triangle& t : mesh.triangles) {
+      const int n = distinct_vertices(t, vs);
+      for (int k = 0; k < n; ++k)
+        if (vs[k] >= lo && vs[k] < hi) ++counts[vs[k]];
+    }
+  });
+  return counts;
+}
+
+}  // namespace
+
 Csr build_vertex_faces(const Mesh& mesh) {
-  const std::size_t n = mesh.positions.size();
-  std::vector<std::uint32_t> counts(n, 0);
-  for (const Triangle& t : mesh.triangles) {
-    ++counts[t[0]];
-    if (t[1] != t[0]) ++counts[t[1]];
-    if (t[2] != t[0] && t[2] != t[1]) ++counts[t[2]];
-  }
-  std::vector<std::uint32_t> offsets = offsets_from_counts(counts);
-  std::vector<std::uint32_t> indices(offsets.back());
-  // Reuse counts as the write cursor of each row; faces are visited in order, so rows come out sorted.
-  std::copy(offsets.begin(), offsets.end() - 1, counts.begin());
+  std::vector<std::uint32_t> cursor = count_vertex_faces(mesh);
+  std::vector<std::uint32_t> offsets = offsets_from_counts(cursor);
+  std::copy(offsets.begin(), offsets.end() - 1, cursor.begin());
+  std::vector<std::uint32_t> indices = make_huge_vector<std::uint32_t>(offsets.back());
   const auto face_count = static_cast<std::uint32_t>(mesh.triangles.size());
-  for (std::uint32_t f = 0; f < face_count; ++f) {
-    const Triangle& t = mesh.triangles[f];
-    indices[counts[t[0]]++] = f;
-    if (t[1] != t[0]) indices[counts[t[1]]++] = f;
-    if (t[2] != t[0] && t[2] != t[1]) indices[counts[t[2]]++] = f;
-  }
+  for_each_vertex_range(mesh.positions.size(), [&](std::uint32_t lo, std::uint32_t hi) {
+    std::uint32_t vs[3];
+    for (std::uint32_t f = 0; f < face_count; ++f) {
+      const int n = distinct_vertices(mesh.triangles[f], vs);
+      for (int k = 0; k < n; ++k)
+        if (vs[k] >= lo && vs[k] < hi) indices[cursor[vs[k]]++] = f;
+    }
+  });
   return Csr(std::move(offsets), std::move(indices));
 }
 
@@ -96,9 +132,55 @@ Csr build_vertex_vertices(const Mesh& mesh, const Csr& vertex_faces) {
 }
 
 Topology build_topology(const Mesh& mesh) {
+  // Both adjacencies from one scatter over the faces: a face's slot in row v of vertex→face also reserves two
+  // entries in a candidate buffer for row v of vertex→vertex (the face's other two vertices). Rows are then
+  // sorted and deduplicated in place and compacted. Streaming over faces once is far cheaper than gathering
+  // every vertex's faces again.
+  const std::size_t n = mesh.positions.size();
+  std::vector<std::uint32_t> cursor = count_vertex_faces(mesh);
+  std::vector<std::uint32_t> vf_offsets = offsets_from_counts(cursor);
+  std::copy(vf_offsets.begin(), vf_offsets.end() - 1, cursor.begin());
+  std::vector<std::uint32_t> vf_indices = make_huge_vector<std::uint32_t>(vf_offsets.back());
+  std::vector<std::uint32_t> candidates = make_huge_vector<std::uint32_t>(2 * static_cast<std::size_t>(vf_offsets.back()));
+  const auto face_count = static_cast<std::uint32_t>(mesh.triangles.size());
+  for_each_vertex_range(n, [&](std::uint32_t lo, std::uint32_t hi) {
+    for (std::uint32_t f = 0; f < face_count; ++f) {
+      const Triangle& t = mesh.triangles[f];
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t v = t[k];
+        if (v < lo || v >= hi) continue;
+        if ((k >= 1 && v == t[0]) || (k == 2 && v == t[1])) continue;  // repeated in this face
+        const std::size_t slot = cursor[v]++;
+        vf_indices[slot] = f;
+        candidates[2 * slot] = t[(k + 1) % 3];
+        candidates[2 * slot + 1] = t[(k + 2) % 3];
+      }
+    }
+  });
+  std::vector<std::uint32_t>& vv_counts = cursor;  // reused
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t v = r.begin(); v != r.end(); ++v) {
+      const auto begin = candidates.begin() + 2 * static_cast<std::ptrdiff_t>(vf_offsets[v]);
+      auto end = candidates.begin() + 2 * static_cast<std::ptrdiff_t>(vf_offsets[v + 1]);
+      end = std::remove(begin, end, static_cast<std::uint32_t>(v));
+      std::sort(begin, end);
+      end = std::unique(begin, end);
+      vv_counts[v] = static_cast<std::uint32_t>(end - begin);
+    }
+  });
+  std::vector<std::uint32_t> vv_offsets = offsets_from_counts(vv_counts);
+  std::vector<std::uint32_t> vv_indices = make_huge_vector<std::uint32_t>(vv_offsets.back());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t v = r.begin(); v != r.end(); ++v) {
+      const auto from = candidates.begin() + 2 * static_cast<std::ptrdiff_t>(vf_offsets[v]);
+      std::copy(from, from + vv_counts[v], vv_indices.begin() + vv_offsets[v]);
+    }
+  });
+  cursor = {};
+  candidates = {};
   Topology topology;
-  topology.vertex_faces = build_vertex_faces(mesh);
-  topology.vertex_vertices = build_vertex_vertices(mesh, topology.vertex_faces);
+  topology.vertex_faces = Csr(std::move(vf_offsets), std::move(vf_indices));
+  topology.vertex_vertices = Csr(std::move(vv_offsets), std::move(vv_indices));
   return topology;
 }
 
