@@ -34,6 +34,7 @@ std::string_view to_string(MeshFormat format) {
 
 Mesh read_mesh_from_memory(std::span<const char> bytes, MeshFormat format, const std::filesystem::path& name,
                            const ReadOptions& options) {
+  if (bytes.empty()) throw IoError(name, "file is empty", FileLocation{std::nullopt, 0});
   switch (format) {
     case MeshFormat::ply: return read_ply(bytes, name, options);
     case MeshFormat::obj: return read_obj(bytes, name, options);

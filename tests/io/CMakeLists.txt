@@ -7,3 +7,6 @@ scanpaint_add_test(io
     ply_test.cpp
     stl_test.cpp
   DEPS scanpaint::io)
+# A second glTF implementation, to check that our GLB output is readable and that we read its output.
+find_package(TinyGLTF REQUIRED)
+target_link_libraries(test_io PRIVATE TinyGLTF::TinyGLTF)
