@@ -108,7 +108,12 @@ void BM_PlyReadBinaryFile(benchmark::State& state) {
   }
   set_counters(state, f.mesh, f.ply_bytes.size());
 }
-BENCHMARK(BM_PlyReadBinaryFile)->Args({4, 0})->Args({4, 1})->Repetitions(5)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PlyReadBinaryFile)
+    ->Args({4, 0})
+    ->Args({4, 1})
+    ->Repetitions(5)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_PlyReadBinaryMemory(benchmark::State& state) {
   const Fixture& f = bunny(static_cast<int>(state.range(0)), state.range(1) != 0);
@@ -118,7 +123,12 @@ void BM_PlyReadBinaryMemory(benchmark::State& state) {
   }
   set_counters(state, f.mesh, f.ply_bytes.size());
 }
-BENCHMARK(BM_PlyReadBinaryMemory)->Args({4, 0})->Args({4, 1})->Repetitions(5)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PlyReadBinaryMemory)
+    ->Args({4, 0})
+    ->Args({4, 1})
+    ->Repetitions(5)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // Encoding only: the bytes go to a sink that discards them.
 void BM_PlyWriteBinaryEncode(benchmark::State& state) {
@@ -140,7 +150,12 @@ void BM_PlyWriteBinaryFile(benchmark::State& state) {
   std::filesystem::remove(out);
   set_counters(state, f.mesh, f.ply_bytes.size());
 }
-BENCHMARK(BM_PlyWriteBinaryFile)->Args({4, 0})->Args({4, 1})->Repetitions(5)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PlyWriteBinaryFile)
+    ->Args({4, 0})
+    ->Args({4, 1})
+    ->Repetitions(5)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // Ascii is not the fast format, but should not be a bottleneck either: the bunny subdivided twice (1.1M
 // triangles) with normals and colours.

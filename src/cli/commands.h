@@ -8,5 +8,22 @@ namespace scanpaint::cli {
 
 void add_info_command(CLI::App& app);
 void add_convert_command(CLI::App& app);
+#ifdef SCANPAINT_HAVE_RENDER
+void add_render_command(CLI::App& app);
+#endif
+#ifdef SCANPAINT_HAVE_APP
+void add_paint_command(CLI::App& app);
+void add_demo_command(CLI::App& app);
+#endif
+#ifdef SCANPAINT_HAVE_REGISTRATION
+void add_register_command(CLI::App& app);
+#endif
+#ifdef SCANPAINT_HAVE_TRACKING
+void add_emulate_command(CLI::App& app);
+void add_calibrate_tip_command(CLI::App& app);
+#endif
+#ifdef SCANPAINT_HAVE_PAINT
+void add_replay_command(CLI::App& app);
+#endif
 
 }  // namespace scanpaint::cli

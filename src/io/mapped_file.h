@@ -1,5 +1,6 @@
 #pragma once
-// Read-only view of a whole file (mmap where possible). Readers parse straight from it.
+// Read-only view of a whole file: mapped when small, read into huge-page memory when large. Readers parse
+// straight from it.
 
 #include <cstddef>
 #include <filesystem>
@@ -23,6 +24,8 @@ class MappedFile {
   const char* data_ = nullptr;
   std::size_t size_ = 0;
   bool mapped_ = false;
+  bool owned_ = false;  // read into a heap buffer instead of mapped
+  static constexpr std::size_t kReadThreshold = std::size_t{32} << 20;
 };
 
 }  // namespace scanpaint

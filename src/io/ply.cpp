@@ -45,7 +45,7 @@ FileLocation at_byte(std::uint64_t offset) {
   return where;
 }
 
-// ---- scalar types -------------------------------------------------------------------------------------
+// Scalar types.
 
 enum class Scalar : std::uint8_t { i8, u8, i16, u16, i32, u32, f32, f64 };
 
@@ -161,7 +161,7 @@ std::int64_t load_integer(const char* p, Scalar type) {
   }
 }
 
-// ---- header ---------------------------------------------------------------------------------------------
+// Header.
 
 enum class Encoding { ascii, binary_little_endian, binary_big_endian };
 
@@ -311,7 +311,7 @@ Header parse_header(std::span<const char> bytes, const std::filesystem::path& na
   throw IoError(name, "bad header: no 'end_header' line", at_line(line_number));
 }
 
-// ---- what the mesh takes from each element ---------------------------------------------------------------
+// What the mesh takes from each element.
 
 enum class Role : std::uint8_t {
   none, x, y, z, nx, ny, nz, red, green, blue, alpha, specular, shininess, count
@@ -457,7 +457,7 @@ IndexListPlan plan_index_list(const Element& element, const std::filesystem::pat
   return plan;
 }
 
-// ---- value conversions ----------------------------------------------------------------------------------
+// Value conversions.
 
 std::uint8_t unit_to_byte(double v) {
   if (!(v > 0.0)) return 0;  // also NaN
@@ -482,7 +482,7 @@ std::string describe_float(double v) {
   return std::string(buffer, result.ptr);
 }
 
-// ---- readers: the sequential walkers are written once against this interface -----------------------------
+// Readers: the sequential walkers are written once against this interface.
 
 class Context {
  public:
@@ -664,13 +664,14 @@ class AsciiReader {
   Context context_;
 };
 
-// ---- sequential walkers -----------------------------------------------------------------------------------
+// Sequential walkers.
 
 class ProgressReporter {
  public:
   ProgressReporter(const Progress* progress, std::size_t total_bytes) : progress_(progress), total_(total_bytes) {}
   void at(std::size_t offset) const {
-    if (progress_ && total_ > 0) progress_->update("reading PLY", static_cast<double>(offset) / static_cast<double>(total_));
+    if (progress_ && total_ > 0)
+      progress_->update("reading PLY", static_cast<double>(offset) / static_cast<double>(total_));
   }
 
  private:
@@ -831,7 +832,7 @@ void walk_skip(Reader& reader, const Element& element, const ProgressReporter& p
   }
 }
 
-// ---- binary fast paths ------------------------------------------------------------------------------------
+// Binary fast paths.
 
 // Decodes fixed-size vertex records [first, last). Returns false if a coordinate is not a finite float (the
 // caller then reruns the sequential walker, which reports the first one).
@@ -910,8 +911,8 @@ bool decode_triangle_records(const char* base, const IndexListPlan& plan, std::s
       std::memcpy(t.data(), record + plan.indices_offset, 12);
     } else {
       for (int k = 0; k < 3; ++k) {
-        const std::int64_t index =
-            load_integer<Swap>(record + plan.indices_offset + static_cast<std::size_t>(k) * index_size, plan.index_type);
+        const std::int64_t index = load_integer<Swap>(
+            record + plan.indices_offset + static_cast<std::size_t>(k) * index_size, plan.index_type);
         t[static_cast<std::size_t>(k)] =
             index < 0 ? std::numeric_limits<std::uint32_t>::max() : static_cast<std::uint32_t>(index);
       }
@@ -1002,7 +1003,7 @@ void skip_binary_element(BinaryReader<Swap>& reader, const Element& element, con
   reader.seek(reader.offset() + static_cast<std::size_t>(element.count) * stride);
 }
 
-// ---- the whole read ---------------------------------------------------------------------------------------
+// The whole read.
 
 struct ElementPlans {
   std::optional<VertexPlan> vertices;
@@ -1076,7 +1077,7 @@ void reserve_with_huge_pages(std::vector<T>& v, std::size_t count) {
   if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
 }
 
-// ---- writing ----------------------------------------------------------------------------------------------
+// Writing.
 
 template <class T>
 void store_le(char* out, T value) {
@@ -1227,11 +1228,13 @@ void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
                            std::to_string(n));
   };
   const auto face_invalid = [n](const Triangle& t) { return t[0] >= n || t[1] >= n || t[2] >= n; };
-  const double vertex_share = static_cast<double>(n) / static_cast<double>(std::max<std::size_t>(1, n + mesh.triangles.size()));
+  const double vertex_share =
+      static_cast<double>(n) / static_cast<double>(std::max<std::size_t>(1, n + mesh.triangles.size()));
 
   if (options.ascii) {
     // Shortest round-trip formatting (std::to_chars) makes ascii floats read back bit-exact.
-    const std::size_t max_vertex_bytes = 3 * 16 + (normals ? 3 * 16 : 0) + (colors ? 4 * 4 : 0) + (materials ? 2 * 4 : 0) + 1;
+    const std::size_t max_vertex_bytes =
+        3 * 16 + (normals ? 3 * 16 : 0) + (colors ? 4 * 4 : 0) + (materials ? 2 * 4 : 0) + 1;
     write_records(
         n, max_vertex_bytes, sink, options.progress, 0.0, vertex_share,
         [&](std::size_t first, std::size_t last, char* out) -> std::pair<std::size_t, std::size_t> {

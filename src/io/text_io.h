@@ -125,6 +125,11 @@ class Scanner {
 
   //! Moves past the next newline (or to the end of data).
   void next_line() {
+    if (pos_ != end_ && *pos_ == '\n') {  // the usual case: the line was parsed up to its end
+      ++pos_;
+      ++line_;
+      return;
+    }
     const void* newline = std::memchr(pos_, '\n', remaining());
     if (newline == nullptr) {
       pos_ = end_;

@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <vector>
 
 #include "core/mesh.h"
 
@@ -39,6 +40,11 @@ class SurfaceQuery {
   //! Closest point on any triangle within max_distance; nullopt if none (or the mesh has no faces).
   std::optional<ClosestPoint> closest_point(const Vec3f& p,
                                             float max_distance = std::numeric_limits<float>::infinity()) const;
+  //! Appends to faces every triangle within `radius` of p (exact point-triangle distance), in no particular
+  //! order, and to distances (when given) their distances. Throws InvalidInput for a non-finite p or a NaN
+  //! radius.
+  void faces_within(const Vec3f& p, float radius, std::vector<std::uint32_t>& faces,
+                    std::vector<float>* distances = nullptr) const;
   //! First hit along origin + t * direction for t in [t_min, t_max]. The direction is normalized
   //! internally, so t is a distance.
   std::optional<RayHit> intersect(const Vec3f& origin, const Vec3f& direction, float t_min = 0.0f,

@@ -3,6 +3,8 @@
 
 #include <bit>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -162,8 +164,8 @@ TEST(Glb, TinyGltfReadsWhatWeWrite) {
   tinygltf::TinyGLTF loader;
   tinygltf::Model model;
   std::string error, warning;
-  ASSERT_TRUE(loader.LoadBinaryFromMemory(&model, &error, &warning, reinterpret_cast<const unsigned char*>(bytes.data()),
-                                          static_cast<unsigned>(bytes.size())))
+  const auto* data_bytes = reinterpret_cast<const unsigned char*>(bytes.data());
+  ASSERT_TRUE(loader.LoadBinaryFromMemory(&model, &error, &warning, data_bytes, static_cast<unsigned>(bytes.size())))
       << error;
   ASSERT_EQ(model.meshes.size(), 1u);
   const tinygltf::Primitive& primitive = model.meshes[0].primitives[0];
@@ -247,8 +249,8 @@ TEST(Glb, ReadsWhatTinyGltfWrites) {
   strip_primitive.mode = TINYGLTF_MODE_TRIANGLE_STRIP;
   strip_primitive.attributes["POSITION"] =
       add_accessor(add_view(strip, sizeof strip, 0), 0, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, 4);
-  strip_primitive.attributes["COLOR_0"] = add_accessor(add_view(rgb8, sizeof rgb8, 0), 0,
-                                                       TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_TYPE_VEC3, 4, true);
+  strip_primitive.attributes["COLOR_0"] = add_accessor(
+      add_view(rgb8, sizeof rgb8, 0), 0, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_TYPE_VEC3, 4, true);
   strip_primitive.indices = add_accessor(add_view(strip_indices, sizeof strip_indices, 0), 0,
                                          TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_TYPE_SCALAR, 4);
   model.meshes.emplace_back();
@@ -295,6 +297,18 @@ TEST(Glb, PrimitivesWithoutColoursGetWhiteAndNormalsSurviveWhenComplete) {
   EXPECT_EQ(m.materials[3], source.materials[3]);
   EXPECT_EQ(m.materials[source.vertex_count() + 3], kDefaultMaterial);
   EXPECT_EQ(m.triangles[source.face_count()][0], source.triangles[0][0] + source.vertex_count());
+}
+
+TEST(Glb, StanfordBunnyRoundTripWhenPresent) {
+  const auto path = test::stanford_bunny_path();
+  if (!path) GTEST_SKIP() << "../shared/data/stanford-bunny.obj is not present";
+  std::ifstream file(*path, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  const Mesh m = read_obj(std::span(text.data(), text.size()), *path);
+  ASSERT_EQ(m.vertex_count(), 35947u);
+  const Mesh back = parse(write(m));
+  expect_bitwise_equal(back.positions, m.positions);
+  EXPECT_EQ(back.triangles, m.triangles);
 }
 
 // Failure classes: each names the file and the byte offset.

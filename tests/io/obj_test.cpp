@@ -51,7 +51,8 @@ TEST(Obj, ParsesVerticesAndTriangles) {
 TEST(Obj, AcceptsEveryFaceIndexForm) {
   const std::string vertices =
       "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nvn 0 0 1\n";
-  for (const char* faces : {"f 1 2 3\nf 1 3 4\n", "f 1/1 2/2 3/3\nf 1/4 3/3 4/2\n", "f 1//1 2//2 3//1\nf 1//2 3//2 4//1\n",
+  for (const char* faces : {"f 1 2 3\nf 1 3 4\n", "f 1/1 2/2 3/3\nf 1/4 3/3 4/2\n",
+                            "f 1//1 2//2 3//1\nf 1//2 3//2 4//1\n",
                             "f 1/1/1 2/2/2 3/3/1\nf 1/1/2 3/4/2 4/4/1\n", "f 1/1 2//2 3/3/1\nf 1 3/2 4//1\n"}) {
     const Mesh m = parse(vertices + faces);
     EXPECT_EQ(m.vertex_count(), 4u) << faces;  // texture and normal indices never split vertices
@@ -254,6 +255,25 @@ TEST(Obj, ReadsTheGlmark2Bunny) {
   ASSERT_EQ(positions.size(), m.vertex_count());
   for (std::size_t v = 0; v < positions.size(); ++v) ASSERT_EQ(m.positions[v], positions[v]) << "vertex " << v;
   EXPECT_EQ(m.triangles, triangles);
+}
+
+std::string read_file(const std::filesystem::path& path) {
+  std::ifstream file(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};
+}
+
+// bun_zipper keeps its 1,113 unreferenced vertices, in place, through an OBJ round trip.
+TEST(Obj, StanfordBunnyWhenPresent) {
+  const auto path = test::stanford_bunny_path();
+  if (!path) GTEST_SKIP() << "../shared/data/stanford-bunny.obj is not present";
+  const std::string bytes = read_file(*path);
+  const Mesh m = read_obj(std::span(bytes.data(), bytes.size()), *path);
+  EXPECT_EQ(m.vertex_count(), 35947u);
+  EXPECT_EQ(m.face_count(), 69451u);
+  EXPECT_EQ(count_unreferenced_vertices(m), 1113u);
+  const Mesh back = parse(write(m));
+  expect_bitwise_equal_positions(m, back);
+  EXPECT_EQ(back.triangles, m.triangles);
 }
 
 }  // namespace

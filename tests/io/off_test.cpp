@@ -151,7 +151,8 @@ TEST(OffErrors, CountsThatExceedTheDataAreRefusedBeforeAllocating) {
 TEST(OffErrors, TruncatedData) {
   EXPECT_IO_ERROR(parse("OFF\n2 0 0\n0.0000000000 0.0000000000 0.0000000000\n", "short.off"), "short.off: line 4",
                   "unexpected end of file after 1 of 2 vertices");
-  EXPECT_IO_ERROR(parse("OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n# a long comment\n", "faces.off"), "faces.off: line 8",
+  EXPECT_IO_ERROR(parse("OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n# a long comment\n", "faces.off"),
+                  "faces.off: line 8",
                   "after 1 of 2 faces");
   EXPECT_IO_ERROR(parse("OFF\n", "header.off"), "header.off", "unexpected end of file in the header");
   EXPECT_IO_ERROR(parse("OFF\n3 1 0\n0.0 0.0\n1.0 0.0 0.0\n0.0 1.0 0.0\n3 0 1 2\n", "coords.off"), "coords.off: line 3",

@@ -331,8 +331,10 @@ TEST(Ply, TrianglesWithOtherFaceScalarsTakeTheFastPath) {
 
 // Strip vertices zig-zag along a band in the z = 0 plane: v[2k] = (k, 0), v[2k+1] = (k, 1).
 Mesh read_strip_band(const std::string& strip_indices, int records = 1) {
-  std::string text = "ply\nformat ascii 1.0\nelement vertex 10\nproperty float x\nproperty float y\nproperty float z\n"
-                     "element tristrips " + std::to_string(records) + "\nproperty list int int vertex_indices\nend_header\n";
+  std::string text =
+      "ply\nformat ascii 1.0\nelement vertex 10\nproperty float x\nproperty float y\nproperty float z\n"
+      "element tristrips " +
+      std::to_string(records) + "\nproperty list int int vertex_indices\nend_header\n";
   for (int v = 0; v < 10; ++v) text += std::to_string(v / 2) + " " + std::to_string(v % 2) + " 0\n";
   return read(text + strip_indices);
 }
@@ -440,13 +442,15 @@ TEST(PlyErrors, UnsupportedPropertyType) {
 
 TEST(PlyErrors, TruncatedAscii) {
   // Long numbers, so that the header's counts fit the byte count and the walker meets the end of file.
-  const std::string text = kAsciiTriangle + "0.000000 0.000000 0.000000\n1.000000 0.000000 0.000000\n0.000000 1.000000\n";
+  const std::string text =
+      kAsciiTriangle + "0.000000 0.000000 0.000000\n1.000000 0.000000 0.000000\n0.000000 1.000000\n";
   EXPECT_THROW(read(text), IoError);
   EXPECT_THAT(read_error(text), HasSubstr("name.ply: line 13: element 'vertex' record 2: truncated data"));
   EXPECT_THAT(read_error(kAsciiTriangle + "0.000000 0.000000 0.000000\n1.000000 0.000000 0.000000\n0 1 0\n3 0 1"),
               HasSubstr("line 13: element 'face' record 0: truncated data"));
   // Short data: the header's counts cannot fit, refused before reading.
-  EXPECT_THAT(read_error(kAsciiTriangle + "0 0 0\n1 0 0\n0 1\n"), HasSubstr("name.ply: line 3: element 'vertex' declares"));
+  EXPECT_THAT(read_error(kAsciiTriangle + "0 0 0\n1 0 0\n0 1\n"),
+              HasSubstr("name.ply: line 3: element 'vertex' declares"));
 }
 
 TEST(PlyErrors, TruncatedBinary) {
@@ -479,7 +483,8 @@ TEST(PlyErrors, IndexOutOfRangeAscii) {
   const std::string text = kAsciiTriangle + "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n";
   EXPECT_THROW(read(text), IoError);
   EXPECT_THAT(read_error(text), HasSubstr("name.ply: line 13: element 'face' record 0: vertex index 3 out of range"));
-  EXPECT_THAT(read_error(kAsciiTriangle + "0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n"), HasSubstr("vertex index -1 out of range"));
+  EXPECT_THAT(read_error(kAsciiTriangle + "0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n"),
+              HasSubstr("vertex index -1 out of range"));
 }
 
 TEST(PlyErrors, IndexOutOfRangeBinary) {
@@ -523,8 +528,9 @@ TEST(PlyErrors, NegativeListCount) {
   Bytes b(binary_header(3, 1, "char int"), false);
   b.put(0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f).put(std::int8_t{-3}, 0, 1, 2);
   EXPECT_THROW(read(b.str()), IoError);
-  EXPECT_THAT(read_error(b.str()), HasSubstr("name.ply: byte " + std::to_string(binary_header(3, 1, "char int").size() + 36) +
-                                             ": element 'face' record 0: negative list count -3"));
+  EXPECT_THAT(read_error(b.str()),
+              HasSubstr("name.ply: byte " + std::to_string(binary_header(3, 1, "char int").size() + 36) +
+                        ": element 'face' record 0: negative list count -3"));
   EXPECT_THAT(read_error(kAsciiTriangle + "0 0 0\n1 0 0\n0 1 0\n-3 0 1 2\n"), HasSubstr("line 13"));
 }
 
@@ -532,8 +538,9 @@ TEST(PlyErrors, AbsurdListCount) {
   Bytes b(binary_header(3, 1, "int int"), false);
   b.put(0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f).put(2000000000, 0, 1, 2);
   EXPECT_THROW(read(b.str()), IoError);
-  EXPECT_THAT(read_error(b.str()), HasSubstr("name.ply: byte " + std::to_string(binary_header(3, 1, "int int").size() + 36) +
-                                             ": element 'face' record 0: list count 2000000000 exceeds"));
+  EXPECT_THAT(read_error(b.str()),
+              HasSubstr("name.ply: byte " + std::to_string(binary_header(3, 1, "int int").size() + 36) +
+                        ": element 'face' record 0: list count 2000000000 exceeds"));
   // In an unknown element, too.
   Bytes u("ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
           "property float z\nelement blob 1\nproperty list uint uchar data\nend_header\n",
@@ -569,7 +576,8 @@ TEST(PlyErrors, BadAsciiValues) {
   const std::string coloured = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
                                "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
                                "end_header\n";
-  EXPECT_THAT(read_error(coloured + "0 0 0 255 300 0\n"), HasSubstr("line 11: element 'vertex' record 0: value 300 is out of range for type uchar"));
+  EXPECT_THAT(read_error(coloured + "0 0 0 255 300 0\n"),
+              HasSubstr("line 11: element 'vertex' record 0: value 300 is out of range for type uchar"));
   EXPECT_EQ(read(coloured + "0 0 0 255.0 128 0\n").colors[0], (Rgba8{255, 128, 0, 255}));
 }
 

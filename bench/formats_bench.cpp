@@ -1,0 +1,153 @@
+// OBJ, OFF, STL and GLB throughput on the glmark2 bunny and its 1→4 subdivisions, parsing from and encoding
+// to memory (no disk), so the figures are the formats' own cost. MB/s is bytes of file per second.
+
+#include <benchmark/benchmark.h>
+
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/subdivide.h"
+#include "io/formats.h"
+#include "io/mesh_io.h"
+
+namespace scanpaint {
+namespace {
+
+// Counts bytes and discards them, to time encoding alone.
+class CountingSink final : public ByteSink {
+ public:
+  void write(const void* /*data*/, std::size_t size) override { bytes_ += size; }
+  using ByteSink::write;
+  std::size_t bytes() const { return bytes_; }
+
+ private:
+  std::size_t bytes_ = 0;
+};
+
+// The bunny at a subdivision level with normals and random opaque colours (what a painted scan saves).
+const Mesh& painted_bunny(int levels) {
+  static std::map<int, Mesh> cache;
+  auto it = cache.find(levels);
+  if (it == cache.end()) {
+    Mesh mesh = subdivide_midpoint(read_mesh("/usr/share/glmark2/models/bunny.obj"), levels);
+    if (!mesh.has_normals()) compute_vertex_normals(mesh);
+    std::mt19937 rng(7);
+    mesh.colors.resize(mesh.vertex_count());
+    for (Rgba8& c : mesh.colors) {
+      const std::uint32_t bits = rng();
+      c = {static_cast<std::uint8_t>(bits), static_cast<std::uint8_t>(bits >> 8),
+           static_cast<std::uint8_t>(bits >> 16), 255};
+    }
+    mesh.materials.assign(mesh.vertex_count(), kDefaultMaterial);
+    it = cache.emplace(levels, std::move(mesh)).first;
+  }
+  return it->second;
+}
+
+using Writer = void (*)(const Mesh&, ByteSink&, const WriteOptions&);
+using Reader = Mesh (*)(std::span<const char>, const std::filesystem::path&, const ReadOptions&);
+
+void append_float(std::vector<char>& out, float value) {
+  const char* p = reinterpret_cast<const char*>(&value);
+  out.insert(out.end(), p, p + 4);
+}
+
+// STL cannot be written by scanpaint; build the soup here.
+void write_binary_stl(const Mesh& mesh, ByteSink& sink, const WriteOptions& /*options*/) {
+  std::vector<char> out(80, '\0');
+  const auto count = static_cast<std::uint32_t>(mesh.face_count());
+  const char* c = reinterpret_cast<const char*>(&count);
+  out.insert(out.end(), c, c + 4);
+  for (const Triangle& t : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) append_float(out, 0.0f);
+    for (std::uint32_t v : t)
+      for (int k = 0; k < 3; ++k) append_float(out, mesh.positions[v][k]);
+    out.push_back(0);
+    out.push_back(0);
+  }
+  sink.write(out.data(), out.size());
+}
+
+const std::vector<char>& encoded(const char* format, Writer writer, int levels) {
+  static std::map<std::pair<std::string, int>, std::vector<char>> cache;
+  auto& bytes = cache[{format, levels}];
+  if (bytes.empty()) {
+    MemorySink sink;
+    writer(painted_bunny(levels), sink, WriteOptions{});
+    bytes = std::move(sink.bytes());
+  }
+  return bytes;
+}
+
+void set_counters(benchmark::State& state, const Mesh& mesh, std::size_t file_bytes) {
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(file_bytes));
+  state.counters["faces"] = static_cast<double>(mesh.face_count());
+  state.counters["file_MB"] = static_cast<double>(file_bytes) / 1e6;
+}
+
+void run_read(benchmark::State& state, const char* format, Reader read, Writer write) {
+  const std::vector<char>& bytes = encoded(format, write, static_cast<int>(state.range(0)));
+  Mesh mesh;
+  for (auto _ : state) {
+    mesh = read(bytes, format, ReadOptions{});
+    benchmark::DoNotOptimize(mesh.triangles.data());
+  }
+  set_counters(state, mesh, bytes.size());
+}
+
+void run_write(benchmark::State& state, Writer write) {
+  const Mesh& mesh = painted_bunny(static_cast<int>(state.range(0)));
+  std::size_t size = 0;
+  for (auto _ : state) {
+    CountingSink sink;
+    write(mesh, sink, WriteOptions{});
+    size = sink.bytes();
+  }
+  set_counters(state, mesh, size);
+}
+
+void BM_ObjRead(benchmark::State& state) { run_read(state, "bunny.obj", read_obj, write_obj); }
+void BM_ObjWrite(benchmark::State& state) { run_write(state, write_obj); }
+void BM_OffRead(benchmark::State& state) { run_read(state, "bunny.off", read_off, write_off); }
+void BM_OffWrite(benchmark::State& state) { run_write(state, write_off); }
+void BM_StlBinaryRead(benchmark::State& state) { run_read(state, "bunny.stl", read_stl, write_binary_stl); }
+void BM_GlbRead(benchmark::State& state) { run_read(state, "bunny.glb", read_glb, write_glb); }
+void BM_GlbWrite(benchmark::State& state) { run_write(state, write_glb); }
+
+// Arg: subdivision level of the bunny (0: 69,666 faces, 2: 1.1M, 4: 17.8M).
+BENCHMARK(BM_ObjRead)->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ObjWrite)->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_OffRead)->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_OffWrite)->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StlBinaryRead)->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GlbRead)->Arg(0)->Arg(4)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GlbWrite)->Arg(0)->Arg(4)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The original glmark2 file (no colours), parsed from memory.
+const std::vector<char>& glmark2_bunny_bytes() {
+  static const std::vector<char> bytes = [] {
+    std::ifstream file("/usr/share/glmark2/models/bunny.obj", std::ios::binary);
+    return std::vector<char>(std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>());
+  }();
+  return bytes;
+}
+
+void BM_ReadGlmark2BunnyObj(benchmark::State& state) {
+  const std::vector<char>& bytes = glmark2_bunny_bytes();
+  Mesh mesh;
+  for (auto _ : state) {
+    mesh = read_obj(bytes, "bunny.obj");
+    benchmark::DoNotOptimize(mesh.triangles.data());
+  }
+  set_counters(state, mesh, bytes.size());
+}
+BENCHMARK(BM_ReadGlmark2BunnyObj)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace scanpaint
+
+BENCHMARK_MAIN();

@@ -1,0 +1,221 @@
+// The paint engine per sample, on the glmark2 bunny subdivided to 1.1M (level 2) and 17.8M (level 4)
+// triangles: a slow sphere stroke painting about 2,000 vertices per sample, the same with `visible`
+// occlusion and with flood fill, fast strokes, cylinder and cone sweeps, and the undo memory per painted
+// vertex. Each iteration is one sample of a stroke that wanders over the surface; per-sample times are
+// reported as counters (median_ms, p99_ms) besides Google Benchmark's mean.
+
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "core/subdivide.h"
+#include "core/voxel_hash.h"
+#include "io/mesh_io.h"
+#include "paint/canvas.h"
+
+namespace scanpaint::paint {
+namespace {
+
+constexpr std::size_t kTargetVerticesPerSample = 2000;
+
+struct Scene {
+  Mesh mesh;  // white, with normals
+  float radius = 0;  // a sphere of this radius holds about kTargetVerticesPerSample vertices
+  std::vector<BrushPose> path;  // hovering samples a quarter radius apart, pointing into the surface
+};
+
+// A walk over the surface: step along a fixed heading projected onto the tangent plane, snap to the nearest
+// vertex, hover a little above it.
+std::vector<BrushPose> surface_walk(const Mesh& mesh, const VoxelHash& hash, std::uint32_t start, float step,
+                                    float hover, std::size_t samples) {
+  std::vector<BrushPose> path;
+  std::uint32_t v = start;
+  Vec3f heading = mesh.normals[v].unitOrthogonal();
+  for (std::size_t i = 0; i < samples; ++i) {
+    const Vec3f n = mesh.normals[v];
+    path.push_back(BrushPose::pointing(mesh.positions[v] + hover * n, -n));
+    Vec3f tangent = heading - n * n.dot(heading);
+    if (tangent.norm() < 1e-3f) tangent = n.unitOrthogonal();
+    heading = tangent.normalized();
+    const Vec3f target = mesh.positions[v] + step * heading;
+    if (const auto next = hash.nearest(target, 4 * step); next && *next != v) v = *next;
+    else heading = heading.cross(n).normalized();  // stuck at an edge of the scan: turn
+  }
+  return path;
+}
+
+const Scene& scene(int levels) {
+  static std::map<int, std::unique_ptr<Scene>> cache;
+  auto& slot = cache[levels];
+  if (!slot) {
+    slot = std::make_unique<Scene>();
+    Mesh base = read_mesh("/usr/share/glmark2/models/bunny.obj");
+    slot->mesh = subdivide_midpoint(base, levels);
+    Mesh& m = slot->mesh;
+    if (!m.has_normals()) compute_vertex_normals(m);
+    m.colors.assign(m.vertex_count(), Rgba8{255, 255, 255, 255});
+    const VoxelHash hash(m.positions, VoxelHash::suggest_voxel_size(m));
+    // The radius holding the target count around a vertex on the bunny's back, by bisection.
+    const std::uint32_t centre = static_cast<std::uint32_t>(base.vertex_count() / 3);
+    float lo = 0, hi = 0.2f * bounds(m).diagonal();
+    std::vector<std::uint32_t> found;
+    for (int i = 0; i < 40; ++i) {
+      const float mid = 0.5f * (lo + hi);
+      found.clear();
+      hash.query_radius(m.positions[centre], mid, found);
+      (found.size() < kTargetVerticesPerSample ? lo : hi) = mid;
+    }
+    slot->radius = hi;
+    slot->path = surface_walk(m, hash, centre, 0.25f * slot->radius, 0.3f * slot->radius, 4000);
+  }
+  return *slot;
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const auto i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1;
+  return v[std::min(i, v.size() - 1)];
+}
+
+// Paints `path` sample by sample (a new stroke every `stroke_samples`), one sample per iteration.
+void run_stroke(benchmark::State& state, const Scene& s, const Brush& brush, std::size_t stride,
+                std::size_t stroke_samples = 400) {
+  Mesh mesh = s.mesh;
+  Canvas canvas(mesh, brush);
+  std::vector<double> ms;
+  ms.reserve(1 << 16);
+  std::size_t i = 0, in_stroke = 0, in_volume = 0, changed = 0, samples = 0, candidates = 0, substeps = 0, rays = 0;
+  for (auto _ : state) {
+    if (in_stroke == stroke_samples) {
+      state.PauseTiming();
+      canvas.end_stroke();
+      in_stroke = 0;
+      state.ResumeTiming();
+    }
+    const BrushPose& pose = s.path[i];
+    i = (i + stride) % s.path.size();
+    const auto t0 = std::chrono::steady_clock::now();
+    const ChangeSet& c = canvas.paint(pose);
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(c.vertices.data());
+    ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    ++in_stroke;
+    ++samples;
+    in_volume += canvas.last_stats().in_volume;
+    changed += canvas.last_stats().changed;
+    candidates += canvas.last_stats().candidates;
+    substeps += static_cast<std::size_t>(canvas.last_stats().substeps);
+    rays += canvas.last_stats().rays;
+  }
+  state.counters["median_ms"] = percentile(ms, 0.5);
+  state.counters["p99_ms"] = percentile(ms, 0.99);
+  state.counters["in_volume"] = static_cast<double>(in_volume) / static_cast<double>(samples);
+  state.counters["changed"] = static_cast<double>(changed) / static_cast<double>(samples);
+  state.counters["candidates"] = static_cast<double>(candidates) / static_cast<double>(samples);
+  state.counters["substeps"] = static_cast<double>(substeps) / static_cast<double>(samples);
+  state.counters["rays"] = static_cast<double>(rays) / static_cast<double>(samples);
+  state.counters["triangles"] = static_cast<double>(mesh.face_count());
+}
+
+Brush sphere(float radius, Fill fill, Occlusion occlusion) {
+  Brush b;
+  b.shape.radius = radius;
+  b.fill = fill;
+  b.occlusion = occlusion;
+  return b;
+}
+
+void BM_SphereStroke(benchmark::State& state) {
+  const Scene& s = scene(static_cast<int>(state.range(0)));
+  run_stroke(state, s, sphere(s.radius, Fill::volume, Occlusion::facing), 1);
+}
+BENCHMARK(BM_SphereStroke)->Arg(2)->Arg(4)->Unit(benchmark::kMicrosecond)->Iterations(3000);
+
+void BM_SphereStrokeVisible(benchmark::State& state) {
+  const Scene& s = scene(static_cast<int>(state.range(0)));
+  run_stroke(state, s, sphere(s.radius, Fill::volume, Occlusion::visible), 1);
+}
+BENCHMARK(BM_SphereStrokeVisible)->Arg(2)->Arg(4)->Unit(benchmark::kMicrosecond)->Iterations(3000);
+
+void BM_SphereStrokeFlood(benchmark::State& state) {
+  const Scene& s = scene(static_cast<int>(state.range(0)));
+  run_stroke(state, s, sphere(s.radius, Fill::flood, Occlusion::facing), 1);
+}
+BENCHMARK(BM_SphereStrokeFlood)->Arg(2)->Arg(4)->Unit(benchmark::kMicrosecond)->Iterations(3000);
+
+// Samples twelve path steps (three radii) apart: the capsule between them is long.
+void BM_SphereStrokeFast(benchmark::State& state) {
+  const Scene& s = scene(static_cast<int>(state.range(0)));
+  run_stroke(state, s, sphere(s.radius, Fill::volume, Occlusion::facing), 12, 50);
+}
+BENCHMARK(BM_SphereStrokeFast)->Arg(2)->Arg(4)->Unit(benchmark::kMicrosecond)->Iterations(1000);
+
+// The same with visible occlusion: most vertices are new to the stroke, so most need a ray.
+void BM_SphereStrokeFastVisible(benchmark::State& state) {
+  const Scene& s = scene(static_cast<int>(state.range(0)));
+  run_stroke(state, s, sphere(s.radius, Fill::volume, Occlusion::visible), 12, 50);
+}
+BENCHMARK(BM_SphereStrokeFastVisible)->Arg(2)->Arg(4)->Unit(benchmark::kMicrosecond)->Iterations(1000);
+
+void BM_CylinderStroke(benchmark::State& state) {
+  const Scene& s = scene(static_cast<int>(state.range(0)));
+  Brush b = sphere(0, Fill::volume, Occlusion::facing);
+  b.shape = {BrushShapeKind::cylinder, 0.7f * s.radius, 1.4f * s.radius, 0, 0};
+  run_stroke(state, s, b, 1);
+}
+BENCHMARK(BM_CylinderStroke)->Arg(2)->Arg(4)->Unit(benchmark::kMicrosecond)->Iterations(2000);
+
+void BM_ConeStroke(benchmark::State& state) {
+  const Scene& s = scene(static_cast<int>(state.range(0)));
+  Brush b = sphere(0, Fill::volume, Occlusion::facing);
+  b.shape = {BrushShapeKind::cone, 0, 0, 30.0f, 2.0f * s.radius};
+  // The cone's apex is the tip: start it a little farther from the surface.
+  run_stroke(state, s, b, 1);
+}
+BENCHMARK(BM_ConeStroke)->Arg(2)->Arg(4)->Unit(benchmark::kMicrosecond)->Iterations(2000);
+
+// Not a timing: undo bytes per painted vertex after strokes of the slow sphere path.
+void BM_UndoMemoryPerPaintedVertex(benchmark::State& state) {
+  const Scene& s = scene(static_cast<int>(state.range(0)));
+  Mesh mesh = s.mesh;
+  Canvas canvas(mesh, sphere(s.radius, Fill::volume, Occlusion::facing));
+  std::size_t painted = 0;
+  for (auto _ : state) {
+    for (int stroke = 0; stroke < 4; ++stroke) {
+      canvas.begin_stroke();
+      for (std::size_t i = 0; i < 400; ++i) canvas.paint(s.path[static_cast<std::size_t>(stroke) * 400 + i]);
+      canvas.end_stroke();
+    }
+  }
+  for (const Rgba8& c : mesh.colors) painted += c != Rgba8{255, 255, 255, 255};
+  state.counters["undo_bytes"] = static_cast<double>(canvas.history().memory_bytes());
+  state.counters["painted_vertices"] = static_cast<double>(painted);
+  state.counters["undo_B_per_painted_vertex"] =
+      static_cast<double>(canvas.history().memory_bytes()) / static_cast<double>(std::max<std::size_t>(painted, 1));
+  state.counters["canvas_B_per_vertex"] =
+      static_cast<double>(canvas.memory_bytes()) / static_cast<double>(mesh.vertex_count());
+}
+BENCHMARK(BM_UndoMemoryPerPaintedVertex)->Arg(2)->Arg(4)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+// Building the canvas index (topology, voxel hash), once per mesh; with visible occlusion also Embree's BVH.
+void BM_CanvasBuild(benchmark::State& state) {
+  const Scene& s = scene(static_cast<int>(state.range(0)));
+  const Occlusion occlusion = state.range(1) ? Occlusion::visible : Occlusion::facing;
+  for (auto _ : state) {
+    Mesh mesh = s.mesh;
+    Canvas canvas(mesh, sphere(s.radius, Fill::volume, occlusion));
+    benchmark::DoNotOptimize(canvas.voxel_size());
+  }
+}
+BENCHMARK(BM_CanvasBuild)->Args({2, 0})->Args({2, 1})->Args({4, 0})->Args({4, 1})->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace scanpaint::paint
+
+BENCHMARK_MAIN();

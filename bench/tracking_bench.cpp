@@ -1,0 +1,141 @@
+// Tracker input: samples per second the Fastrak driver parses (ASCII and binary records, through the same
+// parser and conversion the driver thread runs), and the age of a sample from the virtual device's write to
+// the driver's queue, over a real pseudo-terminal at the device's own 120 Hz.
+
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <mutex>
+#include <random>
+#include <unistd.h>
+
+#include "io/mesh_io.h"
+#include "tracking/fastrak_source.h"
+#include "tracking/sample_age.h"
+#include "tracking/virtual_fastrak.h"
+
+namespace scanpaint::tracking {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string record_stream(fastrak::Format format, const std::vector<int>& list, std::size_t records) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> p(-30, 30);
+  std::string out;
+  for (std::size_t i = 0; i < records; ++i) {
+    fastrak::Record r;
+    r.station = 1 + static_cast<int>(i % 2);
+    r.position = Eigen::Vector3d(p(rng), p(rng), p(rng));
+    fastrak::set_record_orientation(r, Eigen::Quaterniond(p(rng), p(rng), p(rng), p(rng)).normalized());
+    r.stylus_pressed = i % 3 == 0;
+    fastrak::encode_record(r, list, format, out);
+  }
+  return out;
+}
+
+// range(0): 0 ASCII, 1 binary; range(1): 0 the driver's list (2,11,16,1), 1 the default list (2,4,1).
+void BM_ParseRecords(benchmark::State& state) {
+  const auto format = state.range(0) == 0 ? fastrak::Format::ascii : fastrak::Format::binary;
+  const std::vector<int> list = state.range(1) == 0 ? fastrak::driver_output_list() : fastrak::default_output_list();
+  constexpr std::size_t kRecords = 4096;
+  const std::string stream = record_stream(format, list, kRecords);
+  constexpr std::size_t kChunk = 512;  // a generous read from a serial port
+  fastrak::RecordParser parser(format);
+  parser.set_output_list(1, list);
+  parser.set_output_list(2, list);
+  std::vector<fastrak::Record> records;
+  records.reserve(64);
+  std::size_t samples = 0;
+  for (auto _ : state) {
+    for (std::size_t pos = 0; pos < stream.size(); pos += kChunk) {
+      parser.feed(std::string_view(stream).substr(pos, kChunk), records);
+      for (const auto& r : records) {
+        auto s = sample_from_record(r, 1);
+        benchmark::DoNotOptimize(s);
+        ++samples;
+      }
+      records.clear();
+    }
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(samples));
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * stream.size()));
+  state.counters["record_bytes"] = static_cast<double>(fastrak::record_bytes(list, format));
+}
+BENCHMARK(BM_ParseRecords)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMicrosecond);
+
+// range(0): 0 ASCII, 1 binary; range(1): samples to collect at 120 Hz.
+void BM_SampleAgeDeviceToQueue(benchmark::State& state) {
+  const auto format = state.range(0) == 0 ? fastrak::Format::ascii : fastrak::Format::binary;
+  const auto wanted = static_cast<std::size_t>(state.range(1));
+  Mesh mesh = read_mesh("/usr/share/glmark2/models/bunny.obj");
+  const double inches_per_unit = 8.0 / bounds(mesh).diagonal();
+  const Similarity placement = random_placement(mesh, inches_per_unit, 7);
+  HandScript idle;
+  auto world = std::make_shared<const VirtualWorld>(std::move(mesh), placement, idle);
+  const auto link = std::filesystem::temp_directory_path() / ("scanpaint-bench-fastrak-" + std::to_string(::getpid()));
+
+  std::vector<double> to_queue_ms, to_consumer_ms;
+  for (auto _ : state) {
+    VirtualFastrakConfig device_config;
+    device_config.link = link;
+    VirtualFastrak device(world, device_config);
+    std::mutex m;
+    std::vector<Emission> emissions;
+    device.set_emission_callback([&](const Emission& e) {
+      std::lock_guard lock(m);
+      emissions.push_back(e);
+    });
+    device.start();
+    FastrakConfig config;
+    config.port = link;
+    config.format = format;
+    config.command_pause = std::chrono::milliseconds(0);
+    FastrakSource driver(config);
+    driver.start();
+    std::vector<PoseSample> samples;
+    std::vector<Clock::time_point> popped;
+    const auto give_up = Clock::now() + std::chrono::seconds(120);
+    while (samples.size() < wanted && Clock::now() < give_up) {
+      if (auto s = driver.pop_for(std::chrono::milliseconds(100))) {
+        popped.push_back(Clock::now());
+        samples.push_back(*s);
+      }
+    }
+    driver.stop();
+    device.stop();
+    std::lock_guard lock(m);
+    if (samples.size() != wanted || emissions.size() < samples.size()) {
+      state.SkipWithError("the driver did not deliver every record");
+      return;
+    }
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      // Matched in order (no faults, no drops); the position check guards the pairing.
+      if ((samples[i].position - emissions[i].reported_position_in).cwiseAbs().maxCoeff() > 0.01) {
+        state.SkipWithError("samples and records do not pair up");
+        return;
+      }
+      to_queue_ms.push_back(std::chrono::duration<double, std::milli>(samples[i].received - emissions[i].written).count());
+      to_consumer_ms.push_back(std::chrono::duration<double, std::milli>(popped[i] - emissions[i].written).count());
+    }
+  }
+  const SampleAgeSummary q = summarize_ages_ms(to_queue_ms);
+  const SampleAgeSummary c = summarize_ages_ms(to_consumer_ms);
+  state.counters["samples"] = static_cast<double>(q.count);
+  state.counters["queue_p50_ms"] = q.median_ms;
+  state.counters["queue_p99_ms"] = q.p99_ms;
+  state.counters["queue_max_ms"] = q.max_ms;
+  state.counters["consumer_p50_ms"] = c.median_ms;
+  state.counters["consumer_p99_ms"] = c.p99_ms;
+}
+BENCHMARK(BM_SampleAgeDeviceToQueue)
+    ->Args({0, 1200})
+    ->Args({1, 1200})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+}  // namespace
+}  // namespace scanpaint::tracking
+
+BENCHMARK_MAIN();

@@ -1,0 +1,6 @@
+// libFuzzer target: read_obj (see fuzz/mesh_target.h for what counts as a finding).
+#include "fuzz/mesh_target.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  return scanpaint::fuzz::fuzz_mesh_reader(&scanpaint::read_obj, data, size);
+}

@@ -1,0 +1,347 @@
+#include "app/demo.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ostream>
+#include <thread>
+
+#include "core/errors.h"
+#include "io/mesh_io.h"
+#include "render/gl_error.h"
+#include "render/gl_renderer.h"
+#include "render/headless_context.h"
+#include "render/image.h"
+#include "render/null_renderer.h"
+#include "render/snapshot.h"
+#include "spatial/surface_query.h"
+
+namespace scanpaint::app {
+
+namespace {
+
+paint::Brush solid_brush(paint::BrushShapeKind kind, float r, Rgba8 color) {
+  paint::Brush b;
+  b.shape.kind = kind;
+  b.shape.radius = r;
+  b.shape.length = 2 * r;
+  b.shape.height = 3 * r;
+  b.source = std::make_shared<paint::SolidColor>(color);
+  return b;
+}
+
+}  // namespace
+
+DemoSession::DemoSession(Painter& painter, TrackerSession& tracker, DemoOptions options)
+    : painter_(painter), tracker_(tracker), options_(std::move(options)) {
+  phase_started_ = std::chrono::steady_clock::now();
+}
+
+void DemoSession::fail(const std::string& why) {
+  failure_ = why;
+  status_ = "failed: " + why;
+  phase_ = Phase::failed;
+  painter_.messages().error("demo: " + why);
+}
+
+void DemoSession::start_scan() {
+  if (!painter_.has_mesh()) return fail("no mesh is open");
+  start_colors_ = painter_.mesh().colors;
+  start_materials_ = painter_.mesh().materials;
+  painter_.wizard()->reset();
+  TrackerSettings settings;
+  settings.kind = TrackerKind::virtual_fastrak;
+  settings.seed = options_.seed;
+  settings.script.kind = tracking::HandScript::Kind::scan;
+  settings.script.scan_count = options_.quick ? 300 : 900;
+  settings.script.scan_point_s = 1.0 / settings.rate_hz;
+  try {
+    tracker_.start(settings, &painter_.mesh());
+  } catch (const std::exception& e) {
+    return fail(std::string("cannot start the virtual Fastrak: ") + e.what());
+  }
+  painter_.tracker_units = tracker_.units();
+  painter_.tracker_painting = false;
+  phase_ = Phase::scanning;
+  phase_started_ = std::chrono::steady_clock::now();
+  status_ = "collecting samples with the virtual stylus";
+  painter_.messages().info("demo: " + status_);
+}
+
+void DemoSession::register_samples() {
+  RegistrationWizard& wizard = *painter_.wizard();
+  report_.registration_samples = wizard.samples().size();
+  const double inches_per_unit = tracker_.virtual_inches_per_mesh_unit().value_or(1.0);
+  if (!painter_.wizard_auto(1.0 / inches_per_unit)) return fail("automatic registration failed");
+  report_.registration = wizard.record();
+  // Compare with the placement the virtual Fastrak hid.
+  const Similarity truth = tracker_.virtual_world()->mesh_from_tracker();
+  const Similarity estimate = wizard.mesh_from_tracker();
+  const Aabb box = bounds(painter_.mesh());
+  double worst = 0;
+  for (int i = 0; i < 8; ++i) {
+    const Vec3d corner((i & 1 ? box.max : box.min).x(), (i & 2 ? box.max : box.min).y(), (i & 4 ? box.max : box.min).z());
+    worst = std::max(worst, (estimate.apply(truth.inverse().apply(corner)) - corner).norm());
+  }
+  report_.registration_error = worst;
+  report_.registration_error_relative = worst / box.diagonal();
+  painter_.messages().info("demo: registered " + std::to_string(report_.registration_samples) +
+                           " samples; error against the hidden placement " +
+                           std::to_string(100 * report_.registration_error_relative) + "% of the mesh size");
+  if (report_.registration_error_relative > 0.05) return fail("the automatic registration is off by more than 5%");
+  start_strokes();
+}
+
+std::vector<DemoSession::Stroke> DemoSession::plan_strokes() const {
+  const Mesh& mesh = painter_.mesh();
+  const Aabb box = bounds(mesh);
+  const float diagonal = box.diagonal();
+  const float r = diagonal / 45;
+  std::vector<Stroke> strokes;
+  strokes.push_back({"sphere", solid_brush(paint::BrushShapeKind::sphere, r, {210, 40, 40, 255}), {}});
+  strokes.push_back({"cylinder", solid_brush(paint::BrushShapeKind::cylinder, 1.3f * r, {40, 80, 210, 255}), {}});
+  Stroke cone{"airbrush cone", solid_brush(paint::BrushShapeKind::cone, r, {240, 170, 20, 255}), {}};
+  cone.brush.shape.angle_deg = 25;
+  cone.brush.shape.height = 4 * r;
+  cone.brush.filter.kind = paint::FilterKind::distance;
+  cone.brush.filter.falloff = paint::Falloff::smooth;
+  strokes.push_back(cone);
+  Stroke blend{"blend sphere", solid_brush(paint::BrushShapeKind::sphere, 1.5f * r, {40, 170, 60, 255}), {}};
+  blend.brush.filter.kind = paint::FilterKind::blend;
+  blend.brush.filter.alpha = 0.5f;
+  strokes.push_back(blend);
+  Stroke distance{"distance sphere", solid_brush(paint::BrushShapeKind::sphere, 1.5f * r, {150, 50, 200, 255}), {}};
+  distance.brush.filter.kind = paint::FilterKind::distance;
+  strokes.push_back(distance);
+  Stroke gloss{"gloss (specular)", solid_brush(paint::BrushShapeKind::sphere, 1.5f * r, {255, 255, 255, 255}), {}};
+  gloss.brush.channels.color = false;
+  gloss.brush.channels.specular = true;
+  gloss.brush.channels.shininess = true;
+  strokes.push_back(gloss);
+
+  // Each stroke runs across the front (+z side) at its own height: rays straight down -z find the surface,
+  // and the longest run of consecutive hits becomes the polyline. The airbrush hovers above the surface,
+  // since its apex is the tip.
+  const SurfaceQuery surface(mesh);
+  const Vec3f extent = box.extent();
+  const int columns = 60;
+  for (std::size_t k = 0; k < strokes.size(); ++k) {
+    const float y = box.min.y() + extent.y() * (0.18f + 0.12f * static_cast<float>(k));
+    std::vector<Eigen::Vector3d> run, best;
+    for (int i = 0; i <= columns; ++i) {
+      const float x = box.min.x() + extent.x() * (0.1f + 0.8f * static_cast<float>(i) / columns);
+      const Vec3f origin(x, y, box.max.z() + extent.z());
+      const auto hit = surface.intersect(origin, Vec3f(0, 0, -1));
+      if (hit) {
+        const Triangle& t = mesh.triangles[hit->face];
+        Vec3f n = face_normal_weighted(mesh, t).normalized();
+        if (n.z() < 0) n = -n;
+        const float standoff = strokes[k].brush.shape.kind == paint::BrushShapeKind::cone ? 0.5f * strokes[k].brush.shape.height : 0.0f;
+        run.push_back((hit->point + standoff * n).cast<double>());
+      }
+      if (!hit || i == columns) {
+        if (run.size() > best.size()) best = run;
+        run.clear();
+      }
+    }
+    strokes[k].points = best;
+  }
+  std::erase_if(strokes, [](const Stroke& s) { return s.points.size() < 2; });
+  return strokes;
+}
+
+void DemoSession::start_strokes() {
+  strokes_ = plan_strokes();
+  if (strokes_.empty()) return fail("found no surface to paint strokes on");
+  TrackerSettings settings;
+  settings.kind = TrackerKind::virtual_fastrak;
+  settings.seed = options_.seed;  // the same hidden placement as the scan
+  settings.script.kind = tracking::HandScript::Kind::strokes;
+  for (const Stroke& s : strokes_) settings.script.strokes.push_back(s.points);
+  settings.script.stroke_speed_in_s = options_.quick ? 12.0 : 4.0;
+  settings.script.max_tilt_deg = 10;
+  try {
+    tracker_.start(settings, &painter_.mesh());
+  } catch (const std::exception& e) {
+    return fail(std::string("cannot restart the virtual Fastrak: ") + e.what());
+  }
+  painter_.tracker_painting = true;
+  stroke_index_ = -1;
+  was_pressed_ = false;
+  phase_ = Phase::painting;
+  phase_started_ = std::chrono::steady_clock::now();
+  status_ = "painting a stroke with each brush";
+  painter_.messages().info("demo: " + status_);
+}
+
+void DemoSession::feed(std::span<const tracking::PoseSample> samples) {
+  for (const tracking::PoseSample& s : samples) {
+    // A press starts the next planned stroke: its brush goes on first.
+    if (phase_ == Phase::painting && s.station == 1 && s.pressed && !was_pressed_ &&
+        stroke_index_ + 1 < static_cast<int>(strokes_.size())) {
+      ++stroke_index_;
+      painter_.set_brush(strokes_[static_cast<std::size_t>(stroke_index_)].brush);
+      report_.strokes.push_back(strokes_[static_cast<std::size_t>(stroke_index_)].name);
+      status_ = "painting with the " + strokes_[static_cast<std::size_t>(stroke_index_)].name;
+    }
+    if (s.station == 1) was_pressed_ = s.pressed;
+    painter_.tracker_samples(std::span<const tracking::PoseSample>(&s, 1));
+  }
+}
+
+void DemoSession::mouse_stroke_step() {
+  // A mouse stroke across the middle of the view from the side (+x), like a user without a tracker.
+  constexpr int kSteps = 30;
+  const int w = painter_.viewport_width(), h = painter_.viewport_height();
+  if (mouse_step_ == 0) {
+    painter_.camera().azimuth_deg = 90;
+    painter_.camera().elevation_deg = 10;
+    painter_.end_stroke();
+    paint::Brush b = solid_brush(paint::BrushShapeKind::sphere, bounds(painter_.mesh()).diagonal() / 40, {20, 20, 20, 255});
+    painter_.set_brush(b);
+    report_.strokes.push_back("mouse sphere");
+  }
+  const float x = w * (0.35f + 0.3f * static_cast<float>(mouse_step_) / kSteps);
+  const float y = h * 0.5f;
+  if (mouse_step_ == 0) {
+    painter_.mouse_move(x, y);
+    painter_.mouse_button(MouseButton::left, true, x, y, 0);
+  } else {
+    painter_.mouse_move(x, y);
+  }
+  if (++mouse_step_ > kSteps) {
+    painter_.mouse_button(MouseButton::left, false, x, y, 0);
+    phase_ = Phase::finished;
+    status_ = "done: the stylus and the mouse are yours";
+    painter_.messages().info("demo: " + status_);
+  }
+}
+
+bool DemoSession::step() {
+  const auto samples = tracker_.poll();
+  if (phase_ != Phase::start) feed(samples);
+  const auto now = std::chrono::steady_clock::now();
+  const double phase_s = std::chrono::duration<double>(now - phase_started_).count();
+  if (painter_.last_frame().upload.bytes > 0 && !painter_.last_frame().upload.full) {
+    report_.partial_upload_bytes += painter_.last_frame().upload.bytes;
+  }
+  ++report_.frames;
+  switch (phase_) {
+    case Phase::start: start_scan(); break;
+    case Phase::scanning:
+      if (tracker_.status() == tracking::SourceStatus::failed) return fail(tracker_.status_line()), false;
+      if (tracker_.virtual_script_finished()) {
+        // Let the last records arrive before solving.
+        if (++settle_frames_ > 10) {
+          phase_ = Phase::registering;
+          status_ = "registering automatically";
+        }
+      } else if (phase_s > 120) {
+        fail("the scan did not finish in 2 minutes");
+      }
+      break;
+    case Phase::registering: register_samples(); break;
+    case Phase::painting:
+      if (tracker_.status() == tracking::SourceStatus::failed) return fail(tracker_.status_line()), false;
+      if (tracker_.virtual_script_finished() && !was_pressed_) {
+        painter_.end_stroke();
+        phase_ = Phase::mouse;
+      } else if (phase_s > 180) {
+        fail("the strokes did not finish in 3 minutes");
+      }
+      break;
+    case Phase::mouse: mouse_stroke_step(); break;
+    case Phase::finished:
+    case Phase::failed: return false;
+  }
+  if (phase_ == Phase::finished || phase_ == Phase::failed) {
+    report_.samples_painted = painter_.total_samples_painted();
+    const Mesh& mesh = painter_.mesh();
+    report_.vertices_painted = 0;
+    for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+      const bool color_changed = v < start_colors_.size() && mesh.colors[v] != start_colors_[v];
+      // A mesh without coefficients starts from the defaults the renderer shows.
+      const Material start = v < start_materials_.size() ? start_materials_[v] : kDefaultMaterial;
+      const bool material_changed = mesh.has_materials() && mesh.materials[v] != start;
+      report_.vertices_painted += color_changed || material_changed;
+    }
+    return false;
+  }
+  return true;
+}
+
+void print_report(const DemoReport& report, std::ostream& out) {
+  if (report.registration) {
+    out << "registered " << report.registration_samples << " virtual Fastrak samples automatically ("
+        << report.registration->method << ", rms " << report.registration->rms << " in); error against the hidden "
+        << "placement " << report.registration_error << " mesh units (" << 100 * report.registration_error_relative
+        << "% of the diagonal)\n";
+  }
+  out << "painted " << report.strokes.size() << " strokes:";
+  for (const std::string& s : report.strokes) out << " [" << s << "]";
+  out << "\n"
+      << report.samples_painted << " paint samples changed " << report.vertices_painted << " vertices; "
+      << report.partial_upload_bytes << " bytes uploaded in partial frames ("
+      << (report.samples_painted ? report.partial_upload_bytes / report.samples_painted : 0) << " per sample) over "
+      << report.frames << " frames\n";
+  for (const auto& f : report.files) out << "wrote " << f.string() << "\n";
+}
+
+DemoReport run_headless_demo(const DemoOptions& options, std::ostream& out) {
+  std::unique_ptr<render::HeadlessContext> context;
+  std::unique_ptr<render::Renderer> renderer;
+  try {
+    context = std::make_unique<render::HeadlessContext>();
+    renderer = std::make_unique<render::GlRenderer>(render::GlRendererOptions{.offscreen = true});
+    out << "headless OpenGL: " << renderer->description() << " via " << context->description() << "\n";
+  } catch (const render::GlError& e) {
+    out << "no headless OpenGL (" << e.what() << "): painting without renders\n";
+    context.reset();
+    renderer = std::make_unique<render::NullRenderer>();
+  }
+  Painter painter(*renderer);
+  painter.set_viewport(options.width, options.height);
+  if (!painter.open(options.mesh)) throw IoError(options.mesh, painter.messages().last_error()->text);
+  TrackerSession tracker;
+  DemoSession demo(painter, tracker, options);
+  out << "demo: " << options.mesh.string() << ", " << painter.mesh().vertex_count() << " vertices\n";
+  std::string last_status;
+  while (demo.step()) {
+    if (demo.status() != last_status) {
+      last_status = demo.status();
+      out << "demo: " << last_status << "\n" << std::flush;
+    }
+    painter.draw_frame();
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  tracker.stop();
+  if (demo.phase() == DemoSession::Phase::failed) throw InvalidInput("demo failed: " + demo.failure());
+  painter.draw_frame();
+
+  DemoReport& report = demo.report();
+  std::filesystem::create_directories(options.output_dir);
+  const std::string stem = options.mesh.stem().string() + "-painted";
+  for (const char* ext : {".ply", ".glb"}) {
+    const auto path = options.output_dir / (stem + ext);
+    if (!painter.save_as(path)) throw IoError(path, painter.messages().last_error()->text);
+    report.files.push_back(path);
+  }
+  if (context) {
+    render::SnapshotOptions snapshot;
+    snapshot.width = options.width;
+    snapshot.height = options.height;
+    snapshot.elevation_deg = 10;
+    for (int i = 0; i < 4; ++i) {
+      snapshot.azimuth_deg = 90.0f * static_cast<float>(i);
+      char name[32];
+      std::snprintf(name, sizeof name, "-az%03d.png", 90 * i);
+      const auto path = options.output_dir / (stem + name);
+      render::write_png(render::render_snapshot(*renderer, painter.mesh(), snapshot), path);
+      report.files.push_back(path);
+    }
+  }
+  print_report(report, out);
+  return report;
+}
+
+}  // namespace scanpaint::app

@@ -1,0 +1,99 @@
+#pragma once
+// `scanpaint demo`: the painter on the glmark2 bunny driven by the virtual Fastrak. It collects samples by
+// running the virtual stylus over the object, registers automatically (no pairs), paints a stroke with each
+// brush (sphere, cylinder, airbrush cone, blend, distance, gloss) and one with the mouse, and then leaves
+// the stylus and the mouse to the user. The same DemoSession runs in the window (one step per frame) and
+// headless (run_headless_demo), where it writes the painted mesh and renders.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/painter.h"
+#include "app/tracker_session.h"
+
+namespace scanpaint::app {
+
+struct DemoOptions {
+  std::filesystem::path mesh = "/usr/share/glmark2/models/bunny.obj";
+  std::filesystem::path output_dir = "scanpaint-demo";
+  //! Fewer samples and faster strokes (about five times quicker), for tests.
+  bool quick = false;
+  std::uint64_t seed = 1;
+  int width = 1024;
+  int height = 768;
+};
+
+struct DemoReport {
+  std::size_t registration_samples = 0;
+  std::optional<RegistrationRecord> registration;
+  //! Largest distance, over the mesh's bounding-box corners, between where the estimated and the hidden
+  //! true registration put them (mesh units), and the same relative to the mesh diagonal.
+  double registration_error = 0;
+  double registration_error_relative = 0;
+  std::vector<std::string> strokes;  //!< brush names, in the order painted
+  std::size_t samples_painted = 0;
+  std::size_t vertices_painted = 0;  //!< vertices whose colour or coefficients differ from the start
+  std::uint64_t partial_upload_bytes = 0;  //!< bytes of the frames that uploaded changed ranges only
+  std::size_t frames = 0;
+  std::vector<std::filesystem::path> files;
+};
+
+class DemoSession {
+ public:
+  enum class Phase { start, scanning, registering, painting, mouse, finished, failed };
+
+  //! The painter must have the mesh open.
+  DemoSession(Painter& painter, TrackerSession& tracker, DemoOptions options);
+
+  //! One frame: feeds the tracker's new samples to the painter (switching brushes between strokes) and
+  //! moves the session on. Returns false once finished or failed; the tracker keeps feeding after that
+  //! while step() is still called, so the stylus stays usable.
+  bool step();
+  Phase phase() const { return phase_; }
+  const std::string& status() const { return status_; }
+  const std::string& failure() const { return failure_; }
+  DemoReport& report() { return report_; }
+
+ private:
+  struct Stroke {
+    std::string name;
+    paint::Brush brush;
+    std::vector<Eigen::Vector3d> points;
+  };
+  void start_scan();
+  void register_samples();
+  void start_strokes();
+  std::vector<Stroke> plan_strokes() const;
+  void feed(std::span<const tracking::PoseSample> samples);
+  void mouse_stroke_step();
+  void fail(const std::string& why);
+
+  Painter& painter_;
+  TrackerSession& tracker_;
+  DemoOptions options_;
+  Phase phase_ = Phase::start;
+  std::string status_ = "starting";
+  std::string failure_;
+  DemoReport report_;
+  std::vector<Rgba8> start_colors_;
+  std::vector<Material> start_materials_;
+  std::vector<Stroke> strokes_;
+  int stroke_index_ = -1;
+  bool was_pressed_ = false;
+  int settle_frames_ = 0;
+  int mouse_step_ = 0;
+  std::chrono::steady_clock::time_point phase_started_;
+};
+
+//! Runs the whole demo with no window: a headless GL context when one can be made (else no renders),
+//! then writes <output>/<stem>-painted.ply, .glb and PNG renders from four sides (-az000.png .. -az270.png). Prints what it did to
+//! `out`. Throws IoError or InvalidInput when the mesh cannot be read, the output cannot be written or the
+//! session fails.
+DemoReport run_headless_demo(const DemoOptions& options, std::ostream& out);
+
+//! Prints the report's summary lines.
+void print_report(const DemoReport& report, std::ostream& out);
+
+}  // namespace scanpaint::app

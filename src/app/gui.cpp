@@ -1,0 +1,463 @@
+#include "app/gui.h"
+
+#include <imgui.h>
+#include <imgui_stdlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "core/errors.h"
+#include "io/byte_sink.h"
+#include "paint/brush_file.h"
+
+namespace scanpaint::app {
+
+namespace {
+
+const ImVec4 kErrorColor{1.0f, 0.35f, 0.3f, 1.0f};
+const ImVec4 kWarningColor{1.0f, 0.8f, 0.3f, 1.0f};
+
+std::string human_bytes(double bytes) {
+  char text[32];
+  if (bytes < 1024) {
+    std::snprintf(text, sizeof text, "%.0f B", bytes);
+  } else if (bytes < 1024 * 1024) {
+    std::snprintf(text, sizeof text, "%.1f KiB", bytes / 1024);
+  } else {
+    std::snprintf(text, sizeof text, "%.2f MiB", bytes / (1024 * 1024));
+  }
+  return text;
+}
+
+// A size slider on a logarithmic scale between a thousandth and half of the mesh diagonal.
+bool size_slider(const char* label, float* value, float diagonal) {
+  const float lo = diagonal * 1e-3f, hi = diagonal * 0.5f;
+  return ImGui::SliderFloat(label, value, lo, hi, "%.4g", ImGuiSliderFlags_Logarithmic);
+}
+
+}  // namespace
+
+void Gui::open_dialog(DialogPurpose purpose, const std::filesystem::path& start, const std::string& name) {
+  std::error_code ec;
+  std::filesystem::path dir = start.empty() ? std::filesystem::current_path(ec) : start;
+  if (!std::filesystem::is_directory(dir, ec)) dir = dir.parent_path();
+  if (dir.empty() || !std::filesystem::is_directory(dir, ec)) dir = std::filesystem::current_path(ec);
+  dialog_dir_ = std::filesystem::absolute(dir, ec);
+  dialog_name_ = name;
+  dialog_purpose_ = purpose;
+  dialog_open_ = true;
+  dialog_popup_pending_ = true;
+}
+
+void Gui::open_mesh_dialog(const Painter& painter) {
+  open_dialog(DialogPurpose::open_mesh, painter.path().parent_path());
+}
+
+void Gui::draw(Painter& painter, TrackerSession& tracker) {
+  if (painter.open_dialog_requested) {
+    painter.open_dialog_requested = false;
+    open_mesh_dialog(painter);
+  }
+  draw_menu(painter);
+  draw_brush_panel(painter);
+  draw_tracker_panel(painter, tracker);
+  draw_registration_panel(painter, tracker);
+  draw_stats(painter, tracker);
+  draw_messages(painter);
+  draw_file_dialog(painter);
+}
+
+void Gui::draw_menu(Painter& painter) {
+  if (!ImGui::BeginMainMenuBar()) return;
+  if (ImGui::BeginMenu("File")) {
+    if (ImGui::MenuItem("Open...", "Ctrl+O")) open_mesh_dialog(painter);
+    if (ImGui::MenuItem("Save", "Ctrl+S", false, painter.has_mesh())) painter.save();
+    if (ImGui::MenuItem("Save as...", nullptr, false, painter.has_mesh()))
+      open_dialog(DialogPurpose::save_mesh, painter.path().parent_path(), painter.default_save_path().filename().string());
+    ImGui::Separator();
+    if (ImGui::MenuItem("Quit")) quit_requested = true;
+    ImGui::EndMenu();
+  }
+  if (ImGui::BeginMenu("Edit")) {
+    if (ImGui::MenuItem("Undo", "Ctrl+Z", false, painter.can_undo())) painter.undo();
+    if (ImGui::MenuItem("Redo", "Ctrl+Shift+Z", false, painter.can_redo())) painter.redo();
+    ImGui::EndMenu();
+  }
+  if (ImGui::BeginMenu("View")) {
+    ImGui::MenuItem("Wireframe", "W", &painter.wireframe);
+    ImGui::MenuItem("Sensor samples", nullptr, &painter.show_samples);
+    ImGui::MenuItem("Brush volume", nullptr, &painter.show_brush);
+    if (ImGui::MenuItem("Frame the mesh", "F")) painter.frame_mesh();
+    ImGui::EndMenu();
+  }
+  ImGui::TextDisabled("%s%s", painter.has_mesh() ? painter.path().filename().string().c_str() : "no mesh",
+                      painter.modified() ? " (modified)" : "");
+  ImGui::EndMainMenuBar();
+}
+
+void Gui::draw_brush_panel(Painter& painter) {
+  ImGui::SetNextWindowPos(ImVec2(10, 30), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(340, 470), ImGuiCond_FirstUseEver);
+  if (!ImGui::Begin("Brush")) {
+    ImGui::End();
+    return;
+  }
+  if (!painter.has_mesh()) {
+    ImGui::TextDisabled("Open a mesh to paint (File > Open, or drop a file here).");
+    ImGui::End();
+    return;
+  }
+  const float diagonal = bounds(painter.mesh()).diagonal();
+  paint::Brush b = painter.brush();
+  bool changed = false;
+
+  int shape = static_cast<int>(b.shape.kind);
+  changed |= ImGui::Combo("shape", &shape, "sphere\0cylinder\0cone\0");
+  b.shape.kind = static_cast<paint::BrushShapeKind>(shape);
+  switch (b.shape.kind) {
+    case paint::BrushShapeKind::sphere: changed |= size_slider("radius", &b.shape.radius, diagonal); break;
+    case paint::BrushShapeKind::cylinder:
+      changed |= size_slider("radius", &b.shape.radius, diagonal);
+      changed |= size_slider("length", &b.shape.length, diagonal);
+      break;
+    case paint::BrushShapeKind::cone:
+      changed |= ImGui::SliderFloat("half-angle", &b.shape.angle_deg, 1.0f, 80.0f, "%.0f deg");
+      changed |= size_slider("height", &b.shape.height, diagonal);
+      break;
+  }
+  ImGui::TextDisabled("[ and ] change the size");
+
+  if (const auto color = painter.brush_color()) {
+    float rgba[4] = {color->r / 255.0f, color->g / 255.0f, color->b / 255.0f, color->a / 255.0f};
+    if (ImGui::ColorEdit4("colour", rgba)) {
+      auto byte = [](float x) { return static_cast<std::uint8_t>(std::lround(std::clamp(x, 0.0f, 1.0f) * 255)); };
+      b.source = std::make_shared<paint::SolidColor>(Rgba8{byte(rgba[0]), byte(rgba[1]), byte(rgba[2]), byte(rgba[3])});
+      changed = true;
+    }
+  }
+  bool dropper = painter.tool() == Tool::eyedropper;
+  if (ImGui::Checkbox("eyedropper (or Alt + click)", &dropper)) painter.set_tool(dropper ? Tool::eyedropper : Tool::paint);
+
+  int filter = static_cast<int>(b.filter.kind);
+  changed |= ImGui::Combo("filter", &filter, "over\0blend\0distance\0");
+  b.filter.kind = static_cast<paint::FilterKind>(filter);
+  if (b.filter.kind != paint::FilterKind::over) changed |= ImGui::SliderFloat("alpha", &b.filter.alpha, 0.0f, 1.0f);
+  if (b.filter.kind == paint::FilterKind::distance) {
+    int falloff = static_cast<int>(b.filter.falloff);
+    changed |= ImGui::Combo("falloff", &falloff, "linear\0smooth\0proportional\0");
+    b.filter.falloff = static_cast<paint::Falloff>(falloff);
+  }
+  int fill = static_cast<int>(b.fill);
+  changed |= ImGui::Combo("fill", &fill, "flood (paper)\0volume\0");
+  b.fill = static_cast<paint::Fill>(fill);
+  int occlusion = static_cast<int>(b.occlusion);
+  changed |= ImGui::Combo("occlusion", &occlusion, "facing (paper)\0visible\0none\0");
+  b.occlusion = static_cast<paint::Occlusion>(occlusion);
+  changed |= ImGui::Checkbox("glue to surface", &b.glue);
+  ImGui::Text("paints:");
+  ImGui::SameLine();
+  changed |= ImGui::Checkbox("colour", &b.channels.color);
+  ImGui::SameLine();
+  changed |= ImGui::Checkbox("specular", &b.channels.specular);
+  ImGui::SameLine();
+  changed |= ImGui::Checkbox("shininess", &b.channels.shininess);
+  if (changed) painter.set_brush(b);
+
+  ImGui::Separator();
+  if (presets_diagonal_ != diagonal) {
+    try {
+      presets_ = builtin_presets(diagonal);
+    } catch (const InvalidInput& e) {
+      presets_.clear();
+      painter.messages().error(e.what());
+    }
+    presets_diagonal_ = diagonal;
+  }
+  ImGui::Text("presets");
+  for (std::size_t i = 0; i < presets_.size(); ++i) {
+    if (i % 2) ImGui::SameLine();
+    if (ImGui::Button(presets_[i].name.c_str(), ImVec2(140, 0))) painter.set_brush(presets_[i].brush);
+  }
+  if (ImGui::Button("load BRUSH.json")) open_dialog(DialogPurpose::brush_load, painter.path().parent_path());
+  ImGui::SameLine();
+  if (ImGui::Button("save BRUSH.json")) open_dialog(DialogPurpose::brush_save, painter.path().parent_path(), "BRUSH.json");
+
+  ImGui::Separator();
+  ImGui::SliderFloat("display scale", &painter.camera().display_scale, 0.05f, 4.0f, "%.2f", ImGuiSliderFlags_Logarithmic);
+  ImGui::Text("mean edge on screen: %.2f px", painter.mean_edge_pixels());
+  ImGui::Checkbox("wireframe", &painter.wireframe);
+  ImGui::End();
+}
+
+void Gui::draw_tracker_panel(Painter& painter, TrackerSession& tracker) {
+  ImGui::SetNextWindowPos(ImVec2(10, 510), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(340, 270), ImGuiCond_FirstUseEver);
+  if (!ImGui::Begin("Tracker")) {
+    ImGui::End();
+    return;
+  }
+  TrackerSettings& s = tracker_settings;
+  int kind = static_cast<int>(s.kind);
+  ImGui::Combo("source", &kind, "Fastrak (serial)\0virtual Fastrak\0OpenTrack UDP\0POSES.csv replay\0");
+  s.kind = static_cast<TrackerKind>(kind);
+  switch (s.kind) {
+    case TrackerKind::fastrak:
+      ImGui::InputText("serial device", &s.serial_port);
+      ImGui::InputInt("baud", &s.baud);
+      break;
+    case TrackerKind::virtual_fastrak: {
+      int script = s.script.kind == tracking::HandScript::Kind::idle ? 0 : 1;
+      ImGui::Combo("hand", &script, "idle (hover)\0scan the surface\0");
+      s.script.kind = script ? tracking::HandScript::Kind::scan : tracking::HandScript::Kind::idle;
+      int count = static_cast<int>(s.script.scan_count);
+      if (ImGui::InputInt("scan points", &count)) s.script.scan_count = static_cast<std::size_t>(std::max(count, 10));
+      float size = static_cast<float>(s.inches_per_mesh_unit);
+      if (ImGui::InputFloat("in/unit (0: auto)", &size)) s.inches_per_mesh_unit = std::max(0.0f, size);
+      break;
+    }
+    case TrackerKind::opentrack:
+      ImGui::InputText("address", &s.opentrack_address);
+      ImGui::InputInt("port", &s.opentrack_port);
+      break;
+    case TrackerKind::replay:
+      ImGui::InputText("POSES.csv", &s.replay_path);
+      ImGui::SameLine();
+      if (ImGui::SmallButton("...")) open_dialog(DialogPurpose::replay, painter.path().parent_path());
+      ImGui::InputDouble("speed", &s.replay_speed);
+      ImGui::Checkbox("loop", &s.replay_loop);
+      break;
+  }
+  if (!tracker.running()) {
+    if (ImGui::Button("start")) {
+      try {
+        tracker.start(s, painter.has_mesh() ? &painter.mesh() : nullptr);
+        painter.tracker_units = tracker.units();
+        painter.messages().info("tracker: " + tracker.status_line());
+      } catch (const std::exception& e) {
+        painter.messages().error(std::string("tracker: ") + e.what());
+      }
+    }
+  } else if (ImGui::Button("stop")) {
+    tracker.stop();
+  }
+  ImGui::TextWrapped("%s", tracker.status_line().c_str());
+  if (!tracker.last_error().empty()) ImGui::TextColored(kErrorColor, "%s", tracker.last_error().c_str());
+  ImGui::Text("rate %.0f Hz   age %.1f ms   latency %.1f ms", tracker.rate_hz(), tracker.sample_age_ms(),
+              tracker.latency_ms());
+  ImGui::Checkbox("paint with the stylus button", &painter.tracker_painting);
+  ImGui::InputText("record to", &record_path_);
+  if (!tracker.recording()) {
+    if (ImGui::Button("record") && tracker.running()) {
+      try {
+        tracker.start_recording(record_path_);
+      } catch (const std::exception& e) {
+        painter.messages().error(std::string("record: ") + e.what());
+      }
+    }
+  } else {
+    ImGui::Text("recording: %zu samples", tracker.recorded());
+    if (ImGui::Button("stop recording")) {
+      try {
+        const std::size_t n = tracker.stop_recording();
+        painter.messages().info("recorded " + std::to_string(n) + " samples to " + record_path_);
+      } catch (const std::exception& e) {
+        painter.messages().error(std::string("record: ") + e.what());
+      }
+    }
+  }
+  ImGui::End();
+}
+
+void Gui::draw_registration_panel(Painter& painter, TrackerSession& tracker) {
+  // On the right, below the stats.
+  const ImGuiViewport* viewport = ImGui::GetMainViewport();
+  ImGui::SetNextWindowPos(ImVec2(viewport->WorkPos.x + viewport->WorkSize.x - 10, viewport->WorkPos.y + 150),
+                          ImGuiCond_FirstUseEver, ImVec2(1, 0));
+  ImGui::SetNextWindowSize(ImVec2(340, 430), ImGuiCond_FirstUseEver);
+  if (!ImGui::Begin("Registration")) {
+    ImGui::End();
+    return;
+  }
+  RegistrationWizard* wizard = painter.wizard();
+  if (!wizard) {
+    ImGui::TextDisabled("Open a mesh first.");
+    ImGui::End();
+    return;
+  }
+  ImGui::Text("step: %s", to_string(wizard->step()));
+  int step = static_cast<int>(wizard->step());
+  if (ImGui::Combo("go to", &step, "1. collect\0002. pairs\0003. rough\0004. refine\0005. ICP\0done\0"))
+    wizard->go_to(static_cast<WizardStep>(step));
+
+  ImGui::Separator();
+  ImGui::TextDisabled("1. samples");
+  ImGui::Text("%zu samples (run the stylus over the object, button held)", wizard->samples().size());
+  if (ImGui::SmallButton("clear samples")) wizard->clear_samples();
+
+  ImGui::Separator();
+  ImGui::TextDisabled("2. pairs");
+  bool picking = painter.tool() == Tool::pick_pair;
+  if (ImGui::Checkbox("click the mesh to pick", &picking)) painter.set_tool(picking ? Tool::pick_pair : Tool::paint);
+  ImGui::Text("%zu pairs%s%s", wizard->pairs().size(), wizard->pending_mesh_point() ? ", mesh point waiting" : "",
+              wizard->pending_tracker_point() ? ", stylus point waiting" : "");
+  if (ImGui::SmallButton("remove last pair")) wizard->remove_last_pair();
+
+  ImGui::Separator();
+  ImGui::TextDisabled("3-5. align");
+  if (ImGui::Button("rough (scale, centroids)")) painter.wizard_rough();
+  ImGui::SameLine();
+  if (ImGui::Button("Horn")) painter.wizard_horn();
+  bool moving = painter.tool() == Tool::move_samples;
+  if (ImGui::Checkbox("drag samples (Shift: turn)", &moving)) painter.set_tool(moving ? Tool::move_samples : Tool::paint);
+  if (ImGui::Button("ICP")) painter.wizard_icp();
+  ImGui::SameLine();
+  if (ImGui::Button("Auto (no pairs)")) {
+    std::optional<double> scale;
+    if (object_size_in_ > 0) scale = 1.0 / object_size_in_;
+    if (!scale && tracker.virtual_inches_per_mesh_unit()) scale = 1.0 / *tracker.virtual_inches_per_mesh_unit();
+    painter.wizard_auto(scale);
+  }
+  ImGui::InputFloat("in per mesh unit", &object_size_in_);
+  ImGui::TextDisabled("for Auto when the mesh's units are unknown");
+  if (const auto& r = wizard->record()) {
+    ImGui::Text("%s: rms %.4g %s, inliers %.0f%%, %d iterations%s", r->method.c_str(), r->rms,
+                std::string(to_string(painter.tracker_units)).c_str(), 100 * r->inlier_fraction, r->iterations,
+                r->converged ? "" : " (not converged)");
+  }
+  ImGui::InputText("REG.json", &registration_path_);
+  if (ImGui::Button("save")) painter.wizard_save(registration_path_);
+  ImGui::SameLine();
+  if (ImGui::Button("load")) painter.wizard_load(registration_path_);
+  ImGui::End();
+}
+
+void Gui::draw_stats(const Painter& painter, const TrackerSession& tracker) {
+  const ImGuiViewport* viewport = ImGui::GetMainViewport();
+  ImGui::SetNextWindowPos(ImVec2(viewport->WorkPos.x + viewport->WorkSize.x - 10, viewport->WorkPos.y + 10),
+                          ImGuiCond_Always, ImVec2(1, 0));
+  ImGui::SetNextWindowBgAlpha(0.5f);
+  const ImGuiWindowFlags flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize |
+                                 ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing |
+                                 ImGuiWindowFlags_NoNav | ImGuiWindowFlags_NoMove;
+  if (ImGui::Begin("stats", nullptr, flags)) {
+    const FrameStats& f = painter.last_frame();
+    ImGui::Text("frame %.1f ms (%.0f fps)", f.frame_ms, f.frame_ms > 0 ? 1000.0 / f.frame_ms : 0.0);
+    ImGui::Text("uploaded %s in %zu ranges%s", human_bytes(static_cast<double>(f.upload.bytes)).c_str(),
+                f.upload.ranges, f.upload.full ? " (whole mesh)" : "");
+    ImGui::Text("%zu vertices changed by %zu samples", f.upload.vertices_touched, f.samples_painted);
+    ImGui::Text("tracker %.0f Hz, sample age %.1f ms", tracker.rate_hz(), tracker.sample_age_ms());
+    if (painter.has_mesh())
+      ImGui::Text("%zu triangles, edge %.2f px", painter.mesh().face_count(), painter.mean_edge_pixels());
+    ImGui::Text("tool: %s", to_string(painter.tool()));
+  }
+  ImGui::End();
+}
+
+void Gui::draw_messages(Painter& painter) {
+  const Message* error = painter.messages().last_error();
+  if (error && std::chrono::steady_clock::now() - error->when < std::chrono::seconds(8)) {
+    const ImGuiViewport* viewport = ImGui::GetMainViewport();
+    ImGui::SetNextWindowPos(ImVec2(viewport->WorkPos.x + viewport->WorkSize.x * 0.5f, viewport->WorkPos.y + 10),
+                            ImGuiCond_Always, ImVec2(0.5f, 0));
+    ImGui::SetNextWindowBgAlpha(0.85f);
+    if (ImGui::Begin("error", nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize |
+                                           ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing)) {
+      ImGui::PushTextWrapPos(600);
+      ImGui::TextColored(kErrorColor, "%s", error->text.c_str());
+      ImGui::PopTextWrapPos();
+    }
+    ImGui::End();
+  }
+  const ImGuiViewport* main = ImGui::GetMainViewport();
+  ImGui::SetNextWindowSize(ImVec2(460, 150), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowPos(ImVec2(main->WorkPos.x + main->WorkSize.x * 0.5f, main->WorkPos.y + main->WorkSize.y - 10),
+                          ImGuiCond_FirstUseEver, ImVec2(0.5f, 1));
+  if (ImGui::Begin("Messages")) {
+    if (ImGui::SmallButton("clear")) painter.messages().clear();
+    ImGui::BeginChild("log");
+    for (const Message& m : painter.messages().messages()) {
+      if (m.level == MessageLevel::error) {
+        ImGui::TextColored(kErrorColor, "%s", m.text.c_str());
+      } else if (m.level == MessageLevel::warning) {
+        ImGui::TextColored(kWarningColor, "%s", m.text.c_str());
+      } else {
+        ImGui::TextUnformatted(m.text.c_str());
+      }
+    }
+    if (ImGui::GetScrollY() >= ImGui::GetScrollMaxY()) ImGui::SetScrollHereY(1.0f);
+    ImGui::EndChild();
+  }
+  ImGui::End();
+}
+
+void Gui::draw_file_dialog(Painter& painter) {
+  if (!dialog_open_) return;
+  if (dialog_popup_pending_) {
+    ImGui::OpenPopup("Choose a file");
+    dialog_popup_pending_ = false;
+  }
+  ImGui::SetNextWindowSize(ImVec2(560, 420), ImGuiCond_Appearing);
+  if (!ImGui::BeginPopupModal("Choose a file", &dialog_open_)) return;
+  ImGui::TextWrapped("%s", dialog_dir_.string().c_str());
+  if (ImGui::Button("up")) dialog_dir_ = dialog_dir_.parent_path();
+  ImGui::BeginChild("entries", ImVec2(0, -60), true);
+  std::vector<std::filesystem::directory_entry> entries;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dialog_dir_, std::filesystem::directory_options::skip_permission_denied, ec))
+    entries.push_back(e);
+  std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) {
+    if (a.is_directory() != b.is_directory()) return a.is_directory();
+    return a.path().filename() < b.path().filename();
+  });
+  std::optional<std::filesystem::path> enter;
+  for (const auto& e : entries) {
+    const std::string name = e.path().filename().string();
+    if (!name.empty() && name[0] == '.') continue;
+    if (e.is_directory()) {
+      if (ImGui::Selectable((name + "/").c_str(), false, ImGuiSelectableFlags_AllowDoubleClick)) enter = e.path();
+    } else if (ImGui::Selectable(name.c_str(), dialog_name_ == name, ImGuiSelectableFlags_AllowDoubleClick)) {
+      dialog_name_ = name;
+    }
+  }
+  if (ec) ImGui::TextColored(kErrorColor, "%s", ec.message().c_str());
+  ImGui::EndChild();
+  if (enter) dialog_dir_ = *enter;
+  ImGui::InputText("file", &dialog_name_);
+  const bool accept = ImGui::Button("OK");
+  ImGui::SameLine();
+  if (ImGui::Button("Cancel")) {
+    dialog_open_ = false;
+    ImGui::CloseCurrentPopup();
+  }
+  if (accept && !dialog_name_.empty()) {
+    const std::filesystem::path chosen = dialog_dir_ / dialog_name_;
+    try {
+      switch (dialog_purpose_) {
+        case DialogPurpose::open_mesh: painter.pending_open = chosen; break;
+        case DialogPurpose::save_mesh: painter.save_as(chosen); break;
+        case DialogPurpose::open_registration: painter.wizard_load(chosen); break;
+        case DialogPurpose::save_registration: painter.wizard_save(chosen); break;
+        case DialogPurpose::replay: tracker_settings.replay_path = chosen.string(); break;
+        case DialogPurpose::record: record_path_ = chosen.string(); break;
+        case DialogPurpose::brush_load:
+          if (!painter.has_mesh()) throw InvalidInput("open a mesh before loading a brush sized for it");
+          painter.set_brush(paint::read_brush_file(chosen, bounds(painter.mesh()).diagonal()));
+          break;
+        case DialogPurpose::brush_save: {
+          const std::string json = paint::brush_to_json(painter.brush());
+          write_file_atomically(chosen, json);
+          painter.messages().info("saved brush " + chosen.string());
+          break;
+        }
+      }
+    } catch (const std::exception& e) {
+      painter.messages().error(e.what());
+    }
+    dialog_open_ = false;
+    ImGui::CloseCurrentPopup();
+  }
+  ImGui::EndPopup();
+}
+
+}  // namespace scanpaint::app

@@ -1,0 +1,49 @@
+#pragma once
+// The Dear ImGui panels: menu, brush, tracker, registration wizard, stats overlay, messages and a file
+// dialog. Each control calls a Painter or TrackerSession action; nothing here decides anything the tests
+// would need to see. Needs a current ImGui context between NewFrame() and Render().
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "app/brush_presets.h"
+#include "app/painter.h"
+#include "app/tracker_session.h"
+
+namespace scanpaint::app {
+
+class Gui {
+ public:
+  //! Draws every panel for this frame.
+  void draw(Painter& painter, TrackerSession& tracker);
+  //! Opens the file dialog to pick a mesh (Ctrl+O).
+  void open_mesh_dialog(const Painter& painter);
+  //! Set when the user chose File → Quit.
+  bool quit_requested = false;
+  TrackerSettings tracker_settings;
+
+ private:
+  enum class DialogPurpose { open_mesh, save_mesh, open_registration, save_registration, replay, record, brush_load, brush_save };
+  void draw_menu(Painter& painter);
+  void draw_brush_panel(Painter& painter);
+  void draw_tracker_panel(Painter& painter, TrackerSession& tracker);
+  void draw_registration_panel(Painter& painter, TrackerSession& tracker);
+  void draw_stats(const Painter& painter, const TrackerSession& tracker);
+  void draw_messages(Painter& painter);
+  void draw_file_dialog(Painter& painter);
+  void open_dialog(DialogPurpose purpose, const std::filesystem::path& start, const std::string& name = {});
+
+  bool dialog_open_ = false;
+  bool dialog_popup_pending_ = false;
+  DialogPurpose dialog_purpose_ = DialogPurpose::open_mesh;
+  std::filesystem::path dialog_dir_;
+  std::string dialog_name_;
+  std::string registration_path_ = "REG.json";
+  std::string record_path_ = "POSES.csv";
+  float object_size_in_ = 0;
+  std::vector<BrushPreset> presets_;
+  float presets_diagonal_ = 0;
+};
+
+}  // namespace scanpaint::app

@@ -1,0 +1,187 @@
+#include "app/tracker_session.h"
+
+#include <cstdlib>
+#include <string>
+#include <system_error>
+
+#include "core/errors.h"
+#include "tracking/fastrak_source.h"
+#include "tracking/opentrack_source.h"
+#include "tracking/replay_source.h"
+
+namespace scanpaint::app {
+
+const char* to_string(TrackerKind kind) {
+  switch (kind) {
+    case TrackerKind::fastrak: return "Fastrak (serial)";
+    case TrackerKind::virtual_fastrak: return "virtual Fastrak";
+    case TrackerKind::opentrack: return "OpenTrack UDP";
+    case TrackerKind::replay: return "POSES.csv replay";
+  }
+  return "?";
+}
+
+namespace {
+
+std::filesystem::path make_device_dir() {
+  std::string pattern = (std::filesystem::temp_directory_path() / "scanpaint-fastrak-XXXXXX").string();
+  if (!mkdtemp(pattern.data())) throw IoError(pattern, "cannot create a directory for the virtual Fastrak");
+  return pattern;
+}
+
+double inches_per_unit_for(const Mesh& mesh, double requested) {
+  if (requested > 0) return requested;
+  if (const auto m = metres_per_unit(mesh.units)) return *m / 0.0254;
+  const double diagonal = bounds(mesh).diagonal();
+  if (!(diagonal > 0)) throw InvalidInput("the mesh has no extent to play the virtual Fastrak's object");
+  return 8.0 / diagonal;
+}
+
+}  // namespace
+
+TrackerSession::TrackerSession() = default;
+TrackerSession::~TrackerSession() { stop(); }
+
+void TrackerSession::start(const TrackerSettings& settings, const Mesh* mesh) {
+  stop();
+  last_error_.clear();
+  try {
+    switch (settings.kind) {
+      case TrackerKind::fastrak: {
+        tracking::FastrakConfig config;
+        config.port = settings.serial_port;
+        config.baud = settings.baud;
+        source_ = std::make_unique<tracking::FastrakSource>(config);
+        break;
+      }
+      case TrackerKind::virtual_fastrak: {
+        if (!mesh) throw InvalidInput("the virtual Fastrak needs a mesh to play the object: open one first");
+        const double inches_per_unit = inches_per_unit_for(*mesh, settings.inches_per_mesh_unit);
+        const Similarity placement = tracking::random_placement(*mesh, inches_per_unit, settings.seed);
+        world_ = std::make_shared<const tracking::VirtualWorld>(*mesh, placement, settings.script);
+        device_dir_ = make_device_dir();
+        tracking::VirtualFastrakConfig device_config;
+        device_config.link = device_dir_ / "fastrak";
+        device_config.rate_hz = settings.rate_hz;
+        device_config.noise_in = settings.noise_in;
+        device_config.seed = settings.seed;
+        device_ = std::make_unique<tracking::VirtualFastrak>(world_, device_config);
+        device_->start();
+        tracking::FastrakConfig config;
+        config.port = device_config.link;
+        // The emulator needs no pause between initialization commands.
+        config.command_pause = std::chrono::milliseconds(0);
+        source_ = std::make_unique<tracking::FastrakSource>(config);
+        virtual_inches_per_unit_ = inches_per_unit;
+        break;
+      }
+      case TrackerKind::opentrack: {
+        if (settings.opentrack_port < 0 || settings.opentrack_port > 65535)
+          throw InvalidInput("OpenTrack port " + std::to_string(settings.opentrack_port) + " is not a UDP port");
+        tracking::OpenTrackConfig config;
+        config.address = settings.opentrack_address;
+        config.port = static_cast<std::uint16_t>(settings.opentrack_port);
+        source_ = std::make_unique<tracking::OpenTrackSource>(config);
+        break;
+      }
+      case TrackerKind::replay: {
+        if (settings.replay_path.empty()) throw InvalidInput("choose a POSES.csv to replay");
+        tracking::ReplayConfig config;
+        config.speed = settings.replay_speed;
+        config.loop = settings.replay_loop;
+        source_ = std::make_unique<tracking::ReplaySource>(std::filesystem::path(settings.replay_path), config);
+        break;
+      }
+    }
+    source_->start();
+  } catch (...) {
+    stop();
+    throw;
+  }
+}
+
+void TrackerSession::stop() noexcept {
+  if (recorder_) {
+    try {
+      recorder_->commit();
+    } catch (const std::exception& e) {
+      last_error_ = e.what();
+    }
+    recorder_.reset();
+  }
+  if (source_) source_->stop();
+  source_.reset();
+  if (device_) device_->stop();
+  device_.reset();
+  world_.reset();
+  virtual_inches_per_unit_.reset();
+  if (!device_dir_.empty()) {
+    std::error_code ignored;
+    std::filesystem::remove_all(device_dir_, ignored);
+    device_dir_.clear();
+  }
+  fresh_.clear();
+  recent_.clear();
+}
+
+std::span<const tracking::PoseSample> TrackerSession::poll() {
+  fresh_.clear();
+  if (!source_) return {};
+  source_->drain(fresh_);
+  const auto now = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < fresh_.size(); ++i) recent_.push_back(now);
+  while (!recent_.empty() && now - recent_.front() > std::chrono::seconds(1)) recent_.pop_front();
+  if (!fresh_.empty()) latest_ = fresh_.back();
+  if (recorder_) {
+    try {
+      for (const tracking::PoseSample& s : fresh_) recorder_->append(s);
+    } catch (const std::exception& e) {
+      // A failed disk write ends the recording; the partial file is discarded by the recorder.
+      last_error_ = std::string("recording stopped: ") + e.what();
+      recorder_.reset();
+    }
+  }
+  return fresh_;
+}
+
+tracking::SourceStatus TrackerSession::status() const {
+  return source_ ? source_->status() : tracking::SourceStatus::stopped;
+}
+
+std::string TrackerSession::status_line() const {
+  if (!source_) return "no tracker";
+  std::string line = source_->name() + ": " + std::string(tracking::to_string(source_->status()));
+  const std::string message = source_->status_message();
+  if (!message.empty()) line += " (" + message + ")";
+  return line;
+}
+
+double TrackerSession::rate_hz() const { return static_cast<double>(recent_.size()); }
+
+double TrackerSession::sample_age_ms() const { return source_ ? source_->age_summary().median_ms : 0.0; }
+
+double TrackerSession::latency_ms() const {
+  if (!source_) return 0;
+  return std::chrono::duration<double, std::milli>(source_->estimated_device_latency()).count() + sample_age_ms();
+}
+
+LengthUnit TrackerSession::units() const { return source_ ? source_->units() : LengthUnit::in; }
+
+void TrackerSession::start_recording(const std::filesystem::path& path) {
+  if (!source_) throw InvalidInput("start a tracker before recording");
+  recorder_ = std::make_unique<tracking::PoseLogRecorder>(path);
+}
+
+std::size_t TrackerSession::stop_recording() {
+  if (!recorder_) return 0;
+  const std::size_t n = recorder_->count();
+  std::unique_ptr<tracking::PoseLogRecorder> recorder = std::move(recorder_);
+  recorder->commit();
+  return n;
+}
+
+std::size_t TrackerSession::recorded() const { return recorder_ ? recorder_->count() : 0; }
+
+bool TrackerSession::virtual_script_finished() const { return device_ && device_->script_finished(); }
+
+}  // namespace scanpaint::app

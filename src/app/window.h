@@ -1,0 +1,44 @@
+#pragma once
+// The painter window: GLFW (OpenGL 3.3 core), the renderer, Dear ImGui through the GLFW and OpenGL 3
+// backends that Debian's libimgui-dev compiles into its library, and the main loop. Everything it does is
+// handed to Painter, TrackerSession and Gui.
+
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "app/gui.h"
+#include "app/painter.h"
+#include "app/tracker_session.h"
+
+namespace scanpaint::app {
+
+struct WindowOptions {
+  int width = 1280;
+  int height = 800;
+  std::optional<std::filesystem::path> mesh;
+  //! Events to replay (input_script.h), one per frame, after the mesh is shown.
+  std::optional<std::filesystem::path> input_script;
+  //! Draw the panels (off: only the 3D view).
+  bool show_ui = true;
+  //! Wait for the display's refresh between frames.
+  bool vsync = true;
+  //! Called every frame before drawing; returning false closes the window. When set, it (not the window)
+  //! takes the tracker's samples and hands them to the painter. The demo drives its session here.
+  std::function<bool(Painter&, TrackerSession&)> per_frame;
+  //! The 3D view of the last frame is written here (PNG) when per_frame ends the session.
+  std::optional<std::filesystem::path> screenshot_on_exit;
+  std::string title = "scanpaint";
+};
+
+//! True when a display server is named in the environment (DISPLAY or WAYLAND_DISPLAY) and GLFW can
+//! connect to it.
+bool display_available();
+
+//! Opens the window and runs until it is closed (asking before discarding unsaved paint). Returns 0, or 1
+//! when the input script failed. Throws render::GlError when no window with an OpenGL 3.3 core context can
+//! be made, IoError for an unreadable input script.
+int run_window(const WindowOptions& options);
+
+}  // namespace scanpaint::app

@@ -1,0 +1,40 @@
+#include <iostream>
+
+#include "app/window.h"
+#include "cli/commands.h"
+#include "core/errors.h"
+#include "render/gl_error.h"
+
+namespace scanpaint::cli {
+
+void add_paint_command(CLI::App& app) {
+  struct Options {
+    std::string mesh;
+    app::WindowOptions window;
+    std::string input_script;
+    bool no_ui = false;
+    bool no_vsync = false;
+  };
+  auto options = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("paint", "Open the painter window (OpenGL, GLFW, Dear ImGui)");
+  cmd->add_option("MESH", options->mesh, "Mesh to open (.ply .obj .off .stl .glb); or drop one on the window");
+  cmd->add_option("--width", options->window.width, "Window width")->check(CLI::Range(200, 16384));
+  cmd->add_option("--height", options->window.height, "Window height")->check(CLI::Range(200, 16384));
+  cmd->add_option("--play", options->input_script, "Replay input events from a script (see app/input_script.h)");
+  cmd->add_flag("--no-ui", options->no_ui, "Hide the panels (only the 3D view)");
+  cmd->add_flag("--no-vsync", options->no_vsync, "Do not wait for the display refresh");
+  cmd->callback([options] {
+    if (!options->mesh.empty()) options->window.mesh = options->mesh;
+    if (!options->input_script.empty()) options->window.input_script = options->input_script;
+    options->window.show_ui = !options->no_ui;
+    options->window.vsync = !options->no_vsync;
+    options->window.title = options->mesh.empty() ? "scanpaint" : "scanpaint: " + options->mesh;
+    if (!app::display_available())
+      throw InvalidInput("no display to open the painter on (DISPLAY is not set or cannot be reached); "
+                         "`scanpaint demo --headless` and `scanpaint render` work without one");
+    const int status = app::run_window(options->window);
+    if (status != 0) throw InvalidInput("the painter's input script did not complete (see the messages above)");
+  });
+}
+
+}  // namespace scanpaint::cli

@@ -1,0 +1,466 @@
+#include "paint/canvas.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
+
+#include "core/errors.h"
+#include "core/topology.h"
+#include "core/voxel_hash.h"
+#include "spatial/surface_query.h"
+
+namespace scanpaint::paint {
+namespace {
+
+constexpr std::uint32_t kOutside = std::numeric_limits<std::uint32_t>::max();
+// Voxels a third of the brush reach: a sphere's box spans about 7³ voxels, which balances hash look-ups of
+// empty voxels against candidates outside the brush. The hash is rebuilt only when the ideal size leaves
+// [1/2, 2] times the current one, so small brush changes cost nothing.
+constexpr float kVoxelsPerReach = 3.0f;
+// Occlusion rays ignore hits this close (in mean edge lengths) to either end, so a vertex does not shadow
+// itself through its own triangle fan and a glued tip does not through the triangle it sits on.
+constexpr float kOcclusionEpsilonEdges = 0.25f;
+// Below this many rays the occlusion test runs on the calling thread.
+constexpr std::size_t kParallelRays = 128;
+
+bool needs_surface_query(const Brush& brush) { return brush.glue || brush.occlusion == Occlusion::visible; }
+
+template <class T>
+std::size_t bytes_of(const std::vector<T>& v) {
+  return v.capacity() * sizeof(T);
+}
+
+}  // namespace
+
+void validate_brush(const Brush& brush) {
+  (void)make_brush_volume(brush.shape);
+  validate_filter(brush.filter);
+  if (!brush.source) throw InvalidInput("brush has no colour source");
+  if (!brush.channels.any()) throw InvalidInput("brush paints no channel (colour, specular or shininess)");
+}
+
+Canvas::Canvas(Mesh& mesh, const Brush& brush, const CanvasOptions& options)
+    : mesh_(mesh), options_(options), history_(options.undo_budget_bytes) {
+  validate_brush(brush);
+  mesh_.validate();
+  if (mesh_.vertex_count() >= kOutside) throw InvalidInput("mesh has too many vertices for 32-bit indices");
+  brush_ = brush;
+  volume_ = make_brush_volume(brush_.shape);
+  rebuild_index();
+  if (brush_.channels.materials()) mesh_.ensure_materials();
+}
+
+Canvas::~Canvas() = default;
+
+void Canvas::rebuild_index() {
+  mesh_.ensure_colors();
+  if (!mesh_.has_normals()) compute_vertex_normals(mesh_);
+  report(options_.progress, "paint index: topology", 0.0);
+  topology_ = std::make_unique<Topology>(build_topology(mesh_));
+  base_voxel_size_ = VoxelHash::suggest_voxel_size(mesh_);
+  // suggest_voxel_size is about 2.5 mean edges; the occlusion epsilon is measured in edges.
+  mean_edge_length_ = base_voxel_size_ / 2.5f;
+  const std::size_t vertices = mesh_.vertex_count(), faces = mesh_.face_count();
+  vertex_stamp_.assign(vertices, 0);
+  inside_slot_.assign(vertices, kOutside);
+  stroke_slot_.assign(vertices, 0);
+  face_stamp_.assign(faces, 0);
+  generation_ = 0;
+  report(options_.progress, "paint index: voxel hash", 0.4);
+  voxels_.reset();
+  ensure_voxel_hash();
+  if (surface_ || needs_surface_query(brush_)) {
+    report(options_.progress, "paint index: ray index", 0.7);
+    surface_.reset();
+    ensure_surface_query();
+  }
+  report(options_.progress, "paint index", 1.0);
+}
+
+void Canvas::ensure_voxel_hash() {
+  const float ideal = std::max(base_voxel_size_, volume_->reach() / kVoxelsPerReach);
+  if (voxels_) {
+    const float ratio = ideal / voxels_->voxel_size();
+    if (ratio >= 0.5f && ratio <= 2.0f) return;
+  }
+  voxels_ = std::make_unique<VoxelHash>(mesh_.positions, ideal);
+}
+
+void Canvas::ensure_surface_query() {
+  if (!surface_) surface_ = std::make_unique<SurfaceQuery>(mesh_);
+}
+
+float Canvas::voxel_size() const { return voxels_->voxel_size(); }
+
+std::size_t Canvas::memory_bytes() const {
+  return topology_->memory_bytes() + voxels_->memory_bytes() + bytes_of(vertex_stamp_) + bytes_of(inside_slot_) +
+         bytes_of(face_stamp_) + bytes_of(stroke_slot_) + bytes_of(inside_) + bytes_of(selected_) +
+         bytes_of(reached_) + bytes_of(queue_) + bytes_of(pending_) + bytes_of(blocked_) + bytes_of(stroke_) +
+         bytes_of(changes_.vertices) + bytes_of(changes_.triangles);
+}
+
+void Canvas::set_brush(const Brush& brush) {
+  validate_brush(brush);
+  std::unique_ptr<BrushVolume> volume = make_brush_volume(brush.shape);
+  end_stroke();
+  brush_ = brush;
+  volume_ = std::move(volume);
+  ensure_voxel_hash();
+  if (needs_surface_query(brush_)) ensure_surface_query();
+  if (brush_.channels.materials()) mesh_.ensure_materials();
+}
+
+void Canvas::begin_stroke() {
+  end_stroke();
+  in_stroke_ = true;
+}
+
+void Canvas::end_stroke() {
+  if (!in_stroke_) return;
+  in_stroke_ = false;
+  last_pose_.reset();
+  // The undo step holds the stroke's starting values of the vertices that really changed.
+  std::size_t color_count = 0, material_count = 0;
+  for (const StrokeVertex& r : stroke_) {
+    if (mesh_.colors[r.vertex] != r.start_color) ++color_count;
+    if (!mesh_.materials.empty() && mesh_.materials[r.vertex] != r.start_material) ++material_count;
+  }
+  MeshDelta delta = MeshDelta::for_mesh(mesh_);
+  delta.color_vertices.reserve(color_count);
+  delta.colors.reserve(color_count);
+  delta.material_vertices.reserve(material_count);
+  delta.materials.reserve(material_count);
+  for (const StrokeVertex& r : stroke_) {
+    if (mesh_.colors[r.vertex] != r.start_color) {
+      delta.color_vertices.push_back(r.vertex);
+      delta.colors.push_back(r.start_color);
+    }
+    if (!mesh_.materials.empty() && mesh_.materials[r.vertex] != r.start_material) {
+      delta.material_vertices.push_back(r.vertex);
+      delta.materials.push_back(r.start_material);
+    }
+  }
+  stroke_.clear();
+  if (!delta.is_noop(mesh_)) history_.push(std::move(delta));
+}
+
+std::uint32_t Canvas::next_generation() {
+  if (++generation_ == 0) {
+    // Once every 2^32 samples: restart the stamps.
+    std::fill(vertex_stamp_.begin(), vertex_stamp_.end(), 0u);
+    std::fill(face_stamp_.begin(), face_stamp_.end(), 0u);
+    generation_ = 1;
+  }
+  return generation_;
+}
+
+BrushPose Canvas::glued(const BrushPose& sensor_pose) {
+  validate_pose(sensor_pose, "brush pose");
+  BrushPose pose = sensor_pose;
+  pose.orientation.normalize();
+  if (brush_.glue) {
+    ensure_surface_query();
+    if (const std::optional<ClosestPoint> closest = surface_->closest_point(pose.tip)) pose.tip = closest->point;
+  }
+  return pose;
+}
+
+const ChangeSet& Canvas::paint(const BrushPose& sensor_pose) {
+  const BrushPose pose = glued(sensor_pose);
+  if (!in_stroke_) begin_stroke();
+  const BrushPose from = last_pose_ ? *last_pose_ : pose;
+  return paint_segment(from, pose);
+}
+
+const ChangeSet& Canvas::paint_segment(const BrushPose& from, const BrushPose& to) {
+  sweep_.assign(*volume_, from, to);
+  stats_ = SampleStats{};
+  stats_.substeps = sweep_.substeps();
+  changes_.clear();
+  collect_inside();
+  if (brush_.fill == Fill::flood) {
+    flood_fill();
+  } else {
+    selected_.clear();
+    for (std::uint32_t i = 0; i < inside_.size(); ++i)
+      if (inside_[i].facing) selected_.push_back(i);
+    stats_.filled = inside_.size();
+  }
+  weigh_paint();
+  if (brush_.occlusion == Occlusion::visible) apply_occlusion();
+  lay_paint();
+  collect_triangles(changes_, generation_);
+  last_pose_ = to;
+  return changes_;
+}
+
+void Canvas::collect_inside() {
+  const std::uint32_t generation = next_generation();
+  inside_.clear();
+  const std::vector<Vec3f>& positions = mesh_.positions;
+  const std::vector<Vec3f>& normals = mesh_.normals;
+  const bool test_facing = brush_.occlusion != Occlusion::none;
+  const Vec3f start_direction = sweep_.from().direction();
+  // Directions along the sweep stay within a chord of 2 sin(turn / 2) of the start direction, so a vertex
+  // whose normal has a larger dot product with it (in size) faces the same way all along: no trigonometry.
+  const float turn = sweep_.direction_turn_bound();
+  const float chord = 2.0f * std::sin(0.5f * std::min(turn, 3.15f)) + 1e-5f;
+  const float chord_squared = chord * chord;
+  std::size_t candidates = 0;
+  for (const Aabb& box : sweep_.covering_boxes()) {
+    voxels_->for_each_candidate(box, [&](std::uint32_t v) {
+      if (vertex_stamp_[v] == generation) return;  // already seen through an overlapping box
+      vertex_stamp_[v] = generation;
+      ++candidates;
+      BrushSweep::Hit hit;
+      if (!sweep_.contains(positions[v], hit)) {
+        inside_slot_[v] = kOutside;
+        return;
+      }
+      bool facing = true;
+      if (test_facing) {
+        const float start_dot = normals[v].dot(start_direction);
+        if (turn == 0.0f || start_dot * start_dot > chord_squared * normals[v].squaredNorm()) {
+          facing = start_dot < 0.0f;
+        } else {
+          facing = normals[v].dot(sweep_.direction_at(hit.s)) < 0.0f;
+        }
+      }
+      inside_slot_[v] = static_cast<std::uint32_t>(inside_.size());
+      inside_.push_back({v, hit.s, hit.tip_distance, facing});
+    });
+  }
+  stats_.candidates = candidates;
+  stats_.in_volume = inside_.size();
+}
+
+void Canvas::seed_from_ray(const BrushPose& pose) {
+  // The paper's seed: the vertex closest to the ray from the tip along the brush direction; here among the
+  // vertices inside the volume that the brush may paint (so a thin shell seeds on the side facing the brush).
+  const Vec3f d = pose.direction();
+  const std::vector<Vec3f>& positions = mesh_.positions;
+  std::uint32_t best = kOutside;
+  float best_off_ray = std::numeric_limits<float>::infinity(), best_along = 0;
+  for (std::uint32_t i = 0; i < inside_.size(); ++i) {
+    const InsideVertex& c = inside_[i];
+    if (!c.facing) continue;
+    const Vec3f w = positions[c.vertex] - pose.tip;
+    const float along = w.dot(d);
+    const float off_ray = along > 0 ? std::max(0.0f, w.squaredNorm() - along * along) : w.squaredNorm();
+    const bool better = off_ray < best_off_ray || (off_ray == best_off_ray && along < best_along) ||
+                        (off_ray == best_off_ray && along == best_along && c.vertex < inside_[best].vertex);
+    if (better) {
+      best = i;
+      best_off_ray = off_ray;
+      best_along = along;
+    }
+  }
+  if (best != kOutside && !reached_[best]) {
+    reached_[best] = 1;
+    queue_.push_back(best);
+  }
+}
+
+void Canvas::flood_fill() {
+  reached_.assign(inside_.size(), 0);
+  queue_.clear();
+  seed_from_ray(sweep_.to());
+  if (sweep_.from().tip != sweep_.to().tip || sweep_.from().orientation.coeffs() != sweep_.to().orientation.coeffs())
+    seed_from_ray(sweep_.from());
+  const Csr& neighbours = topology_->vertex_vertices;
+  const std::uint32_t generation = generation_;
+  // Breadth-first over mesh edges, through every vertex inside the volume (facing or not: the flood
+  // follows the surface, the occlusion test decides what gets paint).
+  for (std::size_t head = 0; head < queue_.size(); ++head) {
+    const std::uint32_t v = inside_[queue_[head]].vertex;
+    for (const std::uint32_t w : neighbours.row(v)) {
+      if (vertex_stamp_[w] != generation) continue;  // not a candidate: outside every box, so outside
+      const std::uint32_t slot = inside_slot_[w];
+      if (slot == kOutside || reached_[slot]) continue;
+      reached_[slot] = 1;
+      queue_.push_back(slot);
+    }
+  }
+  stats_.filled = queue_.size();
+  selected_.clear();
+  for (const std::uint32_t slot : queue_)
+    if (inside_[slot].facing) selected_.push_back(slot);
+}
+
+void Canvas::weigh_paint() {
+  const std::vector<Vec3f>& positions = mesh_.positions;
+  const Filter& filter = brush_.filter;
+  const ColorSource& source = *brush_.source;
+  const float reach = volume_->reach();
+  pending_.clear();
+  for (const std::uint32_t slot : selected_) {
+    const InsideVertex& c = inside_[slot];
+    const std::uint32_t v = c.vertex;
+    const Rgba8 paint = source.color_at(v, positions[v]);
+    float alpha = filter_alpha(filter, c.tip_distance, reach);
+    if (paint.a != 255) alpha *= static_cast<float>(paint.a) / 255.0f;
+    if (!(alpha > 0.0f)) continue;
+    // A vertex already holding this much alpha from the stroke would not change: skip it (and its ray).
+    const std::uint32_t record = stroke_slot_[v];
+    if (record < stroke_.size() && stroke_[record].vertex == v && !(alpha > stroke_[record].alpha)) continue;
+    pending_.push_back({slot, alpha, paint});
+  }
+}
+
+void Canvas::apply_occlusion() {
+  const std::size_t n = pending_.size();
+  blocked_.assign(n, 0);
+  const float epsilon = kOcclusionEpsilonEdges * mean_edge_length_;
+  const std::vector<Vec3f>& positions = mesh_.positions;
+  const auto test = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const InsideVertex& c = inside_[pending_[i].slot];
+      blocked_[i] = surface_->occluded(sweep_.tip_at(c.s), positions[c.vertex], epsilon) ? 1 : 0;
+    }
+  };
+  if (n < kParallelRays) {
+    test(0, n);
+  } else {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kParallelRays / 2),
+                      [&](const tbb::blocked_range<std::size_t>& r) { test(r.begin(), r.end()); });
+  }
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!blocked_[i]) pending_[kept++] = pending_[i];
+  pending_.resize(kept);
+  stats_.rays = n;
+}
+
+void Canvas::lay_paint() {
+  const Channels channels = brush_.channels;
+  for (const PendingPaint& p : pending_) {
+    const std::uint32_t v = inside_[p.slot].vertex;
+    std::uint32_t record = stroke_slot_[v];
+    if (record >= stroke_.size() || stroke_[record].vertex != v) {
+      record = static_cast<std::uint32_t>(stroke_.size());
+      stroke_slot_[v] = record;
+      stroke_.push_back({v, mesh_.colors[v], mesh_.materials.empty() ? Material{} : mesh_.materials[v], 0.0f});
+    }
+    StrokeVertex& r = stroke_[record];
+    // Per-stroke coverage: the vertex shows its value from the start of the stroke composited with the
+    // largest alpha of the stroke (weigh_paint kept only samples that raise it).
+    r.alpha = p.alpha;
+    bool changed = false;
+    if (channels.color) {
+      const Rgba8 value = composite(r.start_color, p.paint, p.alpha);
+      if (value != mesh_.colors[v]) {
+        mesh_.colors[v] = value;
+        changed = true;
+      }
+    }
+    if (channels.materials()) {
+      const std::uint8_t target = luminance(p.paint);
+      Material value = mesh_.materials[v];
+      if (channels.specular) value.specular = composite_byte(r.start_material.specular, target, p.alpha);
+      if (channels.shininess) value.shininess = composite_byte(r.start_material.shininess, target, p.alpha);
+      if (value != mesh_.materials[v]) {
+        mesh_.materials[v] = value;
+        changed = true;
+      }
+    }
+    if (changed) changes_.vertices.push_back(v);
+  }
+  stats_.painted = pending_.size();
+  stats_.changed = changes_.vertices.size();
+}
+
+void Canvas::collect_triangles(ChangeSet& changes, std::uint32_t generation) {
+  const Csr& faces = topology_->vertex_faces;
+  for (const std::uint32_t v : changes.vertices) {
+    for (const std::uint32_t f : faces.row(v)) {
+      if (face_stamp_[f] == generation) continue;
+      face_stamp_[f] = generation;
+      changes.triangles.push_back(f);
+    }
+  }
+}
+
+bool Canvas::can_undo() const { return in_stroke_ ? !stroke_.empty() || history_.can_undo() : history_.can_undo(); }
+bool Canvas::can_redo() const { return !in_stroke_ && history_.can_redo(); }
+
+const ChangeSet& Canvas::undo() {
+  end_stroke();
+  changes_.clear();
+  if (const MeshDelta* step = history_.undo(mesh_)) {
+    const bool structural = step->changes_counts(mesh_) || !step->triangle_faces.empty();
+    refresh_geometry(*step, structural);
+    changes_from_delta(*step, structural);
+  }
+  return changes_;
+}
+
+const ChangeSet& Canvas::redo() {
+  end_stroke();
+  changes_.clear();
+  if (const MeshDelta* step = history_.redo(mesh_)) {
+    const bool structural = step->changes_counts(mesh_) || !step->triangle_faces.empty();
+    refresh_geometry(*step, structural);
+    changes_from_delta(*step, structural);
+  }
+  return changes_;
+}
+
+const ChangeSet& Canvas::record_edit(MeshDelta previous) {
+  end_stroke();
+  validate_delta(mesh_, previous);
+  changes_.clear();
+  const bool structural = previous.changes_counts(mesh_) || !previous.triangle_faces.empty();
+  refresh_geometry(previous, structural);
+  changes_from_delta(previous, structural);
+  if (!previous.is_noop(mesh_)) history_.push(std::move(previous));
+  return changes_;
+}
+
+void Canvas::refresh_geometry(const MeshDelta& delta, bool structural) {
+  if (structural) {
+    rebuild_index();
+    return;
+  }
+  if (delta.geometry_vertices.empty()) return;
+  // The delta holds the positions the index still has: move each vertex from there.
+  for (std::size_t i = 0; i < delta.geometry_vertices.size(); ++i)
+    voxels_->move_vertex(delta.geometry_vertices[i], delta.positions[i]);
+  if (surface_) surface_->refit();
+}
+
+void Canvas::changes_from_delta(const MeshDelta& delta, bool structural) {
+  const std::uint32_t generation = next_generation();
+  const auto add = [&](const std::vector<std::uint32_t>& vertices) {
+    for (const std::uint32_t v : vertices) {
+      if (v >= vertex_stamp_.size() || vertex_stamp_[v] == generation) continue;
+      vertex_stamp_[v] = generation;
+      changes_.vertices.push_back(v);
+    }
+  };
+  add(delta.color_vertices);
+  add(delta.material_vertices);
+  add(delta.geometry_vertices);
+  changes_.geometry = !delta.geometry_vertices.empty();
+  changes_.topology = structural;
+  collect_triangles(changes_, generation);
+}
+
+ChangeSet paint_sample(Mesh& mesh, const Brush& brush, const BrushPose& sensor_pose,
+                       const std::optional<BrushPose>& previous) {
+  CanvasOptions options;
+  options.undo_budget_bytes = 0;  // nothing to undo in a one-shot
+  Canvas canvas(mesh, brush, options);
+  canvas.begin_stroke();
+  const BrushPose to = canvas.glued(sensor_pose);
+  const BrushPose from = previous ? canvas.glued(*previous) : to;
+  ChangeSet changes = canvas.paint_segment(from, to);
+  canvas.end_stroke();
+  return changes;
+}
+
+}  // namespace scanpaint::paint

@@ -1,0 +1,188 @@
+#include "paint/undo.h"
+
+#include <algorithm>
+#include <string>
+#include <utility>
+
+#include "core/errors.h"
+
+namespace scanpaint::paint {
+namespace {
+
+template <class T>
+std::size_t bytes_of(const std::vector<T>& v) {
+  return v.capacity() * sizeof(T);
+}
+
+void require(bool condition, const std::string& message) {
+  if (!condition) throw InvalidInput("undo delta: " + message);
+}
+
+void require_indices(const std::vector<std::uint32_t>& indices, std::size_t limit, const char* what) {
+  for (const std::uint32_t i : indices)
+    require(i < limit, std::string(what) + " index " + std::to_string(i) + " out of range (" +
+                           std::to_string(limit) + ")");
+}
+
+// Moves mesh_array[keep..] into tail, or appends tail to mesh_array, as the counts say.
+template <class T>
+void exchange_tail(std::vector<T>& mesh_array, std::vector<T>& tail, std::size_t keep, bool truncate) {
+  if (truncate) {
+    tail.assign(std::make_move_iterator(mesh_array.begin() + static_cast<std::ptrdiff_t>(keep)),
+                std::make_move_iterator(mesh_array.end()));
+    mesh_array.resize(keep);
+  } else {
+    mesh_array.insert(mesh_array.end(), tail.begin(), tail.end());
+    tail.clear();
+    tail.shrink_to_fit();
+  }
+}
+
+}  // namespace
+
+MeshDelta MeshDelta::for_mesh(const Mesh& mesh) {
+  MeshDelta delta;
+  delta.vertex_count = mesh.vertex_count();
+  delta.face_count = mesh.face_count();
+  return delta;
+}
+
+bool MeshDelta::is_noop(const Mesh& mesh) const {
+  return color_vertices.empty() && material_vertices.empty() && geometry_vertices.empty() &&
+         triangle_faces.empty() && !changes_counts(mesh);
+}
+
+std::size_t MeshDelta::memory_bytes() const {
+  return sizeof(MeshDelta) + bytes_of(color_vertices) + bytes_of(colors) + bytes_of(material_vertices) +
+         bytes_of(materials) + bytes_of(geometry_vertices) + bytes_of(positions) + bytes_of(normals) +
+         bytes_of(triangle_faces) + bytes_of(triangles) + bytes_of(tail.positions) + bytes_of(tail.normals) +
+         bytes_of(tail.colors) + bytes_of(tail.materials) + bytes_of(tail.triangles);
+}
+
+void validate_delta(const Mesh& mesh, const MeshDelta& delta) {
+  const std::size_t vertices = mesh.vertex_count(), faces = mesh.face_count();
+  const std::size_t common_vertices = std::min(vertices, delta.vertex_count);
+  const std::size_t common_faces = std::min(faces, delta.face_count);
+
+  // Check everything first, so that a bad delta leaves mesh and delta as they were.
+  require(delta.colors.size() == delta.color_vertices.size(), "colour entries disagree in size");
+  require(delta.materials.size() == delta.material_vertices.size(), "material entries disagree in size");
+  require(delta.positions.size() == delta.geometry_vertices.size(), "position entries disagree in size");
+  require(delta.normals.empty() || delta.normals.size() == delta.geometry_vertices.size(),
+          "normal entries disagree in size");
+  require(delta.triangles.size() == delta.triangle_faces.size(), "triangle entries disagree in size");
+  require(delta.color_vertices.empty() || mesh.colors.size() == vertices, "the mesh has no colours");
+  require(delta.material_vertices.empty() || mesh.materials.size() == vertices, "the mesh has no materials");
+  require(delta.normals.empty() || mesh.normals.size() == vertices, "the mesh has no normals");
+  require_indices(delta.color_vertices, common_vertices, "colour vertex");
+  require_indices(delta.material_vertices, common_vertices, "material vertex");
+  require_indices(delta.geometry_vertices, common_vertices, "moved vertex");
+  require_indices(delta.triangle_faces, common_faces, "triangle");
+  if (delta.vertex_count > vertices) {
+    const std::size_t added = delta.vertex_count - vertices;
+    require(delta.tail.positions.size() == added, "appended positions missing");
+    require(delta.tail.normals.size() == (mesh.has_normals() ? added : 0), "appended normals do not match the mesh");
+    require(delta.tail.colors.size() == (mesh.has_colors() ? added : 0), "appended colours do not match the mesh");
+    require(delta.tail.materials.size() == (mesh.has_materials() ? added : 0),
+            "appended materials do not match the mesh");
+  } else {
+    require(delta.tail.positions.empty() && delta.tail.normals.empty() && delta.tail.colors.empty() &&
+                delta.tail.materials.empty(),
+            "appended vertices kept for a delta that does not append");
+  }
+  if (delta.face_count > faces) {
+    require(delta.tail.triangles.size() == delta.face_count - faces, "appended triangles missing");
+  } else {
+    require(delta.tail.triangles.empty(), "appended triangles kept for a delta that does not append");
+  }
+  const std::size_t resulting_vertices = delta.vertex_count;
+  for (const Triangle& t : delta.triangles)
+    for (const std::uint32_t i : t) require(i < resulting_vertices, "a restored triangle names a missing vertex");
+  for (const Triangle& t : delta.tail.triangles)
+    for (const std::uint32_t i : t) require(i < resulting_vertices, "an appended triangle names a missing vertex");
+}
+
+void swap_delta(Mesh& mesh, MeshDelta& delta) {
+  validate_delta(mesh, delta);
+  const std::size_t vertices = mesh.vertex_count(), faces = mesh.face_count();
+  const bool truncate_vertices = delta.vertex_count < vertices;
+  const bool truncate_faces = delta.face_count < faces;
+  for (std::size_t i = 0; i < delta.color_vertices.size(); ++i)
+    std::swap(mesh.colors[delta.color_vertices[i]], delta.colors[i]);
+  for (std::size_t i = 0; i < delta.material_vertices.size(); ++i)
+    std::swap(mesh.materials[delta.material_vertices[i]], delta.materials[i]);
+  for (std::size_t i = 0; i < delta.geometry_vertices.size(); ++i) {
+    std::swap(mesh.positions[delta.geometry_vertices[i]], delta.positions[i]);
+    if (!delta.normals.empty()) std::swap(mesh.normals[delta.geometry_vertices[i]], delta.normals[i]);
+  }
+  for (std::size_t i = 0; i < delta.triangle_faces.size(); ++i)
+    std::swap(mesh.triangles[delta.triangle_faces[i]], delta.triangles[i]);
+
+  if (delta.vertex_count != vertices) {
+    const bool had_normals = mesh.has_normals(), had_colors = mesh.has_colors(), had_materials = mesh.has_materials();
+    exchange_tail(mesh.positions, delta.tail.positions, delta.vertex_count, truncate_vertices);
+    if (had_normals) exchange_tail(mesh.normals, delta.tail.normals, delta.vertex_count, truncate_vertices);
+    if (had_colors) exchange_tail(mesh.colors, delta.tail.colors, delta.vertex_count, truncate_vertices);
+    if (had_materials) exchange_tail(mesh.materials, delta.tail.materials, delta.vertex_count, truncate_vertices);
+  }
+  if (delta.face_count != faces) exchange_tail(mesh.triangles, delta.tail.triangles, delta.face_count, truncate_faces);
+  delta.vertex_count = vertices;
+  delta.face_count = faces;
+}
+
+void UndoHistory::push(MeshDelta step) {
+  for (const MeshDelta& d : redo_) bytes_ -= d.memory_bytes();
+  redo_.clear();
+  bytes_ += step.memory_bytes();
+  undo_.push_back(std::move(step));
+  enforce_budget(/*keep_undo_back=*/false, /*keep_redo_back=*/false);
+}
+
+const MeshDelta* UndoHistory::undo(Mesh& mesh) {
+  if (undo_.empty()) return nullptr;
+  MeshDelta& step = undo_.back();
+  const std::size_t before = step.memory_bytes();
+  swap_delta(mesh, step);
+  bytes_ = bytes_ - before + step.memory_bytes();
+  redo_.push_back(std::move(step));
+  undo_.pop_back();
+  enforce_budget(/*keep_undo_back=*/false, /*keep_redo_back=*/true);
+  return &redo_.back();
+}
+
+const MeshDelta* UndoHistory::redo(Mesh& mesh) {
+  if (redo_.empty()) return nullptr;
+  MeshDelta& step = redo_.back();
+  const std::size_t before = step.memory_bytes();
+  swap_delta(mesh, step);
+  bytes_ = bytes_ - before + step.memory_bytes();
+  undo_.push_back(std::move(step));
+  redo_.pop_back();
+  enforce_budget(/*keep_undo_back=*/true, /*keep_redo_back=*/false);
+  return &undo_.back();
+}
+
+void UndoHistory::clear() {
+  undo_.clear();
+  redo_.clear();
+  bytes_ = 0;
+}
+
+void UndoHistory::enforce_budget(bool keep_undo_back, bool keep_redo_back) {
+  // Oldest undo steps go first, then the redo steps farthest from the present. The keep flags spare the step
+  // just undone or redone (the caller reports its changes), which a tail exchange may have grown.
+  const std::size_t keep_undo = keep_undo_back ? 1 : 0;
+  const std::size_t keep_redo = keep_redo_back ? 1 : 0;
+  while (bytes_ > budget_bytes_ && undo_.size() > keep_undo) {
+    bytes_ -= undo_.front().memory_bytes();
+    undo_.pop_front();
+    ++dropped_;
+  }
+  while (bytes_ > budget_bytes_ && redo_.size() > keep_redo) {
+    bytes_ -= redo_.front().memory_bytes();
+    redo_.erase(redo_.begin());
+    ++dropped_;
+  }
+}
+
+}  // namespace scanpaint::paint

@@ -1,0 +1,11 @@
+scanpaint_add_library(registration
+  SOURCES
+    coarse_alignment.cpp
+    horn.cpp
+    icp.cpp
+    pairs_csv.cpp
+    quality.cpp
+    register.cpp
+    registration_file.cpp
+  DEPS scanpaint::core scanpaint::spatial
+  PRIVATE_DEPS scanpaint::io nlohmann_json::nlohmann_json TBB::tbb)

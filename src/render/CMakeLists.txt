@@ -1,0 +1,18 @@
+# The only library besides app/ that touches OpenGL. GL comes through libepoxy; headless contexts through
+# EGL (Mesa); PNG through stb.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET GLOBAL epoxy)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET GLOBAL stb)
+
+scanpaint_add_library(render
+  SOURCES
+    camera.cpp
+    gl_renderer.cpp
+    headless_context.cpp
+    image.cpp
+    mesh_sync.cpp
+    null_renderer.cpp
+    overlay_shapes.cpp
+    snapshot.cpp
+  DEPS scanpaint::core
+  PRIVATE_DEPS scanpaint::io PkgConfig::EPOXY PkgConfig::STB)

@@ -1,0 +1,425 @@
+#include "render/gl_renderer.h"
+
+#include <epoxy/gl.h>
+
+#include <algorithm>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "core/errors.h"
+#include "render/gl_error.h"
+#include "render/null_renderer.h"
+
+namespace scanpaint::render {
+
+namespace {
+
+static_assert(sizeof(OverlayVertex) == 16, "overlay vertices are sent as float3 position + RGBA8 colour");
+static_assert(sizeof(Material) == kMaterialBytes && sizeof(Rgba8) == kColorBytes && sizeof(Vec3f) == kPositionBytes);
+
+constexpr const char* kMeshVertexShader = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec4 a_color;
+layout(location = 3) in vec2 a_material;
+uniform mat4 u_model_view;
+uniform mat4 u_projection;
+uniform float u_ambient;
+uniform int u_flat;
+uniform vec4 u_flat_color;
+out vec4 v_color;
+const vec3 kLight = normalize(vec3(0.3, 0.45, 1.0));
+void main() {
+  vec4 eye_position = u_model_view * vec4(a_position, 1.0);
+  gl_Position = u_projection * eye_position;
+  if (u_flat != 0) { v_color = u_flat_color; return; }
+  vec3 to_eye = normalize(-eye_position.xyz);
+  vec3 n = mat3(u_model_view) * a_normal;
+  float len = length(n);
+  // A vertex without a normal is lit as facing the eye; scans are open, so back faces are lit as well.
+  n = len > 1e-20 ? n / len : to_eye;
+  if (dot(n, to_eye) < 0.0) n = -n;
+  float diffuse = max(dot(n, kLight), 0.0);
+  vec3 halfway = normalize(kLight + to_eye);
+  float exponent = max(1.0, a_material.y * 255.0);
+  float specular = diffuse > 0.0 ? a_material.x * pow(max(dot(n, halfway), 0.0), exponent) : 0.0;
+  v_color = vec4(a_color.rgb * (u_ambient + (1.0 - u_ambient) * diffuse) + vec3(specular), a_color.a);
+}
+)";
+
+constexpr const char* kColorFragmentShader = R"(#version 330 core
+in vec4 v_color;
+out vec4 frag_color;
+void main() { frag_color = v_color; }
+)";
+
+constexpr const char* kOverlayVertexShader = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec4 a_color;
+uniform mat4 u_model_view_projection;
+out vec4 v_color;
+void main() {
+  gl_Position = u_model_view_projection * vec4(a_position, 1.0);
+  v_color = a_color;
+}
+)";
+
+void check_gl(const char* step) {
+  GLenum first = glGetError();
+  if (first == GL_NO_ERROR) return;
+  while (glGetError() != GL_NO_ERROR) {
+  }
+  std::string name;
+  switch (first) {
+    case GL_INVALID_ENUM: name = "GL_INVALID_ENUM"; break;
+    case GL_INVALID_VALUE: name = "GL_INVALID_VALUE"; break;
+    case GL_INVALID_OPERATION: name = "GL_INVALID_OPERATION"; break;
+    case GL_OUT_OF_MEMORY: name = "GL_OUT_OF_MEMORY"; break;
+    case GL_INVALID_FRAMEBUFFER_OPERATION: name = "GL_INVALID_FRAMEBUFFER_OPERATION"; break;
+    default: name = "GL error " + std::to_string(first);
+  }
+  throw GlError(std::string(step) + ": " + name);
+}
+
+GLuint compile_shader(GLenum type, const char* source, const char* name) {
+  const GLuint shader = glCreateShader(type);
+  glShaderSource(shader, 1, &source, nullptr);
+  glCompileShader(shader);
+  GLint ok = GL_FALSE;
+  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+  if (ok != GL_TRUE) {
+    char log[2048] = {};
+    glGetShaderInfoLog(shader, sizeof log, nullptr, log);
+    glDeleteShader(shader);
+    throw GlError(std::string("compiling the ") + name + " shader: " + log);
+  }
+  return shader;
+}
+
+GLuint link_program(const char* vertex_source, const char* fragment_source, const char* name) {
+  const GLuint vs = compile_shader(GL_VERTEX_SHADER, vertex_source, name);
+  const GLuint fs = compile_shader(GL_FRAGMENT_SHADER, fragment_source, name);
+  const GLuint program = glCreateProgram();
+  glAttachShader(program, vs);
+  glAttachShader(program, fs);
+  glLinkProgram(program);
+  glDeleteShader(vs);
+  glDeleteShader(fs);
+  GLint ok = GL_FALSE;
+  glGetProgramiv(program, GL_LINK_STATUS, &ok);
+  if (ok != GL_TRUE) {
+    char log[2048] = {};
+    glGetProgramInfoLog(program, sizeof log, nullptr, log);
+    glDeleteProgram(program);
+    throw GlError(std::string("linking the ") + name + " program: " + log);
+  }
+  return program;
+}
+
+void set_color_uniform(GLint location, Rgba8 c) {
+  glUniform4f(location, c.r / 255.0f, c.g / 255.0f, c.b / 255.0f, c.a / 255.0f);
+}
+
+}  // namespace
+
+struct GlRenderer::Impl {
+  GlRendererOptions options;
+  UploadCounters counters;
+  GLuint mesh_program = 0, overlay_program = 0;
+  GLint u_model_view = -1, u_projection = -1, u_ambient = -1, u_flat = -1, u_flat_color = -1;
+  GLint u_overlay_mvp = -1;
+  GLuint mesh_vao = 0, overlay_vao = 0;
+  GLuint position_buffer = 0, normal_buffer = 0, color_buffer = 0, material_buffer = 0, index_buffer = 0;
+  GLuint overlay_buffer = 0;
+  std::size_t overlay_capacity = 0;
+  std::size_t vertex_count = 0;
+  std::size_t index_count = 0;
+  bool uploaded = false;
+  GLuint framebuffer = 0, color_renderbuffer = 0, depth_renderbuffer = 0;
+  int target_width = 0, target_height = 0;
+  int last_width = 0, last_height = 0;
+
+  void ensure_offscreen_target(int width, int height) {
+    if (framebuffer != 0 && width == target_width && height == target_height) return;
+    if (framebuffer == 0) {
+      glGenFramebuffers(1, &framebuffer);
+      glGenRenderbuffers(1, &color_renderbuffer);
+      glGenRenderbuffers(1, &depth_renderbuffer);
+    }
+    glBindRenderbuffer(GL_RENDERBUFFER, color_renderbuffer);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width, height);
+    glBindRenderbuffer(GL_RENDERBUFFER, depth_renderbuffer);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
+    glBindFramebuffer(GL_FRAMEBUFFER, framebuffer);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color_renderbuffer);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_renderbuffer);
+    const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+    if (status != GL_FRAMEBUFFER_COMPLETE)
+      throw GlError("offscreen framebuffer " + std::to_string(width) + "x" + std::to_string(height) +
+                    " is incomplete (status " + std::to_string(status) + ")");
+    check_gl("creating the offscreen framebuffer");
+    target_width = width;
+    target_height = height;
+  }
+
+  // Sends `count` vertices of one attribute starting at `first`; data is the mesh's array or, when the mesh
+  // lacks the attribute, a run of defaults.
+  template <typename T>
+  void sub_data(GLuint buffer, const std::vector<T>& source, T fallback, std::size_t bytes_per_vertex,
+                std::uint32_t first, std::uint32_t count) {
+    glBindBuffer(GL_ARRAY_BUFFER, buffer);
+    const GLintptr offset = static_cast<GLintptr>(first) * static_cast<GLintptr>(bytes_per_vertex);
+    const GLsizeiptr size = static_cast<GLsizeiptr>(count) * static_cast<GLsizeiptr>(bytes_per_vertex);
+    if (!source.empty()) {
+      glBufferSubData(GL_ARRAY_BUFFER, offset, size, source.data() + first);
+    } else {
+      const std::vector<T> defaults(count, fallback);
+      glBufferSubData(GL_ARRAY_BUFFER, offset, size, defaults.data());
+    }
+    counters.mesh_bytes += static_cast<std::uint64_t>(size);
+    ++counters.range_uploads;
+  }
+};
+
+GlRenderer::GlRenderer(GlRendererOptions options) : impl_(std::make_unique<Impl>()) {
+  Impl& g = *impl_;
+  g.options = options;
+  if (epoxy_gl_version() < 33 || epoxy_is_desktop_gl() == 0)
+    throw GlError("OpenGL 3.3 core is required, the current context offers " +
+                  std::to_string(epoxy_gl_version() / 10) + "." + std::to_string(epoxy_gl_version() % 10));
+  g.mesh_program = link_program(kMeshVertexShader, kColorFragmentShader, "mesh");
+  g.overlay_program = link_program(kOverlayVertexShader, kColorFragmentShader, "overlay");
+  g.u_model_view = glGetUniformLocation(g.mesh_program, "u_model_view");
+  g.u_projection = glGetUniformLocation(g.mesh_program, "u_projection");
+  g.u_ambient = glGetUniformLocation(g.mesh_program, "u_ambient");
+  g.u_flat = glGetUniformLocation(g.mesh_program, "u_flat");
+  g.u_flat_color = glGetUniformLocation(g.mesh_program, "u_flat_color");
+  g.u_overlay_mvp = glGetUniformLocation(g.overlay_program, "u_model_view_projection");
+
+  glGenVertexArrays(1, &g.mesh_vao);
+  glGenBuffers(1, &g.position_buffer);
+  glGenBuffers(1, &g.normal_buffer);
+  glGenBuffers(1, &g.color_buffer);
+  glGenBuffers(1, &g.material_buffer);
+  glGenBuffers(1, &g.index_buffer);
+  glBindVertexArray(g.mesh_vao);
+  glBindBuffer(GL_ARRAY_BUFFER, g.position_buffer);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, kPositionBytes, nullptr);
+  glEnableVertexAttribArray(0);
+  glBindBuffer(GL_ARRAY_BUFFER, g.normal_buffer);
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, kNormalBytes, nullptr);
+  glEnableVertexAttribArray(1);
+  glBindBuffer(GL_ARRAY_BUFFER, g.color_buffer);
+  glVertexAttribPointer(2, 4, GL_UNSIGNED_BYTE, GL_TRUE, kColorBytes, nullptr);
+  glEnableVertexAttribArray(2);
+  glBindBuffer(GL_ARRAY_BUFFER, g.material_buffer);
+  glVertexAttribPointer(3, 2, GL_UNSIGNED_BYTE, GL_TRUE, kMaterialBytes, nullptr);
+  glEnableVertexAttribArray(3);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.index_buffer);
+  glBindVertexArray(0);
+
+  glGenVertexArrays(1, &g.overlay_vao);
+  glGenBuffers(1, &g.overlay_buffer);
+  glBindVertexArray(g.overlay_vao);
+  glBindBuffer(GL_ARRAY_BUFFER, g.overlay_buffer);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(OverlayVertex),
+                        nullptr);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(1, 4, GL_UNSIGNED_BYTE, GL_TRUE, sizeof(OverlayVertex),
+                        reinterpret_cast<const void*>(kPositionBytes));
+  glEnableVertexAttribArray(1);
+  glBindVertexArray(0);
+  check_gl("creating the renderer's programs and buffers");
+}
+
+GlRenderer::~GlRenderer() {
+  Impl& g = *impl_;
+  const GLuint buffers[] = {g.position_buffer, g.normal_buffer, g.color_buffer,
+                            g.material_buffer, g.index_buffer,  g.overlay_buffer};
+  glDeleteBuffers(6, buffers);
+  glDeleteVertexArrays(1, &g.mesh_vao);
+  glDeleteVertexArrays(1, &g.overlay_vao);
+  glDeleteProgram(g.mesh_program);
+  glDeleteProgram(g.overlay_program);
+  if (g.framebuffer) {
+    glDeleteFramebuffers(1, &g.framebuffer);
+    glDeleteRenderbuffers(1, &g.color_renderbuffer);
+    glDeleteRenderbuffers(1, &g.depth_renderbuffer);
+  }
+}
+
+void GlRenderer::upload_mesh(const Mesh& mesh) {
+  Impl& g = *impl_;
+  mesh.validate();
+  const std::size_t n = mesh.vertex_count();
+  auto full = [&](GLuint buffer, std::size_t bytes_per_vertex, const void* data) {
+    glBindBuffer(GL_ARRAY_BUFFER, buffer);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * bytes_per_vertex), data, GL_DYNAMIC_DRAW);
+  };
+  full(g.position_buffer, kPositionBytes, mesh.positions.data());
+  if (mesh.has_normals()) {
+    full(g.normal_buffer, kNormalBytes, mesh.normals.data());
+  } else {
+    const std::vector<Vec3f> zero(n, Vec3f::Zero());
+    full(g.normal_buffer, kNormalBytes, zero.data());
+  }
+  if (mesh.has_colors()) {
+    full(g.color_buffer, kColorBytes, mesh.colors.data());
+  } else {
+    const std::vector<Rgba8> white(n, kDefaultColor);
+    full(g.color_buffer, kColorBytes, white.data());
+  }
+  if (mesh.has_materials()) {
+    full(g.material_buffer, kMaterialBytes, mesh.materials.data());
+  } else {
+    const std::vector<Material> defaults(n, kDefaultMaterial);
+    full(g.material_buffer, kMaterialBytes, defaults.data());
+  }
+  glBindVertexArray(g.mesh_vao);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.face_count() * kIndexBytesPerTriangle),
+               mesh.triangles.data(), GL_DYNAMIC_DRAW);
+  glBindVertexArray(0);
+  check_gl("uploading the mesh");
+  g.vertex_count = n;
+  g.index_count = 3 * mesh.face_count();
+  g.uploaded = true;
+  g.counters.mesh_bytes += full_upload_bytes(mesh);
+  ++g.counters.full_uploads;
+}
+
+void GlRenderer::upload_ranges(const Mesh& mesh, std::span<const VertexRange> ranges, std::uint32_t attributes) {
+  Impl& g = *impl_;
+  if (!g.uploaded) throw InvalidInput("partial upload before the mesh was uploaded");
+  check_ranges(mesh, g.vertex_count, ranges);
+  for (const VertexRange& r : ranges) {
+    if (r.count == 0) continue;
+    if (attributes & attribute::kPositions)
+      g.sub_data(g.position_buffer, mesh.positions, Vec3f(Vec3f::Zero()), kPositionBytes, r.first, r.count);
+    if (attributes & attribute::kNormals)
+      g.sub_data(g.normal_buffer, mesh.normals, Vec3f(Vec3f::Zero()), kNormalBytes, r.first, r.count);
+    if (attributes & attribute::kColors)
+      g.sub_data(g.color_buffer, mesh.colors, kDefaultColor, kColorBytes, r.first, r.count);
+    if (attributes & attribute::kMaterials)
+      g.sub_data(g.material_buffer, mesh.materials, kDefaultMaterial, kMaterialBytes, r.first, r.count);
+  }
+  check_gl("uploading changed vertex ranges");
+}
+
+void GlRenderer::draw(const FrameDesc& frame, const Overlay& overlay) {
+  Impl& g = *impl_;
+  if (frame.width <= 0 || frame.height <= 0)
+    throw InvalidInput("frame size " + std::to_string(frame.width) + "x" + std::to_string(frame.height) +
+                       " must be positive");
+  if (g.options.offscreen) {
+    g.ensure_offscreen_target(frame.width, frame.height);
+    glBindFramebuffer(GL_FRAMEBUFFER, g.framebuffer);
+  } else {
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  }
+  glViewport(0, 0, frame.width, frame.height);
+  glClearColor(frame.background.r / 255.0f, frame.background.g / 255.0f, frame.background.b / 255.0f,
+               frame.background.a / 255.0f);
+  glDepthMask(GL_TRUE);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LEQUAL);
+  glDisable(GL_CULL_FACE);
+  glDisable(GL_BLEND);
+  glDisable(GL_SCISSOR_TEST);
+
+  const Eigen::Matrix4f model_view = frame.view * frame.model;
+  if (frame.draw_mesh && g.uploaded && g.index_count > 0) {
+    glUseProgram(g.mesh_program);
+    glUniformMatrix4fv(g.u_model_view, 1, GL_FALSE, model_view.data());
+    glUniformMatrix4fv(g.u_projection, 1, GL_FALSE, frame.projection.data());
+    glUniform1f(g.u_ambient, frame.ambient);
+    glUniform1i(g.u_flat, 0);
+    glBindVertexArray(g.mesh_vao);
+    glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+    if (frame.wireframe) {
+      // Push the filled surface back a little so that its own edges win the depth test.
+      glEnable(GL_POLYGON_OFFSET_FILL);
+      glPolygonOffset(1.0f, 1.0f);
+    }
+    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(g.index_count), GL_UNSIGNED_INT, nullptr);
+    if (frame.wireframe) {
+      glDisable(GL_POLYGON_OFFSET_FILL);
+      glUniform1i(g.u_flat, 1);
+      set_color_uniform(g.u_flat_color, frame.wireframe_color);
+      glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
+      glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(g.index_count), GL_UNSIGNED_INT, nullptr);
+      glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+    }
+    glBindVertexArray(0);
+  }
+
+  const std::size_t overlay_vertices = overlay.lines.size() + overlay.triangles.size();
+  if (overlay_vertices > 0) {
+    glBindBuffer(GL_ARRAY_BUFFER, g.overlay_buffer);
+    const std::size_t bytes = overlay_vertices * sizeof(OverlayVertex);
+    if (bytes > g.overlay_capacity) {
+      g.overlay_capacity = std::max(bytes, 2 * g.overlay_capacity);
+      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(g.overlay_capacity), nullptr, GL_STREAM_DRAW);
+    }
+    glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(overlay.lines.size() * sizeof(OverlayVertex)),
+                    overlay.lines.data());
+    glBufferSubData(GL_ARRAY_BUFFER, static_cast<GLintptr>(overlay.lines.size() * sizeof(OverlayVertex)),
+                    static_cast<GLsizeiptr>(overlay.triangles.size() * sizeof(OverlayVertex)),
+                    overlay.triangles.data());
+    g.counters.overlay_bytes += bytes;
+    const Eigen::Matrix4f mvp = frame.projection * model_view;
+    glUseProgram(g.overlay_program);
+    glUniformMatrix4fv(g.u_overlay_mvp, 1, GL_FALSE, mvp.data());
+    glBindVertexArray(g.overlay_vao);
+    if (!overlay.lines.empty()) glDrawArrays(GL_LINES, 0, static_cast<GLsizei>(overlay.lines.size()));
+    if (!overlay.triangles.empty()) {
+      glEnable(GL_BLEND);
+      glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+      glDepthMask(GL_FALSE);
+      glDrawArrays(GL_TRIANGLES, static_cast<GLint>(overlay.lines.size()),
+                   static_cast<GLsizei>(overlay.triangles.size()));
+      glDepthMask(GL_TRUE);
+      glDisable(GL_BLEND);
+    }
+    glBindVertexArray(0);
+  }
+  glUseProgram(0);
+  check_gl("drawing a frame");
+  g.last_width = frame.width;
+  g.last_height = frame.height;
+  ++g.counters.frames;
+}
+
+RgbaImage GlRenderer::read_pixels() {
+  Impl& g = *impl_;
+  if (g.last_width <= 0 || g.last_height <= 0) return {};
+  RgbaImage image(g.last_width, g.last_height);
+  if (g.options.offscreen) {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, g.framebuffer);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+  } else {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+    glReadBuffer(GL_BACK);
+  }
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, g.last_width, g.last_height, GL_RGBA, GL_UNSIGNED_BYTE, image.pixels.data());
+  check_gl("reading pixels");
+  // GL's rows start at the bottom.
+  const std::size_t row = static_cast<std::size_t>(g.last_width);
+  for (int y = 0; y < g.last_height / 2; ++y)
+    std::swap_ranges(image.pixels.begin() + static_cast<std::ptrdiff_t>(y * row),
+                     image.pixels.begin() + static_cast<std::ptrdiff_t>((y + 1) * row),
+                     image.pixels.begin() + static_cast<std::ptrdiff_t>((g.last_height - 1 - y) * row));
+  return image;
+}
+
+const UploadCounters& GlRenderer::counters() const { return impl_->counters; }
+
+std::string GlRenderer::description() const {
+  const auto* version = reinterpret_cast<const char*>(glGetString(GL_VERSION));
+  const auto* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  return std::string("OpenGL ") + (version ? version : "?") + ", " + (renderer ? renderer : "?");
+}
+
+}  // namespace scanpaint::render

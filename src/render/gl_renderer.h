@@ -1,0 +1,43 @@
+#pragma once
+// The OpenGL 3.3 core backend (through libepoxy). Gouraud shading as in the paper (§3): lighting is
+// evaluated per vertex, with per-vertex Blinn-Phong coefficients (specular strength = specular / 255,
+// exponent = max(1, shininess)), and interpolated across triangles. The light is a directional headlight.
+//
+// Each attribute has its own buffer, so painting colour sends four bytes per touched vertex and nothing
+// else. Needs a current GL 3.3 core context (a GLFW window or HeadlessContext) for its whole life.
+
+#include <memory>
+
+#include "render/renderer.h"
+
+namespace scanpaint::render {
+
+struct GlRendererOptions {
+  //! Draw into an own framebuffer object sized to each frame (headless); otherwise into framebuffer 0.
+  bool offscreen = false;
+};
+
+class GlRenderer final : public Renderer {
+ public:
+  //! Compiles the shaders and creates the buffers in the current context. Throws GlError.
+  explicit GlRenderer(GlRendererOptions options = {});
+  ~GlRenderer() override;
+  GlRenderer(const GlRenderer&) = delete;
+  GlRenderer& operator=(const GlRenderer&) = delete;
+
+  //! Throws InvalidInput for an invalid mesh, GlError if GL runs out of memory.
+  void upload_mesh(const Mesh& mesh) override;
+  void upload_ranges(const Mesh& mesh, std::span<const VertexRange> ranges, std::uint32_t attributes) override;
+  //! Throws InvalidInput for a non-positive size, GlError on a GL error.
+  void draw(const FrameDesc& frame, const Overlay& overlay) override;
+  //! Reads the framebuffer drawn last (the back buffer of a window before it is swapped).
+  RgbaImage read_pixels() override;
+  const UploadCounters& counters() const override;
+  std::string description() const override;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace scanpaint::render

@@ -1,0 +1,11 @@
+scanpaint_add_library(session
+  SOURCES
+    crc32.cpp
+    hash.cpp
+    journal.cpp
+    memory_budget.cpp
+    mesh_codec.cpp
+    project.cpp
+    session.cpp
+  DEPS scanpaint::core scanpaint::io scanpaint::paint scanpaint::registration scanpaint::tracking
+  PRIVATE_DEPS nlohmann_json::nlohmann_json Threads::Threads)

@@ -1,0 +1,492 @@
+#include "session/journal.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+
+#include "core/errors.h"
+#include "paint/canvas.h"
+#include "session/binary_io.h"
+#include "session/crc32.h"
+#include "session/hash.h"
+#include "session/mesh_codec.h"
+
+namespace scanpaint::session {
+namespace {
+
+constexpr char kMagic[8] = {'S', 'P', 'J', 'R', 'N', 'L', '\r', '\n'};
+constexpr std::uint8_t kDelta = 1, kArrays = 2, kGroupEnd = 3, kSettings = 4;
+constexpr std::size_t kFrameBytes = 4 + 1 + 4;  // length, type, CRC
+constexpr std::uint8_t kDeltaArrays =
+    mesh_arrays::colors | mesh_arrays::materials | mesh_arrays::positions | mesh_arrays::normals;
+
+std::string errno_text(int error) { return std::strerror(error); }
+
+std::int64_t now_unix_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+double ms_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
+
+void write_all(int fd, const char* p, std::size_t n, const std::filesystem::path& path) {
+  while (n > 0) {
+    const ssize_t w = ::write(fd, p, n);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      throw IoError(path, "journal write failed: " + errno_text(errno));
+    }
+    if (w == 0) throw IoError(path, "journal write failed: no progress");
+    p += w;
+    n -= static_cast<std::size_t>(w);
+  }
+}
+
+void fsync_directory(const std::filesystem::path& file) {
+  const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+std::string encode_header(const JournalHeader& h) {
+  std::string out;
+  ByteWriter w(out);
+  w.put_bytes(kMagic, sizeof kMagic);
+  w.put<std::uint32_t>(kJournalVersion);
+  w.put<std::uint32_t>(kJournalHeaderBytes);
+  w.put<std::uint64_t>(h.project_id);
+  w.put<std::uint64_t>(h.base_mesh_hash);
+  w.put<std::uint64_t>(h.base_vertex_count);
+  w.put<std::uint64_t>(h.base_face_count);
+  w.put<std::int64_t>(h.created_unix_ns);
+  w.put<std::uint32_t>(0);
+  w.put<std::uint32_t>(crc32(out.data(), out.size()));
+  return out;
+}
+
+// One record's framing, checked; `payload` then spans the payload bytes.
+struct Frame {
+  std::uint8_t type = 0;
+  std::span<const char> payload;
+};
+
+// nullopt and `problem` set when the bytes at `at` are not a complete, intact record.
+std::optional<Frame> next_frame(std::span<const char> bytes, std::size_t at, std::string& problem) {
+  const std::size_t left = bytes.size() - at;
+  if (left < kFrameBytes) {
+    problem = "torn record at byte " + std::to_string(at) + " (" + std::to_string(left) + " bytes of a frame)";
+    return std::nullopt;
+  }
+  std::uint32_t length;
+  std::memcpy(&length, bytes.data() + at, 4);
+  if (length > left - kFrameBytes) {
+    problem = "torn record at byte " + std::to_string(at) + " (its length says " + std::to_string(length) +
+              " bytes, " + std::to_string(left - kFrameBytes) + " follow)";
+    return std::nullopt;
+  }
+  std::uint32_t stored;
+  std::memcpy(&stored, bytes.data() + at + 5 + length, 4);
+  if (crc32(bytes.data() + at, 5 + length) != stored) {
+    problem = "record at byte " + std::to_string(at) + " fails its checksum";
+    return std::nullopt;
+  }
+  Frame f;
+  f.type = static_cast<std::uint8_t>(bytes[at + 4]);
+  f.payload = bytes.subspan(at + 5, length);
+  return f;
+}
+
+// A delta record decoded and checked against the mesh, ready to apply.
+struct Delta {
+  std::uint8_t arrays = 0;
+  std::vector<std::uint32_t> vertices;
+  std::vector<Rgba8> colors;
+  std::vector<Material> materials;
+  std::vector<Vec3f> positions, normals;
+};
+
+Delta decode_delta(ByteReader& in, const Mesh& mesh) {
+  Delta d;
+  d.arrays = in.get<std::uint8_t>("delta arrays");
+  if (d.arrays & ~kDeltaArrays) in.fail("delta holds unknown arrays " + std::to_string(d.arrays));
+  if ((d.arrays & mesh_arrays::normals) && !(d.arrays & mesh_arrays::positions))
+    in.fail("delta holds normals without positions");
+  if ((d.arrays & present_arrays(mesh)) != d.arrays) in.fail("delta holds an array the mesh does not have");
+  const auto n = in.get<std::uint32_t>("delta vertex count");
+  in.get_array(n, d.vertices, "delta vertices");
+  for (std::uint32_t v : d.vertices)
+    if (v >= mesh.vertex_count())
+      in.fail("delta vertex " + std::to_string(v) + " out of range (" + std::to_string(mesh.vertex_count()) +
+              " vertices)");
+  if (d.arrays & mesh_arrays::positions) in.get_array(n, d.positions, "delta positions");
+  if (d.arrays & mesh_arrays::normals) in.get_array(n, d.normals, "delta normals");
+  if (d.arrays & mesh_arrays::colors) in.get_array(n, d.colors, "delta colours");
+  if (d.arrays & mesh_arrays::materials) in.get_array(n, d.materials, "delta materials");
+  for (const Vec3f& p : d.positions)
+    if (!p.allFinite()) in.fail("delta position is not finite");
+  if (!in.at_end()) in.fail("delta has " + std::to_string(in.remaining()) + " bytes after its values");
+  return d;
+}
+
+void apply_delta(const Delta& d, Mesh& mesh) {
+  for (std::size_t i = 0; i < d.vertices.size(); ++i) {
+    const std::uint32_t v = d.vertices[i];
+    if (d.arrays & mesh_arrays::positions) mesh.positions[v] = d.positions[i];
+    if (d.arrays & mesh_arrays::normals) mesh.normals[v] = d.normals[i];
+    if (d.arrays & mesh_arrays::colors) mesh.colors[v] = d.colors[i];
+    if (d.arrays & mesh_arrays::materials) mesh.materials[v] = d.materials[i];
+  }
+}
+
+// Decodes an arrays record into a mesh built beside the current one, swapped in only when whole and valid.
+void apply_arrays(ByteReader& in, Mesh& mesh) {
+  const auto full = in.get<std::uint8_t>("arrays kind");
+  if (full > 1) in.fail("arrays record kind " + std::to_string(full) + " is not 0 or 1");
+  Mesh next;
+  const DecodedArrays d = decode_mesh_arrays(in, next, true);
+  if (!in.at_end()) in.fail("arrays record has " + std::to_string(in.remaining()) + " bytes after its arrays");
+  const std::size_t vertices = (d.arrays & mesh_arrays::positions) ? next.positions.size() : mesh.vertex_count();
+  if (d.vertex_count != vertices) in.fail("arrays record vertex count disagrees with the mesh");
+  if (!(d.arrays & mesh_arrays::triangles) && d.face_count != mesh.face_count())
+    in.fail("arrays record face count disagrees with the mesh");
+  // Arrays the record leaves out: kept (must still fit) or, for a full record, removed.
+  auto take = [&](auto& from, auto& to, std::uint8_t bit) {
+    if (!(d.arrays & bit)) {
+      if (full)
+        to.clear();
+      else
+        to.swap(from);
+    }
+  };
+  take(mesh.positions, next.positions, mesh_arrays::positions);
+  take(mesh.triangles, next.triangles, mesh_arrays::triangles);
+  take(mesh.normals, next.normals, mesh_arrays::normals);
+  take(mesh.colors, next.colors, mesh_arrays::colors);
+  take(mesh.materials, next.materials, mesh_arrays::materials);
+  std::string why;
+  try {
+    next.validate();
+  } catch (const InvalidInput& e) {
+    why = e.what();
+  }
+  if (!why.empty()) {
+    // Give back what was taken, so a refused record leaves the mesh as it was.
+    if (!full) {
+      take(next.positions, mesh.positions, mesh_arrays::positions);
+      take(next.triangles, mesh.triangles, mesh_arrays::triangles);
+      take(next.normals, mesh.normals, mesh_arrays::normals);
+      take(next.colors, mesh.colors, mesh_arrays::colors);
+      take(next.materials, mesh.materials, mesh_arrays::materials);
+    }
+    in.fail("arrays record gives an invalid mesh: " + why);
+  }
+  next.units = d.units;
+  mesh = std::move(next);
+}
+
+JournalReplay walk(std::span<const char> bytes, const std::filesystem::path& name, Mesh* mesh) {
+  JournalReplay r;
+  r.header = read_journal_header(bytes, name);
+  std::size_t at = kJournalHeaderBytes;
+  while (at < bytes.size()) {
+    std::string problem;
+    const auto frame = next_frame(bytes, at, problem);
+    if (!frame) {
+      r.problem = problem;
+      break;
+    }
+    try {
+      ByteReader in(frame->payload, name, at + 5);
+      const auto time_ns = in.get<std::int64_t>("record time");
+      switch (frame->type) {
+        case kDelta: {
+          if (mesh) {
+            const Delta d = decode_delta(in, *mesh);
+            apply_delta(d, *mesh);
+          }
+          ++r.change_records;
+          r.last_change_unix_ns = time_ns;
+          break;
+        }
+        case kArrays:
+          if (mesh) apply_arrays(in, *mesh);
+          ++r.change_records;
+          r.last_change_unix_ns = time_ns;
+          break;
+        case kGroupEnd:
+          if (!in.at_end()) in.fail("group end record has a body");
+          ++r.groups;
+          break;
+        case kSettings: {
+          const auto text = in.get_bytes(in.remaining(), "settings");
+          r.settings.assign(text.data(), text.size());
+          ++r.settings_records;
+          break;
+        }
+        default:
+          in.fail("unknown record type " + std::to_string(frame->type));
+      }
+    } catch (const IoError& e) {
+      r.problem = std::string("record not applied: ") + e.what();
+      break;
+    } catch (const ResourceLimit& e) {
+      r.problem = std::string("record not applied: ") + e.what();
+      break;
+    }
+    ++r.records;
+    at += kFrameBytes + frame->payload.size();
+  }
+  r.good_bytes = at;
+  r.dropped_bytes = bytes.size() - at;
+  return r;
+}
+
+}  // namespace
+
+JournalHeader read_journal_header(std::span<const char> bytes, const std::filesystem::path& name) {
+  ByteReader in(bytes, name);
+  if (bytes.size() < kJournalHeaderBytes || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0)
+    throw IoError(name, "not a scanpaint journal (no SPJRNL header)", FileLocation{std::nullopt, 0});
+  in.get_bytes(sizeof kMagic, "magic");
+  const auto version = in.get<std::uint32_t>("version");
+  if (version != kJournalVersion)
+    in.fail("journal version " + std::to_string(version) + " (this build reads " + std::to_string(kJournalVersion) +
+            ")");
+  const auto header_bytes = in.get<std::uint32_t>("header size");
+  if (header_bytes != kJournalHeaderBytes) in.fail("journal header size " + std::to_string(header_bytes));
+  JournalHeader h;
+  h.project_id = in.get<std::uint64_t>("project id");
+  h.base_mesh_hash = in.get<std::uint64_t>("base hash");
+  h.base_vertex_count = in.get<std::uint64_t>("base vertex count");
+  h.base_face_count = in.get<std::uint64_t>("base face count");
+  h.created_unix_ns = in.get<std::int64_t>("creation time");
+  in.get<std::uint32_t>("reserved");
+  const auto stored = in.get<std::uint32_t>("header checksum");
+  if (crc32(bytes.data(), kJournalHeaderBytes - 4) != stored)
+    throw IoError(name, "journal header fails its checksum", FileLocation{std::nullopt, kJournalHeaderBytes - 4});
+  return h;
+}
+
+JournalReplay scan_journal(std::span<const char> bytes, const std::filesystem::path& name) {
+  return walk(bytes, name, nullptr);
+}
+
+JournalReplay replay_journal(std::span<const char> bytes, const std::filesystem::path& name, Mesh& mesh,
+                             const ReplayOptions& options) {
+  const JournalHeader header = read_journal_header(bytes, name);
+  if (options.check_base && (mesh_hash(mesh) != header.base_mesh_hash || mesh.vertex_count() != header.base_vertex_count ||
+                             mesh.face_count() != header.base_face_count))
+    throw IoError(name, "the journal was written for another saved state of the project's mesh (its base hash "
+                        "differs); it cannot be replayed onto this one");
+  return walk(bytes, name, &mesh);
+}
+
+JournalWriter::JournalWriter(const std::filesystem::path& path, const JournalOptions& options)
+    : path_(path), options_(options) {}
+
+JournalBase JournalBase::of(std::uint64_t project_id, const Mesh& mesh) {
+  return {project_id, session::mesh_hash(mesh), mesh.vertex_count(), mesh.face_count(), present_arrays(mesh)};
+}
+
+JournalWriter::JournalWriter(const std::filesystem::path& path, const JournalBase& base, const JournalOptions& options)
+    : JournalWriter(path, options) {
+  JournalHeader h;
+  h.project_id = base.project_id;
+  h.base_mesh_hash = base.mesh_hash;
+  h.base_vertex_count = base.vertex_count;
+  h.base_face_count = base.face_count;
+  h.created_unix_ns = now_unix_ns();
+  const std::string header = encode_header(h);
+
+  std::string temp = path.string() + ".tmp-XXXXXX";
+  const int fd = mkstemp(temp.data());
+  if (fd < 0) throw IoError(path, "cannot create the journal: " + errno_text(errno));
+  try {
+    write_all(fd, header.data(), header.size(), path);
+    if (::fsync(fd) != 0) throw IoError(path, "cannot create the journal: fsync: " + errno_text(errno));
+    if (std::rename(temp.c_str(), path.c_str()) != 0)
+      throw IoError(path, "cannot put the journal in place: " + errno_text(errno));
+  } catch (...) {
+    ::close(fd);
+    ::unlink(temp.c_str());
+    throw;
+  }
+  fsync_directory(path);
+  fd_ = fd;
+  good_size_ = header.size();
+  vertex_count_ = base.vertex_count;
+  face_count_ = base.face_count;
+  arrays_ = base.arrays;
+  stats_.bytes = good_size_;
+  start_flusher();
+}
+
+std::unique_ptr<JournalWriter> JournalWriter::resume(const std::filesystem::path& path, std::uint64_t good_bytes,
+                                                     const Mesh& current, const JournalOptions& options) {
+  std::unique_ptr<JournalWriter> writer(new JournalWriter(path, options));
+  JournalWriter& w = *writer;
+  w.fd_ = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+  if (w.fd_ < 0) throw IoError(path, "cannot reopen the journal: " + errno_text(errno));
+  if (::ftruncate(w.fd_, static_cast<off_t>(good_bytes)) != 0 ||
+      ::lseek(w.fd_, static_cast<off_t>(good_bytes), SEEK_SET) < 0 || ::fdatasync(w.fd_) != 0)
+    throw IoError(path, "cannot cut the journal to its last good record: " + errno_text(errno));
+  w.good_size_ = good_bytes;
+  w.vertex_count_ = current.vertex_count();
+  w.face_count_ = current.face_count();
+  w.arrays_ = present_arrays(current);
+  w.stats_.bytes = good_bytes;
+  w.start_flusher();
+  return writer;
+}
+
+JournalWriter::~JournalWriter() {
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  if (flusher_.joinable()) flusher_.join();
+  if (fd_ >= 0) {
+    if (options_.sync) ::fdatasync(fd_);
+    ::close(fd_);
+  }
+}
+
+void JournalWriter::start_flusher() {
+  if (options_.sync) flusher_ = std::thread([this] { flusher_loop(); });
+}
+
+void JournalWriter::flusher_loop() {
+  std::unique_lock lock(mutex_);
+  while (!stop_) {
+    wake_.wait_for(lock, options_.sync_interval, [this] { return stop_; });
+    if (!dirty_) continue;
+    const auto oldest = oldest_unsynced_;
+    dirty_ = false;
+    lock.unlock();
+    const auto started = std::chrono::steady_clock::now();
+    const int rc = ::fdatasync(fd_);
+    const int error = rc == 0 ? 0 : errno;
+    lock.lock();
+    ++stats_.syncs;
+    stats_.max_sync_ms = std::max(stats_.max_sync_ms, ms_since(started));
+    stats_.max_unsynced_ms = std::max(stats_.max_unsynced_ms, ms_since(oldest));
+    if (error != 0 && sync_error_ == 0) sync_error_ = error;
+  }
+}
+
+void JournalWriter::throw_if_failed() {
+  std::lock_guard lock(mutex_);
+  if (sync_error_ != 0) throw IoError(path_, "journal fdatasync failed: " + errno_text(sync_error_));
+}
+
+void JournalWriter::write_record(std::uint8_t type, const std::string& body) {
+  throw_if_failed();
+  if (body.size() + 8 > 0xFFFFFFFFull) throw IoError(path_, "journal record over 4 GiB");
+  record_.clear();
+  ByteWriter w(record_);
+  w.put<std::uint32_t>(static_cast<std::uint32_t>(body.size() + 8));
+  w.put<std::uint8_t>(type);
+  w.put<std::int64_t>(now_unix_ns());
+  w.put_bytes(body.data(), body.size());
+  w.put<std::uint32_t>(crc32(record_.data(), record_.size()));
+  try {
+    write_all(fd_, record_.data(), record_.size(), path_);
+  } catch (const IoError&) {
+    // A partial record would hide every later one from recovery: cut it off.
+    if (::ftruncate(fd_, static_cast<off_t>(good_size_)) != 0 || ::lseek(fd_, static_cast<off_t>(good_size_), SEEK_SET) < 0)
+      throw IoError(path_, "journal write failed and the partial record could not be cut off: " + errno_text(errno));
+    throw;
+  }
+  good_size_ += record_.size();
+  std::lock_guard lock(mutex_);
+  ++stats_.records;
+  stats_.bytes = good_size_;
+  if (!dirty_) {
+    dirty_ = true;
+    oldest_unsynced_ = std::chrono::steady_clock::now();
+  }
+}
+
+void JournalWriter::write_arrays(const Mesh& mesh, bool full, std::uint8_t arrays) {
+  std::string body;
+  ByteWriter w(body);
+  w.put<std::uint8_t>(full ? 1 : 0);
+  encode_mesh_arrays(mesh, arrays, w);
+  write_record(kArrays, body);
+  vertex_count_ = mesh.vertex_count();
+  face_count_ = mesh.face_count();
+  arrays_ = present_arrays(mesh);
+}
+
+void JournalWriter::sync_arrays(const Mesh& mesh) {
+  const std::uint8_t now = present_arrays(mesh);
+  if (mesh.vertex_count() != vertex_count_ || mesh.face_count() != face_count_ || (arrays_ & ~now) != 0)
+    write_arrays(mesh, true, mesh_arrays::all);
+  else if (now != arrays_)
+    write_arrays(mesh, false, static_cast<std::uint8_t>(now & ~arrays_));
+}
+
+void JournalWriter::append(const Mesh& mesh, const paint::ChangeSet& changes) {
+  if (changes.topology) {
+    write_arrays(mesh, true, mesh_arrays::all);
+    return;
+  }
+  sync_arrays(mesh);
+  if (changes.vertices.empty()) return;
+  std::uint8_t arrays = present_arrays(mesh) & (mesh_arrays::colors | mesh_arrays::materials);
+  if (changes.geometry) arrays |= present_arrays(mesh) & (mesh_arrays::positions | mesh_arrays::normals);
+  std::string body;
+  const std::size_t n = changes.vertices.size();
+  body.reserve(5 + n * 34);
+  ByteWriter w(body);
+  w.put<std::uint8_t>(arrays);
+  w.put<std::uint32_t>(static_cast<std::uint32_t>(n));
+  w.put_array(changes.vertices);
+  for (std::uint32_t v : changes.vertices)
+    if (v >= mesh.vertex_count()) throw InvalidInput("journal: changed vertex " + std::to_string(v) + " out of range");
+  if (arrays & mesh_arrays::positions)
+    for (std::uint32_t v : changes.vertices) w.put_bytes(mesh.positions[v].data(), 12);
+  if (arrays & mesh_arrays::normals)
+    for (std::uint32_t v : changes.vertices) w.put_bytes(mesh.normals[v].data(), 12);
+  if (arrays & mesh_arrays::colors)
+    for (std::uint32_t v : changes.vertices) w.put<Rgba8>(mesh.colors[v]);
+  if (arrays & mesh_arrays::materials)
+    for (std::uint32_t v : changes.vertices) w.put<Material>(mesh.materials[v]);
+  write_record(kDelta, body);
+}
+
+void JournalWriter::snapshot(const Mesh& mesh) { write_arrays(mesh, true, mesh_arrays::all); }
+
+void JournalWriter::end_group() { write_record(kGroupEnd, {}); }
+
+void JournalWriter::append_settings(std::string_view settings_json) {
+  write_record(kSettings, std::string(settings_json));
+}
+
+void JournalWriter::sync() {
+  throw_if_failed();
+  const auto started = std::chrono::steady_clock::now();
+  if (::fdatasync(fd_) != 0) throw IoError(path_, "journal fdatasync failed: " + errno_text(errno));
+  std::lock_guard lock(mutex_);
+  ++stats_.syncs;
+  stats_.max_sync_ms = std::max(stats_.max_sync_ms, ms_since(started));
+  if (dirty_) stats_.max_unsynced_ms = std::max(stats_.max_unsynced_ms, ms_since(oldest_unsynced_));
+  dirty_ = false;
+}
+
+JournalStats JournalWriter::stats() const {
+  std::lock_guard lock(mutex_);
+  return stats_;
+}
+
+}  // namespace scanpaint::session

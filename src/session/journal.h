@@ -1,0 +1,185 @@
+#pragma once
+// The paint journal: every change the canvas makes to the mesh, appended as it happens, so a crash or a
+// power loss costs at most the last moments of painting, and recovery rebuilds exactly what was on screen.
+//
+// What is journaled: the new values of what each sample, undo, redo or edit changed (the vertices of the
+// canvas's ChangeSet: colour, coefficients, and positions with normals when geometry moved), not the pose
+// samples that caused them. Replay then writes bytes back and is bit-identical by construction: it needs no
+// spatial index, no brush (textured colour sources have no file form), and it does not depend on the paint
+// engine giving the same result in a later version or another build. The price is size: about 10 bytes per
+// changed vertex instead of about 70 per pose sample (docs/benchmarks.md, "Session").
+//
+// File layout (little-endian):
+//   header, 64 bytes: "SPJRNL\r\n", u32 version (1), u32 header bytes (64), u64 project id,
+//     u64 base mesh hash (session/hash.h), u64 base vertex count, u64 base face count, i64 created (Unix ns),
+//     u32 reserved (0), u32 CRC-32 of the 60 bytes before it
+//   records: u32 payload bytes, u8 type, payload, u32 CRC-32 of the length, type and payload bytes
+//     every payload starts with i64 time (Unix ns)
+//     type 1, delta:  u8 arrays (mesh_codec.h bits: colours, materials, positions, normals), u32 n,
+//                     u32 vertex[n], then n values of each included array in bit order
+//     type 2, arrays: u8 full (1: arrays the record lacks are removed), then mesh_codec.h arrays; written
+//                     when the counts change (topology) or an attribute array appears
+//     type 3, group end: a stroke, undo, redo or edit is complete
+//     type 4, settings: the project's brushes, registration and tracker settings as JSON (project.h),
+//                     written when they change, so that a recovered session also resumes with them
+// A record that is cut short (a torn write), fails its checksum or does not fit the mesh ends the journal:
+// it and everything after it are dropped and reported, never fatal.
+//
+// Durability (the fdatasync policy): each record is handed to the kernel with one write() as soon as the
+// change is applied, so a crash of the process (even SIGKILL) loses nothing that was on screen. A flusher
+// thread calls fdatasync() every sync_interval (50 ms) when something was written, so a power loss costs at
+// most sync_interval plus one fdatasync's duration (measured: JournalStats::max_unsynced_ms). Painting never
+// waits for the disk.
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <span>
+#include <string>
+#include <string_view>
+#include <thread>
+
+#include "core/mesh.h"
+
+namespace scanpaint::paint {
+struct ChangeSet;
+}
+
+namespace scanpaint::session {
+
+inline constexpr std::uint32_t kJournalVersion = 1;
+inline constexpr std::size_t kJournalHeaderBytes = 64;
+
+struct JournalOptions {
+  //! Longest time a written record waits for fdatasync (what a power loss may cost).
+  std::chrono::milliseconds sync_interval{50};
+  //! false: never fdatasync (a crash still loses nothing; a power loss may). For tests and benchmarks.
+  bool sync = true;
+};
+
+struct JournalHeader {
+  std::uint64_t project_id = 0;
+  std::uint64_t base_mesh_hash = 0;
+  std::uint64_t base_vertex_count = 0;
+  std::uint64_t base_face_count = 0;
+  std::int64_t created_unix_ns = 0;
+};
+
+//! The saved state a journal starts from.
+struct JournalBase {
+  std::uint64_t project_id = 0;
+  std::uint64_t mesh_hash = 0;
+  std::uint64_t vertex_count = 0, face_count = 0;
+  std::uint8_t arrays = 0;  //!< mesh_codec.h bits of the arrays the saved mesh has
+  static JournalBase of(std::uint64_t project_id, const Mesh& mesh);
+};
+
+struct JournalStats {
+  std::uint64_t records = 0;
+  std::uint64_t bytes = 0;  //!< file size, header included
+  std::uint64_t syncs = 0;
+  double max_sync_ms = 0;      //!< longest fdatasync
+  double max_unsynced_ms = 0;  //!< longest time from a write to the end of the fdatasync that covered it
+};
+
+class JournalWriter {
+ public:
+  //! Creates the journal at `path` for a session whose saved state is `base`, replacing any journal there
+  //! (temporary file, fsync, rename, so an old journal survives a failure). Throws IoError naming the path.
+  JournalWriter(const std::filesystem::path& path, const JournalBase& base, const JournalOptions& options = {});
+  //! Continues a journal after recovery: cuts it to `good_bytes` (dropping a torn tail) and appends from
+  //! there; `current` is the mesh as replayed. Throws IoError.
+  static std::unique_ptr<JournalWriter> resume(const std::filesystem::path& path, std::uint64_t good_bytes,
+                                               const Mesh& current, const JournalOptions& options = {});
+  ~JournalWriter();  // final fdatasync (errors ignored: there is no one left to tell)
+  JournalWriter(const JournalWriter&) = delete;
+  JournalWriter& operator=(const JournalWriter&) = delete;
+
+  //! Records the current values of what `changes` names in `mesh` (and first an arrays record when the
+  //! counts or the set of attribute arrays changed). Throws IoError when the write fails (disk full, I/O
+  //! error, an earlier failed fdatasync); the journal then still ends at its last complete record.
+  void append(const Mesh& mesh, const paint::ChangeSet& changes);
+  //! Writes an arrays record if the mesh's counts or attribute arrays differ from what the journal holds
+  //! (after a Canvas gave the mesh colours and normals, or a brush gave it coefficients). Throws as append.
+  void sync_arrays(const Mesh& mesh);
+  //! Records the whole mesh (a full arrays record): after a failed write, this brings the journal back to
+  //! the mesh's state. Throws as append.
+  void snapshot(const Mesh& mesh);
+  //! Marks the end of a stroke, undo, redo or edit. Throws as append.
+  void end_group();
+  //! Records the project's settings (encode_settings in project.h). Throws as append.
+  void append_settings(std::string_view settings_json);
+  //! fdatasync now (e.g. before telling the user their work is safe). Throws IoError.
+  void sync();
+
+  JournalStats stats() const;
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  JournalWriter(const std::filesystem::path& path, const JournalOptions& options);
+  void start_flusher();
+  void write_record(std::uint8_t type, const std::string& payload_after_time);
+  void write_arrays(const Mesh& mesh, bool full, std::uint8_t arrays);
+  void throw_if_failed();
+  void flusher_loop();
+
+  std::filesystem::path path_;
+  JournalOptions options_;
+  int fd_ = -1;
+  std::uint64_t good_size_ = 0;  // bytes up to the end of the last complete record
+  // What the journal's records have brought the mesh to (to notice count and array changes).
+  std::uint64_t vertex_count_ = 0, face_count_ = 0;
+  std::uint8_t arrays_ = 0;
+  std::string record_;  // reused
+
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stop_ = false;
+  bool dirty_ = false;
+  std::chrono::steady_clock::time_point oldest_unsynced_{};
+  int sync_error_ = 0;  // errno of a failed fdatasync, reported by the next append
+  JournalStats stats_;
+  std::thread flusher_;
+};
+
+struct ReplayOptions {
+  //! Refuse a journal whose base hash is not the mesh's (it belongs to another save of the project).
+  bool check_base = true;
+};
+
+//! What a journal held and how much of it was good.
+struct JournalReplay {
+  JournalHeader header;
+  std::uint64_t records = 0;        //!< good records (all types)
+  std::uint64_t change_records = 0; //!< deltas and arrays records among them
+  std::uint64_t groups = 0;         //!< group ends among them
+  std::uint64_t settings_records = 0;
+  //! The last good settings record's JSON; empty when there was none.
+  std::string settings;
+  std::uint64_t good_bytes = 0;     //!< header plus good records: where appending may continue
+  std::uint64_t dropped_bytes = 0;  //!< after them
+  std::int64_t last_change_unix_ns = 0;  //!< time of the last good change record (0: none)
+  //! Why reading stopped before the end of the file ("torn record at byte 1234 ..."); empty if it did not.
+  std::string problem;
+  bool clean() const { return problem.empty(); }
+};
+
+//! Reads and checks the header. Throws IoError naming the file and byte when the bytes are not a journal
+//! (magic, version, header checksum).
+JournalHeader read_journal_header(std::span<const char> bytes, const std::filesystem::path& name);
+
+//! Checks every record's framing and checksum without applying anything. Throws as read_journal_header.
+JournalReplay scan_journal(std::span<const char> bytes, const std::filesystem::path& name);
+
+//! Applies the journal's good records to `mesh`, which must be the journal's base state (checked by hash
+//! unless options say otherwise): each record entirely or not at all, stopping at the first bad one (torn,
+//! wrong checksum, not fitting the mesh, or an arrays record too big for available memory), which is
+//! reported in the result, not thrown. Throws IoError for a bad header or a base mismatch; the mesh is then
+//! unchanged.
+JournalReplay replay_journal(std::span<const char> bytes, const std::filesystem::path& name, Mesh& mesh,
+                             const ReplayOptions& options = {});
+
+}  // namespace scanpaint::session

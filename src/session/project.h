@@ -1,0 +1,96 @@
+#pragma once
+// The project file (NAME.scanpaint): everything needed to resume a painting session, in one binary
+// container written atomically.
+//
+//   "SPPROJ\r\n", u32 version (1), u32 chunk count, then chunks:
+//     char tag[4], u64 payload bytes, payload, u32 CRC-32 of tag, length and payload
+//   META  JSON: {"format": "scanpaint-project", "version": 1, "id": "<16 hex>",
+//                "mesh": {"source": path, "source_hash": "<16 hex>", "source_bytes": n, "vertices": n,
+//                         "faces": n},
+//                "registration": REG.json object or null,
+//                "brushes": [BRUSH.json objects, each with "channels": {"color", "specular", "shininess"}],
+//                "active_brush": i, "tracker": {see TrackerSettings}}
+//   MESH  the painted mesh in full (session/mesh_codec.h): positions (displaced ones included), triangles
+//         (after any topology change), normals, colours, coefficients, units
+// Unknown chunks are skipped (a later version may add some). The mesh is stored whole rather than as edits
+// of the source file, so a project opens even when the source has moved or changed; the source's path and
+// content hash say where it came from and whether it still matches.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/mesh.h"
+#include "core/units.h"
+#include "paint/brush.h"
+#include "registration/registration_file.h"
+#include "tracking/one_euro_filter.h"
+
+namespace scanpaint::session {
+
+inline constexpr std::uint32_t kProjectVersion = 1;
+
+//! How the painter reaches its tracker (see tracking/).
+struct TrackerSettings {
+  //! "none", "fastrak", "opentrack" or "replay".
+  std::string source = "none";
+  //! Serial port (fastrak), "address:port" (opentrack) or POSES.csv (replay).
+  std::string device;
+  int baud = 115200;
+  int stylus_station = 1;
+  LengthUnit units = LengthUnit::in;
+  //! Stylus tip in the sensor frame, tracker units (from calibrate-tip).
+  std::optional<Eigen::Vector3d> tip_offset;
+  tracking::OneEuroConfig filter;
+};
+
+struct Project {
+  //! Random, made when the project is created; journals carry it.
+  std::uint64_t id = 0;
+  //! The mesh file the project started from, its size and content hash (session/hash.h) at import.
+  std::filesystem::path mesh_source;
+  std::uint64_t mesh_source_bytes = 0;
+  std::uint64_t mesh_source_hash = 0;
+  //! The painted mesh.
+  Mesh mesh;
+  std::optional<RegistrationRecord> registration;
+  std::vector<paint::Brush> brushes;
+  std::size_t active_brush = 0;
+  TrackerSettings tracker;
+};
+
+//! A new project from a mesh file: reads it (io/mesh_io.h), records its path, size and hash, and gives it a
+//! fresh id. Throws IoError as read_mesh, and ResourceLimit (with an estimate) when painting a mesh of its
+//! size would not fit in available memory.
+Project new_project(const std::filesystem::path& mesh_path);
+
+//! The file's bytes. Throws InvalidInput for a project that cannot be written: an invalid mesh, a brush
+//! brush_to_json refuses, an active_brush out of range, non-finite tracker settings.
+std::string encode_project(const Project& project);
+//! Parses a project file's bytes; `name` is used in messages. Throws IoError naming the file and byte offset
+//! (or the META key) for anything malformed: magic, version, a truncated or absurdly sized chunk, a bad
+//! checksum, a missing chunk, a mesh that does not validate or disagrees with META; ResourceLimit when the
+//! mesh would not fit in available memory. Nothing is allocated for a size the data cannot hold.
+Project decode_project(std::span<const char> bytes, const std::filesystem::path& name);
+
+//! The settings part of META (registration, brushes, active_brush, tracker) as compact JSON, for the
+//! journal. Throws InvalidInput as encode_project.
+std::string encode_settings(const Project& project);
+//! Replaces the project's settings with those in `text` (all or nothing). Throws IoError naming the key.
+void decode_settings(std::string_view text, const std::filesystem::path& name, Project& project);
+
+//! Writes atomically (temporary file, fsync, rename): on any failure (disk full, no permission, a vanished
+//! directory) the previous file is left as it was, and IoError says why, naming the path.
+void save_project(const Project& project, const std::filesystem::path& path);
+//! Reads and decodes; throws as decode_project, and IoError when the file cannot be read.
+Project load_project(const std::filesystem::path& path);
+
+//! Whether the project's source file still has the content it had at import (false when it is gone).
+bool source_unchanged(const Project& project);
+
+}  // namespace scanpaint::session

@@ -1,0 +1,13 @@
+scanpaint_add_test(app
+  SOURCES
+    demo_test.cpp
+    gui_test.cpp
+    input_script_test.cpp
+    painter_test.cpp
+    registration_wizard_test.cpp
+    tracker_session_test.cpp
+    window_test.cpp
+  DEPS scanpaint::app scanpaint::io PkgConfig::IMGUI)
+if(TARGET scanpaint)
+  add_dependencies(test_app scanpaint)
+endif()

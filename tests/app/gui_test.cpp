@@ -1,0 +1,73 @@
+// The panels built on a window-less ImGui context over the null renderer: every panel draws, the error
+// banner appears, Ctrl+O reaches the file dialog.
+#include "app/gui.h"
+
+#include <gtest/gtest.h>
+#include <imgui.h>
+#include <imgui_internal.h>
+
+#include "render/null_renderer.h"
+#include "support/test_meshes.h"
+
+namespace scanpaint::app {
+namespace {
+
+class GuiTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ImGui::CreateContext();
+    ImGuiIO& io = ImGui::GetIO();
+    io.IniFilename = nullptr;
+    io.DisplaySize = ImVec2(1280, 900);
+    io.DeltaTime = 1.0f / 60;
+    unsigned char* pixels = nullptr;
+    int w = 0, h = 0;
+    io.Fonts->GetTexDataAsRGBA32(&pixels, &w, &h);
+  }
+  void TearDown() override { ImGui::DestroyContext(); }
+  void frame() {
+    ImGui::NewFrame();
+    gui_.draw(painter_, tracker_);
+    ImGui::Render();
+  }
+  render::NullRenderer renderer_;
+  Painter painter_{renderer_};
+  TrackerSession tracker_;
+  Gui gui_;
+};
+
+TEST_F(GuiTest, PanelsDrawWithAndWithoutAMesh) {
+  frame();
+  ASSERT_NE(ImGui::FindWindowByName("Brush"), nullptr);
+  ASSERT_TRUE(painter_.set_mesh(test::icosphere(2), "ball.ply"));
+  frame();
+  frame();
+  for (const char* name : {"Brush", "Tracker", "Registration", "stats", "Messages"})
+    EXPECT_NE(ImGui::FindWindowByName(name), nullptr) << name;
+  EXPECT_GT(ImGui::GetDrawData()->TotalVtxCount, 1000);
+}
+
+TEST_F(GuiTest, ErrorsShowAsABanner) {
+  frame();
+  EXPECT_EQ(ImGui::FindWindowByName("error"), nullptr);
+  painter_.open("/nonexistent/mesh.ply");
+  frame();
+  ImGuiWindow* banner = ImGui::FindWindowByName("error");
+  ASSERT_NE(banner, nullptr);
+  EXPECT_TRUE(banner->Active);
+}
+
+TEST_F(GuiTest, ControlOOpensTheFileDialog) {
+  ASSERT_TRUE(painter_.set_mesh(test::icosphere(1), "ball.ply"));
+  painter_.key(Key::o, modifier::kControl);
+  EXPECT_TRUE(painter_.open_dialog_requested);
+  frame();
+  EXPECT_FALSE(painter_.open_dialog_requested);
+  frame();
+  ImGuiWindow* dialog = ImGui::FindWindowByName("Choose a file");
+  ASSERT_NE(dialog, nullptr);
+  EXPECT_TRUE(dialog->Active);
+}
+
+}  // namespace
+}  // namespace scanpaint::app

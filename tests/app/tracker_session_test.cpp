@@ -1,0 +1,117 @@
+// The tracker panel's logic against the virtual Fastrak on a real pseudo-terminal. Nothing here asserts on
+// time: waits are generous and only bound the test.
+#include "app/tracker_session.h"
+
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "core/errors.h"
+#include "support/temp_dir.h"
+#include "support/test_meshes.h"
+#include "tracking/pose_log.h"
+
+namespace scanpaint::app {
+namespace {
+
+std::vector<tracking::PoseSample> poll_until(TrackerSession& session, std::size_t count) {
+  std::vector<tracking::PoseSample> all;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (all.size() < count && std::chrono::steady_clock::now() < give_up) {
+    const auto fresh = session.poll();
+    all.insert(all.end(), fresh.begin(), fresh.end());
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return all;
+}
+
+TEST(TrackerSession, VirtualFastrakDeliversSamplesOnTheObject) {
+  const Mesh mesh = test::icosphere(2);
+  TrackerSettings settings;
+  settings.kind = TrackerKind::virtual_fastrak;
+  settings.inches_per_mesh_unit = 3;
+  settings.noise_in = 0;
+  TrackerSession session;
+  session.start(settings, &mesh);
+  ASSERT_TRUE(session.running());
+  ASSERT_NE(session.virtual_world(), nullptr);
+  const auto samples = poll_until(session, 60);
+  ASSERT_GE(samples.size(), 60u) << session.status_line();
+  EXPECT_EQ(session.units(), LengthUnit::in);
+  EXPECT_EQ(session.virtual_inches_per_mesh_unit(), 3.0);
+  EXPECT_GT(session.rate_hz(), 0);
+  // While the button is held the tip is on the unit sphere (noise off; the record's fixed-point quantization
+  // is below a thousandth of an inch).
+  const Similarity truth = session.virtual_world()->mesh_from_tracker();
+  std::size_t pressed = 0;
+  for (const auto& s : samples) {
+    if (!s.pressed) continue;
+    ++pressed;
+    EXPECT_NEAR(truth.apply(s.position).norm(), 1.0, 0.02);
+  }
+  EXPECT_GT(pressed, 10u);
+  EXPECT_NE(session.status_line().find("running"), std::string::npos);
+  session.stop();
+  EXPECT_FALSE(session.running());
+  EXPECT_EQ(session.status_line(), "no tracker");
+}
+
+TEST(TrackerSession, RecordsToPosesCsv) {
+  test::TempDir dir;
+  const Mesh mesh = test::icosphere(1);
+  TrackerSession session;
+  EXPECT_THROW(session.start_recording(dir / "POSES.csv"), InvalidInput);
+  TrackerSettings settings;
+  settings.inches_per_mesh_unit = 3;
+  session.start(settings, &mesh);
+  session.start_recording(dir / "POSES.csv");
+  const auto samples = poll_until(session, 30);
+  ASSERT_GE(samples.size(), 30u);
+  EXPECT_FALSE(std::filesystem::exists(dir / "POSES.csv")) << "appears only when committed";
+  const std::size_t written = session.stop_recording();
+  EXPECT_EQ(written, samples.size());
+  const auto back = tracking::read_pose_log(dir / "POSES.csv");
+  ASSERT_EQ(back.size(), samples.size());
+  EXPECT_NEAR((back.back().position - samples.back().position).norm(), 0, 1e-9);
+}
+
+TEST(TrackerSession, BadSettingsLeaveNothingRunning) {
+  TrackerSession session;
+  TrackerSettings settings;
+  EXPECT_THROW(session.start(settings, nullptr), InvalidInput);  // the virtual Fastrak needs a mesh
+  EXPECT_FALSE(session.running());
+  settings.kind = TrackerKind::replay;
+  EXPECT_THROW(session.start(settings, nullptr), InvalidInput);
+  settings.replay_path = "/nonexistent/POSES.csv";
+  EXPECT_THROW(session.start(settings, nullptr), IoError);
+  settings.kind = TrackerKind::opentrack;
+  settings.opentrack_port = 70000;
+  EXPECT_THROW(session.start(settings, nullptr), InvalidInput);
+  settings.opentrack_port = 0;
+  settings.opentrack_address = "not an address";
+  EXPECT_THROW(session.start(settings, nullptr), InvalidInput);
+  EXPECT_FALSE(session.running());
+  EXPECT_TRUE(session.poll().empty());
+}
+
+TEST(TrackerSession, ReplaysAPoseLog) {
+  test::TempDir dir;
+  std::vector<tracking::PoseSample> log(20);
+  for (std::size_t i = 0; i < log.size(); ++i) {
+    log[i].t_s = 0.001 * static_cast<double>(i);
+    log[i].position = Vec3d(static_cast<double>(i), 0, 0);
+  }
+  tracking::write_pose_log(log, dir / "POSES.csv");
+  TrackerSession session;
+  TrackerSettings settings;
+  settings.kind = TrackerKind::replay;
+  settings.replay_path = (dir / "POSES.csv").string();
+  settings.replay_speed = 0;
+  session.start(settings, nullptr);
+  const auto samples = poll_until(session, 20);
+  ASSERT_EQ(samples.size(), 20u);
+  EXPECT_EQ(samples[7].position.x(), 7.0);
+}
+
+}  // namespace
+}  // namespace scanpaint::app

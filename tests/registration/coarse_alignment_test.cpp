@@ -1,0 +1,166 @@
+#include "registration/coarse_alignment.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/errors.h"
+#include "core/sampling.h"
+#include "support/test_meshes.h"
+#include "synthetic_case.h"
+
+namespace scanpaint {
+namespace {
+
+const Mesh& bunny() {
+  static const Mesh mesh = test::glmark2_bunny_in_metres(test::glmark2_bunny_path());
+  return mesh;
+}
+
+const Registrar& bunny_registrar() {
+  static const Registrar registrar(bunny());
+  return registrar;
+}
+
+constexpr double kMetresToInches = 1.0 / 0.0254;
+
+// The test: 20 random rotations of the whole sphere, no pairs. At least 19 must meet the tolerances
+// after the final ICP, and any failure must say so through a low confidence rather than a confident wrong
+// answer.
+TEST(CoarseAlignment, TwentyRandomRotationsWithoutPairs) {
+  int passed = 0;
+  CoarseOptions options;
+  options.expected_noise_tracker = 0.03;
+  IcpOptions final_icp;
+  final_icp.estimate_scale = false;
+  for (std::uint64_t trial = 0; trial < 20; ++trial) {
+    const std::uint64_t seed = 1000 + trial;
+    const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(seed), seed);
+    const CoarseResult coarse = coarse_align(bunny_registrar(), c.samples_tracker, 1.0 / kMetresToInches, options);
+    const IcpResult refined = bunny_registrar().icp(c.samples_tracker, coarse.mesh_from_tracker, final_icp);
+    const test::RegistrationError e = test::registration_error(c, refined.mesh_from_tracker);
+    const bool ok = test::within_tolerance(e);
+    if (ok) {
+      ++passed;
+      EXPECT_FALSE(coarse.ambiguous) << "trial " << trial;
+    } else {
+      EXPECT_LT(coarse.confidence, options.low_confidence)
+          << "trial " << trial << " is wrong (" << e.rotation_deg << " deg) but confident";
+    }
+    EXPECT_LT(coarse.trimmed_rms, 0.05) << "trial " << trial;
+  }
+  EXPECT_GE(passed, 19);
+}
+
+TEST(CoarseAlignment, ConfidentOnTheBunnyAndTheRunnerUpIsWorse) {
+  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(77), 77);
+  CoarseOptions options;
+  options.expected_noise_tracker = 0.03;
+  const CoarseResult r = coarse_align(bunny_registrar(), c.samples_tracker, 1.0 / kMetresToInches, options);
+  EXPECT_GT(r.confidence, 0.5);
+  EXPECT_FALSE(r.ambiguous);
+  EXPECT_TRUE(r.warnings.empty());
+  ASSERT_TRUE(r.runner_up.has_value());
+  EXPECT_GT(r.runner_up_trimmed_rms, 1.5 * r.trimmed_rms);
+  EXPECT_EQ(r.candidates, 24 + options.spread_rotations);
+  EXPECT_LT(test::registration_error(c, r.mesh_from_tracker).rotation_deg, 1.0);
+}
+
+TEST(CoarseAlignment, PartialCoverageStillAligns) {
+  // The stylus cannot reach the underside: keep only the samples on the upper 70% of the bunny (in its own
+  // frame), so the principal frames of samples and surface disagree and the spread must do the work.
+  const Mesh& mesh = bunny();
+  const Aabb box = bounds(mesh);
+  const float cut = box.min.y() + 0.3f * box.extent().y();
+  test::SyntheticCase c = test::make_synthetic_case(mesh, test::random_rotation(78), 78);
+  test::SyntheticCase upper = c;
+  upper.samples_tracker.clear();
+  upper.surface_points_tracker.clear();
+  for (std::size_t i = 0; i < c.samples_tracker.size(); ++i) {
+    if (c.mesh_from_tracker.apply(c.surface_points_tracker[i]).y() > cut) {
+      upper.samples_tracker.push_back(c.samples_tracker[i]);
+      upper.surface_points_tracker.push_back(c.surface_points_tracker[i]);
+    }
+  }
+  ASSERT_GT(upper.samples_tracker.size(), 1500u);
+  CoarseOptions options;
+  options.expected_noise_tracker = 0.03;
+  const CoarseResult coarse = coarse_align(bunny_registrar(), upper.samples_tracker, 1.0 / kMetresToInches, options);
+  IcpOptions final_icp;
+  final_icp.estimate_scale = false;
+  const IcpResult refined = bunny_registrar().icp(upper.samples_tracker, coarse.mesh_from_tracker, final_icp);
+  const test::RegistrationError e = test::registration_error(upper, refined.mesh_from_tracker);
+  EXPECT_TRUE(test::within_tolerance(e)) << e.rotation_deg << " deg, confidence " << coarse.confidence;
+}
+
+TEST(CoarseAlignment, SymmetricObjectIsAmbiguous) {
+  // An ellipsoid with three different axes looks the same after half-turns about each axis.
+  Mesh ellipsoid = test::icosphere(4);
+  for (Vec3f& p : ellipsoid.positions) p = p.cwiseProduct(Vec3f(3.0f, 2.0f, 1.0f));
+  const Registrar registrar(ellipsoid);
+  const std::vector<SurfacePoint> points = sample_surface(ellipsoid, 1500, 5);
+  std::vector<Vec3d> samples;
+  Similarity tracker_from_mesh;
+  tracker_from_mesh.rotation = test::random_rotation(5);
+  tracker_from_mesh.translation = Vec3d(10, 20, -5);
+  std::mt19937_64 rng(6);
+  std::normal_distribution<double> noise(0.0, 0.005);
+  for (const SurfacePoint& p : points) {
+    samples.push_back(tracker_from_mesh.apply(p.position) + Vec3d(noise(rng), noise(rng), noise(rng)));
+  }
+  CoarseOptions options;
+  options.expected_noise_tracker = 0.005;
+  const CoarseResult r = coarse_align(registrar, samples, 1.0, options);
+  EXPECT_TRUE(r.ambiguous);
+  EXPECT_LT(r.confidence, options.low_confidence);
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings.front().find("pairs"), std::string::npos) << r.warnings.front();
+  // Either pose fits the surface: the residual is noise, not misalignment.
+  EXPECT_LT(r.trimmed_rms, 0.02);
+}
+
+TEST(CoarseAlignment, SamplesOfAnotherObjectGetLowConfidence) {
+  // Samples of a sphere against the bunny: whatever pose is best, it fits far worse than the tracker noise.
+  const Mesh sphere = test::icosphere(3);
+  const std::vector<SurfacePoint> points = sample_surface(sphere, 800, 7);
+  std::vector<Vec3d> samples;
+  for (const SurfacePoint& p : points) samples.push_back(p.position * 2.5 + Vec3d(30, 0, 0));
+  CoarseOptions options;
+  options.expected_noise_tracker = 0.03;
+  const CoarseResult r = coarse_align(bunny_registrar(), samples, 1.0 / kMetresToInches, options);
+  EXPECT_LT(r.confidence, options.low_confidence);
+  EXPECT_FALSE(r.warnings.empty());
+}
+
+TEST(CoarseAlignment, SpreadRotationsCoverTheSphere) {
+  const std::vector<Eigen::Quaterniond> spread = spread_rotations(64);
+  ASSERT_EQ(spread.size(), 64u);
+  // Every one of 2,000 random rotations lies within 50 degrees of some spread rotation, and no two spread
+  // rotations are closer than 10 degrees (a uniform, not clustered, spread).
+  double worst = 0;
+  for (std::uint64_t i = 0; i < 2000; ++i) {
+    const Eigen::Quaterniond q = test::random_rotation(5000 + i);
+    double nearest = 10;
+    for (const auto& s : spread) nearest = std::min(nearest, q.angularDistance(s));
+    worst = std::max(worst, nearest);
+  }
+  EXPECT_LT(worst * 180.0 / 3.14159265, 50.0);
+  for (std::size_t a = 0; a < spread.size(); ++a) {
+    EXPECT_NEAR(spread[a].norm(), 1.0, 1e-12);
+    for (std::size_t b = a + 1; b < spread.size(); ++b) EXPECT_GT(spread[a].angularDistance(spread[b]), 10.0 * 3.14159265 / 180.0);
+  }
+}
+
+TEST(CoarseAlignment, BadInputIsRejected) {
+  const std::vector<Vec3d> few(5, Vec3d(1, 2, 3));
+  EXPECT_THROW(coarse_align(bunny_registrar(), few, 1.0), InvalidInput);
+  std::vector<Vec3d> enough;
+  for (int i = 0; i < 20; ++i) enough.emplace_back(i, i * i, 1);
+  EXPECT_THROW(coarse_align(bunny_registrar(), enough, 0.0), InvalidInput);
+  EXPECT_THROW(coarse_align(bunny_registrar(), enough, std::numeric_limits<double>::infinity()), InvalidInput);
+  enough[3].z() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(coarse_align(bunny_registrar(), enough, 1.0), InvalidInput);
+}
+
+}  // namespace
+}  // namespace scanpaint

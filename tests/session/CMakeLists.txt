@@ -1,0 +1,34 @@
+scanpaint_add_test(session
+  SOURCES
+    crc32_test.cpp
+    journal_test.cpp
+    memory_budget_test.cpp
+    project_test.cpp
+    session_test.cpp
+  DEPS scanpaint::session scanpaint::io)
+
+# The painting process the kill test SIGKILLs.
+add_executable(session_kill_driver kill_driver.cpp)
+target_link_libraries(session_kill_driver PRIVATE scanpaint::session scanpaint_test_support)
+scanpaint_target_defaults(session_kill_driver)
+add_executable(test_session_kill kill_test.cpp)
+target_link_libraries(test_session_kill PRIVATE scanpaint::session scanpaint::io scanpaint_test_support GTest::gtest
+                                                GTest::gtest_main)
+target_compile_definitions(test_session_kill PRIVATE SCANPAINT_KILL_DRIVER_PATH="$<TARGET_FILE:session_kill_driver>")
+add_dependencies(test_session_kill session_kill_driver)
+scanpaint_target_defaults(test_session_kill)
+gtest_discover_tests(test_session_kill DISCOVERY_TIMEOUT 60 PROPERTIES LABELS session)
+
+# Every seed and every kept crash of the fuzz targets, replayed through its parser without libFuzzer.
+include(${PROJECT_SOURCE_DIR}/fuzz/fuzz_targets.cmake)
+scanpaint_available_fuzz_targets(fuzz_targets)
+foreach(name IN LISTS fuzz_targets)
+  scanpaint_fuzz_target_libraries(${name} libs)
+  add_executable(fuzz_replay_${name} ${PROJECT_SOURCE_DIR}/fuzz/targets/${name}.cpp ${PROJECT_SOURCE_DIR}/fuzz/replay_main.cpp)
+  target_link_libraries(fuzz_replay_${name} PRIVATE ${libs})
+  target_include_directories(fuzz_replay_${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  scanpaint_target_defaults(fuzz_replay_${name})
+  add_test(NAME fuzz_replay.${name}
+           COMMAND fuzz_replay_${name} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${name} ${PROJECT_SOURCE_DIR}/fuzz/regressions/${name})
+  set_tests_properties(fuzz_replay.${name} PROPERTIES LABELS "session;fuzz")
+endforeach()

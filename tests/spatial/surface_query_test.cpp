@@ -1,0 +1,377 @@
+#include "spatial/surface_query.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "core/errors.h"
+#include "io/mesh_io.h"
+#include "support/test_meshes.h"
+
+namespace scanpaint {
+namespace {
+
+// Independent of spatial/triangle_distance.h: project onto the plane, accept the projection when its
+// barycentrics (solved by Cramer's rule) are inside, otherwise the nearest of the three edges.
+double segment_distance(const Vec3d& p, const Vec3d& a, const Vec3d& b) {
+  const Vec3d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
+double brute_triangle_distance(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const Vec3d e1 = b - a, e2 = c - a;
+  const Vec3d n = e1.cross(e2);
+  const double n2 = n.squaredNorm();
+  if (n2 > 1e-20 * e1.squaredNorm() * e2.squaredNorm()) {
+    const Vec3d q = p - n * (n.dot(p - a) / n2);
+    const double d00 = e1.dot(e1), d01 = e1.dot(e2), d11 = e2.dot(e2);
+    const double r0 = (q - a).dot(e1), r1 = (q - a).dot(e2);
+    const double det = d00 * d11 - d01 * d01;
+    const double u = (r0 * d11 - r1 * d01) / det;
+    const double v = (d00 * r1 - d01 * r0) / det;
+    if (u >= 0 && v >= 0 && u + v <= 1) return (q - p).norm();
+  }
+  return std::min({segment_distance(p, a, b), segment_distance(p, b, c), segment_distance(p, c, a)});
+}
+
+double brute_closest_distance(const Mesh& mesh, const Vec3f& pf) {
+  double best = std::numeric_limits<double>::infinity();
+  const Vec3d p = pf.cast<double>();
+  for (const Triangle& t : mesh.triangles) {
+    best = std::min(best, brute_triangle_distance(p, mesh.positions[t[0]].cast<double>(),
+                                                  mesh.positions[t[1]].cast<double>(),
+                                                  mesh.positions[t[2]].cast<double>()));
+  }
+  return best;
+}
+
+// Möller–Trumbore in double, over every triangle: the nearest t in [t_min, t_max] or nullopt.
+std::optional<std::pair<double, std::uint32_t>> brute_ray(const Mesh& mesh, const Vec3d& o, const Vec3d& d,
+                                                           double t_min, double t_max) {
+  std::optional<std::pair<double, std::uint32_t>> best;
+  for (std::uint32_t f = 0; f < mesh.triangles.size(); ++f) {
+    const Triangle& t = mesh.triangles[f];
+    const Vec3d a = mesh.positions[t[0]].cast<double>();
+    const Vec3d e1 = mesh.positions[t[1]].cast<double>() - a;
+    const Vec3d e2 = mesh.positions[t[2]].cast<double>() - a;
+    const Vec3d pv = d.cross(e2);
+    const double det = e1.dot(pv);
+    if (std::abs(det) < 1e-14) continue;
+    const double inv = 1.0 / det;
+    const Vec3d tv = o - a;
+    const double u = tv.dot(pv) * inv;
+    if (u < 0 || u > 1) continue;
+    const Vec3d qv = tv.cross(e1);
+    const double v = d.dot(qv) * inv;
+    if (v < 0 || u + v > 1) continue;
+    const double t_hit = e2.dot(qv) * inv;
+    if (t_hit < t_min || t_hit > t_max) continue;
+    if (!best || t_hit < best->first) best = std::make_pair(t_hit, f);
+  }
+  return best;
+}
+
+// A random triangle soup: overlapping, intersecting, some slivers and one degenerate triangle.
+Mesh random_soup(std::mt19937& rng, int triangles) {
+  std::uniform_real_distribution<float> box(-1.0f, 1.0f);
+  std::uniform_real_distribution<float> size(0.05f, 0.4f);
+  Mesh m;
+  for (int i = 0; i < triangles; ++i) {
+    const Vec3f centre(box(rng), box(rng), box(rng));
+    const float s = size(rng);
+    const auto base = static_cast<std::uint32_t>(m.positions.size());
+    for (int k = 0; k < 3; ++k) m.positions.push_back(centre + s * Vec3f(box(rng), box(rng), box(rng)));
+    m.triangles.push_back({base, base + 1, base + 2});
+  }
+  const auto base = static_cast<std::uint32_t>(m.positions.size());
+  m.positions.push_back({0.1f, 0.1f, 0.1f});
+  m.positions.push_back({0.3f, 0.3f, 0.3f});
+  m.positions.push_back({0.5f, 0.5f, 0.5f});  // collinear: zero area
+  m.triangles.push_back({base, base + 1, base + 2});
+  return m;
+}
+
+Mesh load_glmark2_bunny() { return read_mesh(test::glmark2_bunny_path()); }
+
+void expect_closest_matches_brute_force(const Mesh& mesh, const SurfaceQuery& query, const std::vector<Vec3f>& points,
+                                        double scale) {
+  for (const Vec3f& p : points) {
+    const auto hit = query.closest_point(p);
+    ASSERT_TRUE(hit.has_value());
+    const double truth = brute_closest_distance(mesh, p);
+    EXPECT_NEAR(hit->distance, truth, 1e-5 * scale) << "at " << p.transpose();
+    EXPECT_NEAR((hit->point - p).norm(), hit->distance, 1e-5 * scale);
+    // The returned point is the one its face and barycentrics describe.
+    ASSERT_LT(hit->face, mesh.triangles.size());
+    const Triangle& t = mesh.triangles[hit->face];
+    const Vec3f from_bary = (1 - hit->u - hit->v) * mesh.positions[t[0]] + hit->u * mesh.positions[t[1]] +
+                            hit->v * mesh.positions[t[2]];
+    EXPECT_LT((from_bary - hit->point).norm(), 1e-5 * scale);
+    EXPECT_GE(hit->u, -1e-6f);
+    EXPECT_GE(hit->v, -1e-6f);
+    EXPECT_LE(hit->u + hit->v, 1.0f + 1e-6f);
+  }
+}
+
+TEST(SurfaceQueryClosestPoint, MatchesBruteForceOnRandomSoup) {
+  std::mt19937 rng(1);
+  const Mesh mesh = random_soup(rng, 400);
+  const SurfaceQuery query(mesh);
+  std::uniform_real_distribution<float> box(-2.0f, 2.0f);
+  std::vector<Vec3f> points;
+  for (int i = 0; i < 2000; ++i) points.emplace_back(box(rng), box(rng), box(rng));
+  expect_closest_matches_brute_force(mesh, query, points, 1.0);
+}
+
+TEST(SurfaceQueryClosestPoint, MatchesBruteForceOnBunnyNearAndFar) {
+  const Mesh mesh = load_glmark2_bunny();
+  ASSERT_GT(mesh.face_count(), 60000u);
+  const SurfaceQuery query(mesh);
+  const Aabb box = bounds(mesh);
+  const float diagonal = box.diagonal();
+  std::mt19937 rng(2);
+  std::uniform_int_distribution<std::size_t> vertex(0, mesh.vertex_count() - 1);
+  std::normal_distribution<float> jitter(0.0f, 0.02f * diagonal);
+  std::uniform_real_distribution<float> far(-1.5f * diagonal, 1.5f * diagonal);
+  std::vector<Vec3f> points;
+  for (int i = 0; i < 150; ++i) {
+    points.push_back(mesh.positions[vertex(rng)] + Vec3f(jitter(rng), jitter(rng), jitter(rng)));
+  }
+  for (int i = 0; i < 50; ++i) points.emplace_back(far(rng), far(rng), far(rng));
+  expect_closest_matches_brute_force(mesh, query, points, diagonal);
+}
+
+TEST(SurfaceQueryClosestPoint, PointsOnTheSurfaceAreAtDistanceZero) {
+  const Mesh mesh = test::icosphere(3);
+  const SurfaceQuery query(mesh);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  for (int i = 0; i < 200; ++i) {
+    const std::uint32_t f = static_cast<std::uint32_t>(i * 7 % mesh.face_count());
+    float u = unit(rng), v = unit(rng);
+    if (u + v > 1) {
+      u = 1 - u;
+      v = 1 - v;
+    }
+    const Triangle& t = mesh.triangles[f];
+    const Vec3f p = (1 - u - v) * mesh.positions[t[0]] + u * mesh.positions[t[1]] + v * mesh.positions[t[2]];
+    const auto hit = query.closest_point(p);
+    ASSERT_TRUE(hit);
+    EXPECT_LT(hit->distance, 1e-6f);
+    EXPECT_LT((hit->point - p).norm(), 1e-6f);
+  }
+}
+
+TEST(SurfaceQueryClosestPoint, MaxDistanceLimitsTheSearch) {
+  const Mesh mesh = test::grid_plane(4, 4, 1.0f);
+  const SurfaceQuery query(mesh);
+  const Vec3f above(2.0f, 2.0f, 3.0f);
+  EXPECT_FALSE(query.closest_point(above, 2.5f).has_value());
+  const auto hit = query.closest_point(above, 3.5f);
+  ASSERT_TRUE(hit);
+  EXPECT_NEAR(hit->distance, 3.0f, 1e-6f);
+  EXPECT_TRUE(query.closest_point(above, 3.0f).has_value()) << "max_distance is inclusive";
+  EXPECT_FALSE(query.closest_point(above, -1.0f).has_value());
+  // Beside the grid the closest point is on its boundary edge.
+  const auto edge = query.closest_point(Vec3f(6.0f, 2.0f, 0.0f));
+  ASSERT_TRUE(edge);
+  EXPECT_NEAR(edge->distance, 2.0f, 1e-6f);
+  EXPECT_NEAR(edge->point.x(), 4.0f, 1e-6f);
+}
+
+TEST(SurfaceQueryRay, MatchesBruteForceMollerTrumbore) {
+  std::mt19937 rng(4);
+  const Mesh mesh = random_soup(rng, 300);
+  const SurfaceQuery query(mesh);
+  std::uniform_real_distribution<float> box(-1.5f, 1.5f);
+  int hits = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const Vec3f origin(box(rng), box(rng), box(rng));
+    const Vec3f target(box(rng), box(rng), box(rng));
+    const Vec3f direction = 3.0f * (target - origin);  // not unit: intersect normalizes it
+    const float t_min = i % 3 == 0 ? 0.2f : 0.0f;
+    const float t_max = i % 5 == 0 ? 1.0f : std::numeric_limits<float>::infinity();
+    const auto hit = query.intersect(origin, direction, t_min, t_max);
+    const Vec3d d = direction.cast<double>().normalized();
+    const auto truth = brute_ray(mesh, origin.cast<double>(), d, t_min, t_max);
+    if (!truth) {
+      // A grazing hit exactly at an edge may be found by one method only; then it must be right at t_min/t_max or
+      // on an edge, which a 1e-4 widened brute force finds.
+      if (hit) {
+        const auto widened = brute_ray(mesh, origin.cast<double>(), d, t_min - 1e-4, t_max + 1e-4);
+        EXPECT_TRUE(widened.has_value()) << "ray " << i << " hit face " << hit->face << " at t " << hit->t;
+      }
+      continue;
+    }
+    ++hits;
+    ASSERT_TRUE(hit.has_value()) << "ray " << i << " missed; brute force t " << truth->first;
+    EXPECT_NEAR(hit->t, truth->first, 1e-4) << "ray " << i;
+    EXPECT_LT((hit->point - (origin + hit->t * d.cast<float>())).norm(), 1e-4f);
+    if (hit->face != truth->second) {
+      // Two faces at the same distance (the soup overlaps): both must be hit at that t.
+      const auto& t = mesh.triangles[hit->face];
+      EXPECT_NEAR(brute_triangle_distance(hit->point.cast<double>(), mesh.positions[t[0]].cast<double>(),
+                                          mesh.positions[t[1]].cast<double>(), mesh.positions[t[2]].cast<double>()),
+                  0.0, 1e-5);
+    }
+  }
+  EXPECT_GT(hits, 500) << "the test should exercise many hits";
+}
+
+TEST(SurfaceQueryRay, HitsAPlaneAtTheExpectedDistance) {
+  const Mesh mesh = test::grid_plane(10, 10, 0.1f);
+  const SurfaceQuery query(mesh);
+  const auto hit = query.intersect(Vec3f(0.55f, 0.45f, 2.0f), Vec3f(0, 0, -5.0f));
+  ASSERT_TRUE(hit);
+  EXPECT_NEAR(hit->t, 2.0f, 1e-6f);
+  EXPECT_NEAR(hit->point.z(), 0.0f, 1e-6f);
+  EXPECT_NEAR(hit->point.x(), 0.55f, 1e-6f);
+  EXPECT_FALSE(query.intersect(Vec3f(0.55f, 0.45f, 2.0f), Vec3f(0, 0, -1.0f), 0.0f, 1.9f));
+  EXPECT_FALSE(query.intersect(Vec3f(0.55f, 0.45f, 2.0f), Vec3f(0, 0, 1.0f)));
+  EXPECT_FALSE(query.intersect(Vec3f(3.0f, 0.45f, 2.0f), Vec3f(0, 0, -1.0f))) << "beside the grid";
+}
+
+TEST(SurfaceQueryOcclusion, ConstructedCases) {
+  // A unit square wall in the plane x = 0, spanning y, z in [0, 1].
+  Mesh wall;
+  wall.positions = {{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}};
+  wall.triangles = {{0, 1, 2}, {0, 2, 3}};
+  const SurfaceQuery query(wall);
+  EXPECT_TRUE(query.occluded(Vec3f(-1, 0.5f, 0.5f), Vec3f(1, 0.5f, 0.5f), 1e-4f));
+  EXPECT_FALSE(query.occluded(Vec3f(-1, 1.5f, 0.5f), Vec3f(1, 1.5f, 0.5f), 1e-4f)) << "passes beside the wall";
+  EXPECT_FALSE(query.occluded(Vec3f(-1, 0.5f, 0.5f), Vec3f(-0.1f, 0.5f, 0.5f), 1e-4f)) << "stops short of it";
+  // A point on the wall does not block itself within epsilon, in either direction.
+  EXPECT_FALSE(query.occluded(Vec3f(0, 0.5f, 0.5f), Vec3f(1, 0.5f, 0.5f), 1e-4f));
+  EXPECT_FALSE(query.occluded(Vec3f(-1, 0.5f, 0.5f), Vec3f(0, 0.5f, 0.5f), 1e-4f));
+  EXPECT_FALSE(query.occluded(Vec3f(-1, 0.5f, 0.5f), Vec3f(-1, 0.5f, 0.5f), 1e-4f)) << "zero-length segment";
+  // Through the shared diagonal edge: robust traversal must not let it slip between the two triangles.
+  EXPECT_TRUE(query.occluded(Vec3f(-1, 0.5f, 0.5f), Vec3f(1, 0.5f, 0.5f), 0.0f));
+  EXPECT_TRUE(query.occluded(Vec3f(-1, 0.25f, 0.25f), Vec3f(1, 0.25f, 0.25f), 0.0f));
+}
+
+TEST(SurfaceQueryOcclusion, ClosedSphereSeparatesInsideFromOutside) {
+  const Mesh sphere = test::icosphere(3);
+  const SurfaceQuery query(sphere);
+  std::mt19937 rng(5);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  for (int i = 0; i < 200; ++i) {
+    const Vec3f dir = Vec3f(normal(rng), normal(rng), normal(rng)).normalized();
+    EXPECT_TRUE(query.occluded(Vec3f::Zero(), 3.0f * dir, 1e-4f));
+    EXPECT_FALSE(query.occluded(Vec3f::Zero(), 0.5f * dir, 1e-4f));
+    EXPECT_FALSE(query.occluded(2.0f * dir, 3.0f * dir, 1e-4f));
+  }
+  // Vertex to vertex: a chord stays inside the convex sphere, so only the end triangles are touched.
+  EXPECT_FALSE(query.occluded(sphere.positions[0], sphere.positions[3], 1e-4f));
+  // From outside, a vertex on the far side is hidden by the near side; one on the near side is seen.
+  const Vec3f eye(0, 0, 5);
+  EXPECT_TRUE(query.occluded(eye, Vec3f(0, 0, -1), 1e-4f));
+  EXPECT_FALSE(query.occluded(eye, Vec3f(0, 0, 1), 1e-3f));
+}
+
+TEST(SurfaceQueryOcclusion, ManyMatchesOneByOne) {
+  const Mesh mesh = load_glmark2_bunny();
+  const SurfaceQuery query(mesh);
+  const Aabb box = bounds(mesh);
+  const Vec3f centre = 0.5f * (box.min + box.max);
+  const Vec3f eye = centre + Vec3f(0, 0, 2.0f * box.diagonal());
+  std::vector<Vec3f> targets(mesh.positions.begin(), mesh.positions.end());
+  targets.push_back(eye);  // zero length: never blocked
+  std::vector<std::uint8_t> blocked(targets.size(), 7);
+  const float epsilon = 1e-4f * box.diagonal();
+  query.occluded_many(eye, targets, epsilon, blocked);
+  std::size_t visible = 0, hidden = 0;
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    ASSERT_EQ(blocked[i] != 0, query.occluded(eye, targets[i], epsilon)) << "target " << i;
+    (blocked[i] ? hidden : visible)++;
+  }
+  EXPECT_EQ(blocked.back(), 0);
+  EXPECT_GT(visible, 5000u);
+  EXPECT_GT(hidden, 5000u);
+  std::vector<std::uint8_t> wrong_size(3);
+  EXPECT_THROW(query.occluded_many(eye, targets, epsilon, wrong_size), InvalidInput);
+}
+
+TEST(SurfaceQueryUpdate, RefitFollowsMovedPositionsAndRebuildFollowsNewTriangles) {
+  Mesh mesh = test::grid_plane(4, 4, 1.0f);
+  SurfaceQuery query(mesh);
+  const Vec3f p(2.0f, 2.0f, 3.0f);
+  EXPECT_NEAR(query.closest_point(p)->distance, 3.0f, 1e-6f);
+  for (Vec3f& v : mesh.positions) v.z() += 1.0f;
+  query.refit();
+  EXPECT_NEAR(query.closest_point(p)->distance, 2.0f, 1e-6f);
+  EXPECT_NEAR(query.intersect(p, Vec3f(0, 0, -1))->t, 2.0f, 1e-6f);
+
+  // A new triangle right under p, above the grid.
+  const auto base = static_cast<std::uint32_t>(mesh.positions.size());
+  mesh.positions.push_back({1.5f, 1.5f, 2.5f});
+  mesh.positions.push_back({2.5f, 1.5f, 2.5f});
+  mesh.positions.push_back({2.0f, 2.5f, 2.5f});
+  mesh.triangles.push_back({base, base + 1, base + 2});
+  query.rebuild();
+  const auto hit = query.closest_point(p);
+  ASSERT_TRUE(hit);
+  EXPECT_EQ(hit->face, static_cast<std::uint32_t>(mesh.face_count() - 1));
+  EXPECT_NEAR(hit->distance, 0.5f, 1e-6f);
+  // refit() after a resize rebuilds instead of reading stale arrays.
+  for (Vec3f& v : mesh.positions) v.z() -= 1.0f;
+  mesh.positions.push_back({100, 100, 100});
+  query.refit();
+  EXPECT_NEAR(query.closest_point(p)->distance, 1.5f, 1e-6f);
+}
+
+TEST(SurfaceQueryErrors, EmptyMeshesAndBadInput) {
+  Mesh empty;
+  empty.positions = {{0, 0, 0}};
+  const SurfaceQuery none(empty);
+  EXPECT_FALSE(none.closest_point(Vec3f(1, 2, 3)));
+  EXPECT_FALSE(none.intersect(Vec3f(1, 2, 3), Vec3f(0, 0, 1)));
+  EXPECT_FALSE(none.occluded(Vec3f(1, 2, 3), Vec3f(0, 0, 1), 0.0f));
+
+  Mesh bad_index = test::tetrahedron();
+  bad_index.triangles[2][1] = 17;
+  EXPECT_THROW(SurfaceQuery{bad_index}, InvalidInput);
+  Mesh bad_position = test::tetrahedron();
+  bad_position.positions[1].x() = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(SurfaceQuery{bad_position}, InvalidInput);
+
+  const Mesh tet = test::tetrahedron();
+  const SurfaceQuery query(tet);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(query.closest_point(Vec3f(nan, 0, 0)), InvalidInput);
+  EXPECT_THROW(query.closest_point(Vec3f(0, 0, 0), nan), InvalidInput);
+  EXPECT_THROW(query.intersect(Vec3f(0, 0, 0), Vec3f::Zero()), InvalidInput);
+  EXPECT_THROW(query.intersect(Vec3f(0, 0, 0), Vec3f(1, 0, 0), -1.0f), InvalidInput);
+  EXPECT_THROW(query.occluded(Vec3f(0, 0, 0), Vec3f(1, 0, 0), -1.0f), InvalidInput);
+}
+
+TEST(SurfaceQueryThreads, ConcurrentQueriesAgreeWithSequentialOnes) {
+  const Mesh mesh = test::icosphere(4);
+  const SurfaceQuery query(mesh);
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<float> box(-2.0f, 2.0f);
+  std::vector<Vec3f> points(4000);
+  for (Vec3f& p : points) p = Vec3f(box(rng), box(rng), box(rng));
+  std::vector<float> sequential(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) sequential[i] = query.closest_point(points[i])->distance;
+  std::vector<float> parallel(points.size());
+  std::vector<std::thread> threads;
+  for (int k = 0; k < 4; ++k) {
+    threads.emplace_back([&, k] {
+      for (std::size_t i = static_cast<std::size_t>(k); i < points.size(); i += 4) {
+        parallel[i] = query.closest_point(points[i])->distance;
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(sequential, parallel);
+}
+
+}  // namespace
+}  // namespace scanpaint

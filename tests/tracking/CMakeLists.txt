@@ -1,0 +1,18 @@
+scanpaint_add_test(tracking
+  SOURCES
+    fastrak_protocol_test.cpp
+    fastrak_source_test.cpp
+    object_reference_test.cpp
+    one_euro_filter_test.cpp
+    pivot_calibration_test.cpp
+    pivot_end_to_end_test.cpp
+    pose_log_test.cpp
+    pose_queue_test.cpp
+    replay_opentrack_test.cpp
+    surface_sampling_test.cpp
+    virtual_fastrak_test.cpp
+    tracking_cli_test.cpp
+  DEPS scanpaint::tracking scanpaint::io nlohmann_json::nlohmann_json)
+if(TARGET scanpaint)
+  add_dependencies(test_tracking scanpaint)
+endif()

@@ -1,0 +1,159 @@
+// POSES.csv: exact round trips, the optional station column, the recorder's atomic commit, and errors that
+// name the file and line.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "core/errors.h"
+#include "support/temp_dir.h"
+#include "tracking/pose_log.h"
+
+namespace scanpaint::tracking {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::vector<PoseSample> random_samples(std::size_t n, std::uint32_t seed, bool stations) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, 10.0);
+  std::vector<PoseSample> out;
+  double t = 0.25;
+  for (std::size_t i = 0; i < n; ++i) {
+    PoseSample s;
+    t += std::abs(g(rng)) * 1e-3;
+    s.t_s = t;
+    s.position = {g(rng), g(rng), g(rng)};
+    s.orientation = Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized();
+    s.pressed = (i % 3) == 0;
+    s.station = stations ? 1 + static_cast<int>(i % 2) : 1;
+    out.push_back(s);
+  }
+  return out;
+}
+
+void expect_same(const std::vector<PoseSample>& a, const std::vector<PoseSample>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].t_s, b[i].t_s) << i;
+    EXPECT_EQ(a[i].position, b[i].position) << i;
+    // The written quaternion is normalized; a unit input comes back to the last bit or within 1 ulp-ish.
+    EXPECT_NEAR(a[i].orientation.angularDistance(b[i].orientation), 0.0, 1e-12) << i;
+    EXPECT_EQ(a[i].pressed, b[i].pressed) << i;
+    EXPECT_EQ(a[i].station, b[i].station) << i;
+  }
+}
+
+std::string error_of(std::string_view text) {
+  try {
+    parse_pose_log(text, "poses.csv");
+  } catch (const IoError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(PoseLog, ParsesTheDocumentedExample) {
+  const auto samples = parse_pose_log(
+      "t,x,y,z,qw,qx,qy,qz,pressed\n0.008333,12.5,-3.25,4.1,1,0,0,0,0\n0.016667,12.5,-3.25,4.0,0,1,0,0,1\n",
+      "poses.csv");
+  ASSERT_EQ(samples.size(), 2u);
+  EXPECT_DOUBLE_EQ(samples[0].t_s, 0.008333);
+  EXPECT_EQ(samples[0].position, Eigen::Vector3d(12.5, -3.25, 4.1));
+  EXPECT_FALSE(samples[0].pressed);
+  EXPECT_EQ(samples[0].station, 1);
+  EXPECT_TRUE(samples[1].pressed);
+  // qx = 1: a half turn about X leaves the stylus direction (+X) alone and flips Y.
+  EXPECT_TRUE((samples[1].orientation * Eigen::Vector3d::UnitY()).isApprox(-Eigen::Vector3d::UnitY()));
+}
+
+TEST(PoseLog, RoundTripsExactlyWithAndWithoutStations) {
+  test::TempDir dir;
+  for (bool stations : {false, true}) {
+    const auto samples = random_samples(500, stations ? 7u : 3u, stations);
+    write_pose_log(samples, dir / "poses.csv");
+    expect_same(read_pose_log(dir / "poses.csv"), samples);
+    std::ifstream in(dir / "poses.csv");
+    std::string header;
+    std::getline(in, header);
+    EXPECT_EQ(header, stations ? "t,x,y,z,qw,qx,qy,qz,pressed,station" : "t,x,y,z,qw,qx,qy,qz,pressed");
+  }
+}
+
+TEST(PoseLog, AcceptsCrLfBlankLinesAndNearUnitQuaternions) {
+  const auto samples = parse_pose_log(
+      "t,x,y,z,qw,qx,qy,qz,pressed\r\n0,1,2,3,0.7071,0.7071,0,0,1\r\n\r\n1, 1, 2, 3, 1, 0, 0, 0, 0\r\n", "p.csv");
+  ASSERT_EQ(samples.size(), 2u);
+  EXPECT_NEAR(samples[0].orientation.norm(), 1.0, 1e-15);
+}
+
+TEST(PoseLog, RejectsBadInputNamingFileAndLine) {
+  EXPECT_THAT(error_of(""), HasSubstr("poses.csv: line 1: bad header"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz\n"), HasSubstr("line 1: bad header"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,buttons\n"), HasSubstr("column 9"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed\n0,1,2,3,1,0,0,0\n"), HasSubstr("line 2: 8 columns, expected 9"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed\n0,1,2,3,1,0,0,0,0\n1,nan,2,3,1,0,0,0,0\n"),
+              HasSubstr("line 3: column x: 'nan' is not finite"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed\n0,1,2,abc,1,0,0,0,0\n"), HasSubstr("line 2: column z"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed\n0,1,2,3,1,0.1,0,0,0\n"), HasSubstr("line 2: quaternion"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed\n0,1,2,3,0,0,0,0,0\n"), HasSubstr("norm 0"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed\n0,1,2,3,1,0,0,0,2\n"), HasSubstr("line 2: column pressed"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed\n1,1,2,3,1,0,0,0,0\n0.5,1,2,3,1,0,0,0,0\n"),
+              HasSubstr("line 3: time goes backwards"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed,station\n0,1,2,3,1,0,0,0,0,0\n"), HasSubstr("column station"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed,station\n0,1,2,3,1,0,0,0,0\n"), HasSubstr("9 columns, expected 10"));
+}
+
+TEST(PoseLog, MissingFileIsAnIoError) {
+  test::TempDir dir;
+  EXPECT_THROW(read_pose_log(dir / "absent.csv"), IoError);
+}
+
+TEST(PoseLog, WriterRefusesWhatTheReaderWouldReject) {
+  auto samples = random_samples(3, 1, false);
+  samples[1].position.x() = std::nan("");
+  EXPECT_THROW(format_pose_log(samples), InvalidInput);
+  samples = random_samples(3, 1, false);
+  std::swap(samples[0], samples[2]);
+  EXPECT_THROW(format_pose_log(samples), InvalidInput);
+  samples = random_samples(3, 1, true);
+  EXPECT_THROW(format_pose_log(samples, {StationColumn::never}), InvalidInput);
+}
+
+TEST(PoseLogRecorder, AppearsOnlyOnCommitAndMatchesTheBatchWriter) {
+  test::TempDir dir;
+  const auto samples = random_samples(200, 11, true);
+  {
+    PoseLogRecorder abandoned(dir / "abandoned.csv", true);
+    for (const auto& s : samples) abandoned.append(s);
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "abandoned.csv"));
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 0) << "temporary file left behind";
+
+  PoseLogRecorder recorder(dir / "live.csv", true);
+  for (const auto& s : samples) recorder.append(s);
+  EXPECT_FALSE(std::filesystem::exists(dir / "live.csv"));
+  recorder.commit();
+  EXPECT_EQ(recorder.count(), samples.size());
+  expect_same(read_pose_log(dir / "live.csv"), samples);
+}
+
+TEST(PoseLogRecorder, RejectsOtherStationsWithoutTheColumnAndTimeGoingBack) {
+  test::TempDir dir;
+  PoseLogRecorder recorder(dir / "p.csv");
+  PoseSample s;
+  s.t_s = 1;
+  recorder.append(s);
+  s.station = 2;
+  EXPECT_THROW(recorder.append(s), InvalidInput);
+  s.station = 1;
+  s.t_s = 0.5;
+  EXPECT_THROW(recorder.append(s), InvalidInput);
+  EXPECT_EQ(recorder.count(), 1u);
+}
+
+}  // namespace
+}  // namespace scanpaint::tracking

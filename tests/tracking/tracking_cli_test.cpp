@@ -1,0 +1,186 @@
+// `scanpaint emulate fastrak` and `scanpaint calibrate-tip`, run as a user would: the emulator as a separate
+// process on a pseudo-terminal, the driver in this one.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "emulator_rig.h"
+#include "io/mesh_io.h"
+#include "support/run.h"
+#include "tracking/pose_log.h"
+#include "tracking/replay_source.h"
+
+extern char** environ;
+
+namespace scanpaint::tracking {
+namespace {
+
+using ::testing::HasSubstr;
+
+// A child process stopped (SIGTERM, then SIGKILL) and reaped when the test is done with it.
+class Child {
+ public:
+  explicit Child(const std::vector<std::string>& argv) {
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    if (posix_spawn(&pid_, args[0], nullptr, nullptr, args.data(), environ) != 0) pid_ = -1;
+  }
+  ~Child() { stop(); }
+  bool started() const { return pid_ > 0; }
+  //! Exit status after SIGTERM (or the natural exit); 128 + signal when killed.
+  int stop() {
+    if (pid_ <= 0) return status_;
+    ::kill(pid_, SIGTERM);
+    for (int i = 0; i < 1000; ++i) {
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        return status_;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ::kill(pid_, SIGKILL);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    pid_ = -1;
+    status_ = 128 + SIGKILL;
+    return status_;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int status_ = -1;
+};
+
+TEST(TrackingCli, EmulateThenRecordThenCalibrateTip) {
+  test::TempDir dir;
+  write_mesh(test::icosphere(2), dir / "ball.ply");
+  const auto link = dir / "fastrak";
+  Child emulator({test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(), "--link",
+                  link.string(), "--seed", "4", "--truth", (dir / "truth.json").string(), "--mesh-units", "in",
+                  "--pivot", "3", "--tip-offset", "4.5,0.3,-0.25", "--rate", "240", "--baud", "0"});
+  ASSERT_TRUE(emulator.started());
+  ASSERT_TRUE(test_rig::eventually([&] { return std::filesystem::exists(link); }));
+
+  // The hidden truth: a similarity taking tracker inches to mesh inches (scale 1, the mesh is in inches).
+  std::ifstream truth_file(dir / "truth.json");
+  const auto truth = nlohmann::json::parse(truth_file);
+  ASSERT_TRUE(truth.contains("mesh_from_tracker"));
+  EXPECT_EQ(truth["method"], "virtual-fastrak-truth");
+
+  FastrakConfig config;
+  config.port = link;
+  config.command_pause = std::chrono::milliseconds(0);
+  config.tip_offset = Eigen::Vector3d::Zero();
+  FastrakSource driver(config);
+  PoseLogRecorder recorder(dir / "poses.csv");
+  driver.start();
+  RecordingLimits limits;
+  limits.max_samples = 600;  // 2.5 s of the 3 s pivot at 240 Hz
+  limits.max_duration = std::chrono::seconds(40);
+  EXPECT_EQ(record_source(driver, recorder, limits), 600u);
+  driver.stop();
+  recorder.commit();
+  EXPECT_EQ(emulator.stop(), 0);
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(link))) << "the link outlived the emulator";
+
+  const auto r = test::run({test::cli_path(), "calibrate-tip", "--poses", (dir / "poses.csv").string(), "--pressed-only"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const Eigen::Vector3d offset(j["tip_offset"][0], j["tip_offset"][1], j["tip_offset"][2]);
+  EXPECT_LT((offset - Eigen::Vector3d(4.5, 0.3, -0.25)).norm(), 0.5 / 25.4) << r.out;
+  EXPECT_EQ(j["units"], "in");
+  EXPECT_GT(j["used"].get<int>(), 500);
+  EXPECT_LT(j["rms_mm"].get<double>(), 3.0);
+
+  const auto with_current = test::run({test::cli_path(), "calibrate-tip", "--poses", (dir / "poses.csv").string(),
+                                       "--current-offset", "1,0,0"});
+  ASSERT_EQ(with_current.exit_code, 0) << with_current.err;
+  EXPECT_NEAR(nlohmann::json::parse(with_current.out)["tip_offset"][0].get<double>(), 5.5, 0.02);
+}
+
+TEST(TrackingCli, CalibrateTipErrorsNameTheFileAndLine) {
+  test::TempDir dir;
+  const auto missing = test::run({test::cli_path(), "calibrate-tip", "--poses", (dir / "none.csv").string()});
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_THAT(missing.err, HasSubstr("none.csv"));
+  {
+    std::ofstream bad(dir / "bad.csv");
+    bad << "t,x,y,z,qw,qx,qy,qz,pressed\n0,1,2,3,1,0,0,0,0\n0.1,1,2,3,2,0,0,0,0\n";
+  }
+  const auto malformed = test::run({test::cli_path(), "calibrate-tip", "--poses", (dir / "bad.csv").string()});
+  EXPECT_EQ(malformed.exit_code, 1);
+  EXPECT_THAT(malformed.err, HasSubstr("bad.csv: line 3: quaternion"));
+  {
+    std::ofstream still(dir / "still.csv");
+    still << "t,x,y,z,qw,qx,qy,qz,pressed\n";
+    for (int i = 0; i < 20; ++i) still << i * 0.01 << ",1,2,3,1,0,0,0,1\n";
+  }
+  const auto degenerate = test::run({test::cli_path(), "calibrate-tip", "--poses", (dir / "still.csv").string()});
+  EXPECT_EQ(degenerate.exit_code, 1);
+  EXPECT_THAT(degenerate.err, HasSubstr("swing"));
+}
+
+TEST(TrackingCli, EmulateRejectsBadArgumentsWithoutLeavingALink) {
+  test::TempDir dir;
+  write_mesh(test::icosphere(1), dir / "ball.ply");
+  const auto link = dir / "fastrak";
+  const auto bad_fault = test::run({test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(),
+                                    "--link", link.string(), "--faults", "sparks=1"});
+  EXPECT_EQ(bad_fault.exit_code, 1);
+  EXPECT_THAT(bad_fault.err, HasSubstr("sparks"));
+  const auto bad_vertex = test::run({test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(),
+                                     "--link", link.string(), "--pairs", "1,2,9999"});
+  EXPECT_EQ(bad_vertex.exit_code, 1);
+  EXPECT_THAT(bad_vertex.err, HasSubstr("9999"));
+  { std::ofstream occupied(dir / "occupied"); }
+  const auto in_the_way = test::run({test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(),
+                                     "--link", (dir / "occupied").string(), "--duration", "1"});
+  EXPECT_EQ(in_the_way.exit_code, 1);
+  EXPECT_THAT(in_the_way.err, HasSubstr("not a symbolic link"));
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(link)));
+}
+
+TEST(TrackingCli, EmulateExitsWhenTheScriptIsDone) {
+  test::TempDir dir;
+  write_mesh(test::icosphere(1), dir / "ball.ply");
+  {
+    std::ofstream strokes(dir / "strokes.csv");
+    strokes << "stroke,x,y,z\n1,0,0,1\n1,0.2,0,0.98\n2,1,0,0\n2,0.98,0.2,0\n";
+  }
+  const auto link = dir / "fastrak";
+  Child emulator({test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(), "--link",
+                  link.string(), "--strokes", (dir / "strokes.csv").string(), "--mesh-units", "in", "--rate", "240",
+                  "--baud", "0", "--exit-when-done", "--duration", "60"});
+  ASSERT_TRUE(emulator.started());
+  ASSERT_TRUE(test_rig::eventually([&] { return std::filesystem::exists(link); }));
+  FastrakConfig config;
+  config.port = link;
+  config.command_pause = std::chrono::milliseconds(0);
+  config.reconnect_initial = std::chrono::milliseconds(50);
+  FastrakSource driver(config);
+  driver.start();
+  auto samples = test_rig::collect(driver, [&](const std::vector<PoseSample>&) {
+    return driver.status() == SourceStatus::disconnected && driver.counters().samples > 0;
+  });
+  driver.stop();
+  std::size_t pressed = 0;
+  for (const auto& s : samples) pressed += s.pressed ? 1 : 0;
+  // Two strokes of 0.2 in at 3 in/s, about 16 samples each at 240 Hz, with the tip lifted before and after.
+  EXPECT_GT(pressed, 20u);
+  EXPECT_LT(pressed, samples.size());
+  EXPECT_EQ(emulator.stop(), 0);
+}
+
+}  // namespace
+}  // namespace scanpaint::tracking
