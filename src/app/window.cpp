@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <deque>
+#include <thread>
 
 #include "app/input_script.h"
 #include "core/errors.h"
@@ -143,12 +144,15 @@ bool draw_close_confirmation(WindowState& s) {
 // most twenty times a second. Only called between frames, never inside an ImGui frame.
 class WindowProgress final : public Progress {
  public:
-  WindowProgress(GLFWwindow* window, render::Renderer& renderer) : window_(window), renderer_(renderer) {}
+  WindowProgress(GLFWwindow* window, render::Renderer& renderer)
+      : window_(window), renderer_(renderer), main_thread_(std::this_thread::get_id()) {}
   void start() {
     start_ = std::chrono::steady_clock::now();
     last_draw_ = {};
   }
   void update(std::string_view stage, double fraction) const override {
+    // The context is current on the main thread only; a report from a worker thread is skipped.
+    if (std::this_thread::get_id() != main_thread_) return;
     const auto now = std::chrono::steady_clock::now();
     if (now - start_ < std::chrono::milliseconds(500) || now - last_draw_ < std::chrono::milliseconds(50)) return;
     last_draw_ = now;
@@ -178,6 +182,7 @@ class WindowProgress final : public Progress {
  private:
   GLFWwindow* window_;
   render::Renderer& renderer_;
+  std::thread::id main_thread_;
   std::chrono::steady_clock::time_point start_{};
   mutable std::chrono::steady_clock::time_point last_draw_{};
 };

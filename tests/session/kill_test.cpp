@@ -76,9 +76,10 @@ Killed run_and_kill(const std::filesystem::path& project, int kill_after, int pe
   }
   EXPECT_EQ(waited, pid) << std::strerror(errno);
   // At full speed the driver may finish before the kill lands; then it must have said so.
-  if (!(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL))
+  if (!(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)) {
     EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0 && k.finished)
         << "the driver was neither killed nor finished (status " << status << ", last sample " << k.last_reported << ")";
+  }
   return k;
 }
 
