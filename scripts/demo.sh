@@ -15,4 +15,5 @@ mkdir -p out
 ./build/release/src/cli/scanpaint convert "$bunny" out/bunny.glb
 ./build/release/src/cli/scanpaint convert "$bunny" out/bunny-x16.ply --subdivide 2
 ./build/release/src/cli/scanpaint info out/bunny-x16.ply
-echo "demo: wrote out/bunny.ply, out/bunny.glb and out/bunny-x16.ply (subdivided twice)"
+./build/release/src/cli/scanpaint demo --headless -o out/demo
+echo "demo: wrote out/bunny.ply, out/bunny.glb and out/bunny-x16.ply (subdivided twice), and the painted demo session under out/demo"
