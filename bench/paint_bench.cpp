@@ -24,8 +24,8 @@ namespace {
 constexpr std::size_t kTargetVerticesPerSample = 2000;
 
 struct Scene {
-  Mesh mesh;  // white, with normals
-  float radius = 0;  // a sphere of this radius holds about kTargetVerticesPerSample vertices
+  Mesh mesh;                    // white, with normals
+  float radius = 0;             // a sphere of this radius holds about kTargetVerticesPerSample vertices
   std::vector<BrushPose> path;  // hovering samples a quarter radius apart, pointing into the surface
 };
 
@@ -43,8 +43,10 @@ std::vector<BrushPose> surface_walk(const Mesh& mesh, const VoxelHash& hash, std
     if (tangent.norm() < 1e-3f) tangent = n.unitOrthogonal();
     heading = tangent.normalized();
     const Vec3f target = mesh.positions[v] + step * heading;
-    if (const auto next = hash.nearest(target, 4 * step); next && *next != v) v = *next;
-    else heading = heading.cross(n).normalized();  // stuck at an edge of the scan: turn
+    if (const auto next = hash.nearest(target, 4 * step); next && *next != v)
+      v = *next;
+    else
+      heading = heading.cross(n).normalized();  // stuck at an edge of the scan: turn
   }
   return path;
 }
@@ -213,7 +215,14 @@ void BM_CanvasBuild(benchmark::State& state) {
     benchmark::DoNotOptimize(canvas.voxel_size());
   }
 }
-BENCHMARK(BM_CanvasBuild)->Args({2, 0})->Args({2, 1})->Args({4, 0})->Args({4, 1})->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CanvasBuild)
+    ->Args({2, 0})
+    ->Args({2, 1})
+    ->Args({4, 0})
+    ->Args({4, 1})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace scanpaint::paint

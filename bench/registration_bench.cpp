@@ -55,7 +55,8 @@ const Registrar& registrar() {
 const test::SyntheticCase& the_case(std::uint64_t seed = 7) {
   static std::map<std::uint64_t, test::SyntheticCase> cases;
   auto it = cases.find(seed);
-  if (it == cases.end()) it = cases.emplace(seed, test::make_synthetic_case(bunny().mesh, test::random_rotation(seed), seed)).first;
+  if (it == cases.end())
+    it = cases.emplace(seed, test::make_synthetic_case(bunny().mesh, test::random_rotation(seed), seed)).first;
   return it->second;
 }
 
@@ -146,12 +147,16 @@ void BM_RegisterAuto(benchmark::State& state) {
 }
 BENCHMARK(BM_RegisterAuto)->Arg(7)->Arg(8)->Arg(9)->ArgName("seed")->Unit(benchmark::kMillisecond);
 
-// The object was nudged (1.5 in, 6 degrees): re-registration from the previous transform.
+// The object was nudged (slid 1.5 in and turned 10 degrees about its middle): re-registration from the
+// previous transform.
 void BM_Reregister(benchmark::State& state) {
   const test::SyntheticCase& c = the_case();
+  Vec3d middle = Vec3d::Zero();
+  for (const Vec3d& p : c.samples_tracker) middle += p / static_cast<double>(c.samples_tracker.size());
   Similarity nudge;
-  nudge.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(6.0 * 3.14159265358979 / 180.0, Vec3d(0.2, 0.1, 1).normalized()));
-  nudge.translation = Vec3d(1.5, -0.5, 0.2);
+  nudge.rotation =
+      Eigen::Quaterniond(Eigen::AngleAxisd(10.0 * 3.14159265358979 / 180.0, Vec3d(0.2, 0.1, 1).normalized()));
+  nudge.translation = middle - nudge.rotation * middle + Vec3d(1.5, -0.5, 0.2);
   test::SyntheticCase moved = c;
   for (Vec3d& p : moved.samples_tracker) p = nudge.apply(p);
   for (Vec3d& p : moved.surface_points_tracker) p = nudge.apply(p);
@@ -169,7 +174,8 @@ std::vector<Vec3f> near_surface_points(std::size_t count, float noise) {
   std::mt19937 rng(12);
   std::normal_distribution<float> jitter(0.0f, noise);
   std::vector<Vec3f> out;
-  for (const SurfacePoint& p : points) out.push_back(p.position.cast<float>() + Vec3f(jitter(rng), jitter(rng), jitter(rng)));
+  for (const SurfacePoint& p : points)
+    out.push_back(p.position.cast<float>() + Vec3f(jitter(rng), jitter(rng), jitter(rng)));
   return out;
 }
 

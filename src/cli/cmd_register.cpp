@@ -19,9 +19,10 @@ void add_register_command(CLI::App& app) {
     std::string mesh_units;
   };
   auto options = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand(
-      "register", "Register stylus samples (tracker space) to a mesh: Horn's method from pairs or automatic "
-                  "alignment, then ICP; writes mesh_from_tracker and the quality report as REG.json");
+  CLI::App* cmd =
+      app.add_subcommand("register",
+                         "Register stylus samples (tracker space) to a mesh: Horn's method from pairs or automatic "
+                         "alignment, then ICP; writes mesh_from_tracker and the quality report as REG.json");
   const std::vector<std::string> units{"in", "cm", "mm", "m"};
   cmd->add_option("--mesh", options->mesh, "The scanned mesh (.ply .obj .off .stl .glb)")->required();
   cmd->add_option("--samples", options->samples, "Stylus samples in tracker units: a point cloud (vertex-only PLY)")

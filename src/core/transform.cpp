@@ -27,7 +27,8 @@ Similarity Similarity::from_matrix(const Eigen::Matrix4d& m, double tolerance) {
   const double scale = std::cbrt(det);
   const Eigen::Matrix3d rotation = linear / scale;
   // Relative to the scale, so the check means the same for a matrix in millimetres or in metres.
-  const double orthogonality_error = (rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  const double orthogonality_error =
+      (rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   if (orthogonality_error > tolerance) {
     std::ostringstream out;
     out << "matrix is not a similarity (shear or non-uniform scale): |R^T R - I| = " << orthogonality_error

@@ -82,7 +82,8 @@ Brush parse_brush_json(std::string_view text, const std::filesystem::path& name,
   } catch (const json::exception& e) {  // not a parse_error: e.g. a number too large for a double (fuzzer find)
     throw IoError(name, std::string("malformed JSON: ") + e.what());
   }
-  if (!root.is_object()) throw IoError(name, "a brush file must hold one JSON object, got " + std::string(root.type_name()));
+  if (!root.is_object())
+    throw IoError(name, "a brush file must hold one JSON object, got " + std::string(root.type_name()));
 
   Brush brush;
   std::optional<float> radius, length, height;
@@ -99,7 +100,8 @@ Brush parse_brush_json(std::string_view text, const std::filesystem::path& name,
       height = positive(value, name, key);
     } else if (key == "angle_deg") {
       const float a = number(value, name, key);
-      if (!(a > 0.0f && a < 90.0f)) bad_key(name, key, "must be between 0 and 90 degrees (exclusive), got " + value.dump());
+      if (!(a > 0.0f && a < 90.0f))
+        bad_key(name, key, "must be between 0 and 90 degrees (exclusive), got " + value.dump());
       brush.shape.angle_deg = a;
     } else if (key == "color") {
       if (!value.is_array() || (value.size() != 3 && value.size() != 4))
@@ -128,8 +130,9 @@ Brush parse_brush_json(std::string_view text, const std::filesystem::path& name,
       if (!value.is_boolean()) bad_key(name, key, "must be true or false, got " + value.dump());
       brush.glue = value.get<bool>();
     } else {
-      bad_key(name, key, "unknown key (known: shape, radius, length, angle_deg, height, color, filter, alpha, "
-                         "falloff, fill, occlusion, glue)");
+      bad_key(name, key,
+              "unknown key (known: shape, radius, length, angle_deg, height, color, filter, alpha, "
+              "falloff, fill, occlusion, glue)");
     }
   }
   const bool needs_default = !radius || (!length && brush.shape.kind == BrushShapeKind::cylinder) ||

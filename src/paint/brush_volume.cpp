@@ -34,8 +34,7 @@ AxialCoordinates axial_coordinates(const Vec3f& p, const BrushPose& pose) {
 
 // Per-axis half extent of a disc of radius r whose normal is the unit vector d.
 Vec3f disc_extent(const Vec3f& d, float r) {
-  return Vec3f(r * std::sqrt(std::max(0.0f, 1.0f - d.x() * d.x())),
-               r * std::sqrt(std::max(0.0f, 1.0f - d.y() * d.y())),
+  return Vec3f(r * std::sqrt(std::max(0.0f, 1.0f - d.x() * d.x())), r * std::sqrt(std::max(0.0f, 1.0f - d.y() * d.y())),
                r * std::sqrt(std::max(0.0f, 1.0f - d.z() * d.z())));
 }
 
@@ -56,8 +55,8 @@ void validate_pose(const BrushPose& pose, const char* what) {
   const Eigen::Vector4f q = pose.orientation.coeffs();
   if (!q.allFinite()) throw InvalidInput(std::string(what) + ": orientation is not finite");
   if (std::abs(q.norm() - 1.0f) > 1e-3f)
-    throw InvalidInput(std::string(what) + ": orientation is not a unit quaternion (norm " +
-                       std::to_string(q.norm()) + ")");
+    throw InvalidInput(std::string(what) + ": orientation is not a unit quaternion (norm " + std::to_string(q.norm()) +
+                       ")");
 }
 
 Aabb BrushVolume::bounds(const BrushPose& pose) const {
@@ -150,8 +149,10 @@ BrushVolume::AxialBall ConeVolume::enclosing_ball() const {
 
 std::unique_ptr<BrushVolume> make_brush_volume(const BrushShape& shape) {
   switch (shape.kind) {
-    case BrushShapeKind::sphere: return std::make_unique<SphereVolume>(shape.radius);
-    case BrushShapeKind::cylinder: return std::make_unique<CylinderVolume>(shape.radius, shape.length);
+    case BrushShapeKind::sphere:
+      return std::make_unique<SphereVolume>(shape.radius);
+    case BrushShapeKind::cylinder:
+      return std::make_unique<CylinderVolume>(shape.radius, shape.length);
     case BrushShapeKind::cone:
       return std::make_unique<ConeVolume>(shape.angle_deg * std::numbers::pi_v<float> / 180.0f, shape.height);
   }

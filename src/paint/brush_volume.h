@@ -105,10 +105,10 @@ enum class BrushShapeKind { sphere, cylinder, cone };
 //! used.
 struct BrushShape {
   BrushShapeKind kind = BrushShapeKind::sphere;
-  float radius = 1.0f;     //!< sphere and cylinder
-  float length = 2.0f;     //!< cylinder
-  float angle_deg = 30.0f; //!< cone half-angle
-  float height = 3.0f;     //!< cone
+  float radius = 1.0f;      //!< sphere and cylinder
+  float length = 2.0f;      //!< cylinder
+  float angle_deg = 30.0f;  //!< cone half-angle
+  float height = 3.0f;      //!< cone
 };
 
 //! Throws InvalidInput naming the parameter when one used by `shape.kind` is out of range.

@@ -47,7 +47,6 @@ void validate_brush(const Brush& brush) {
 Canvas::Canvas(Mesh& mesh, const Brush& brush, const CanvasOptions& options)
     : mesh_(mesh), options_(options), history_(options.undo_budget_bytes) {
   validate_brush(brush);
-  mesh_.validate();
   if (mesh_.vertex_count() >= kOutside) throw InvalidInput("mesh has too many vertices for 32-bit indices");
   brush_ = brush;
   volume_ = make_brush_volume(brush_.shape);
@@ -58,6 +57,7 @@ Canvas::Canvas(Mesh& mesh, const Brush& brush, const CanvasOptions& options)
 Canvas::~Canvas() = default;
 
 void Canvas::rebuild_index() {
+  mesh_.validate();
   mesh_.ensure_colors();
   if (!mesh_.has_normals()) compute_vertex_normals(mesh_);
   report(options_.progress, "paint index: topology", 0.0);
@@ -99,9 +99,9 @@ float Canvas::voxel_size() const { return voxels_->voxel_size(); }
 
 std::size_t Canvas::memory_bytes() const {
   return topology_->memory_bytes() + voxels_->memory_bytes() + bytes_of(vertex_stamp_) + bytes_of(inside_slot_) +
-         bytes_of(face_stamp_) + bytes_of(stroke_slot_) + bytes_of(inside_) + bytes_of(selected_) +
-         bytes_of(reached_) + bytes_of(queue_) + bytes_of(pending_) + bytes_of(blocked_) + bytes_of(stroke_) +
-         bytes_of(changes_.vertices) + bytes_of(changes_.triangles);
+         bytes_of(face_stamp_) + bytes_of(stroke_slot_) + bytes_of(inside_) + bytes_of(selected_) + bytes_of(reached_) +
+         bytes_of(queue_) + bytes_of(pending_) + bytes_of(blocked_) + bytes_of(stroke_) + bytes_of(changes_.vertices) +
+         bytes_of(changes_.triangles);
 }
 
 void Canvas::set_brush(const Brush& brush) {
@@ -252,8 +252,10 @@ void Canvas::seed_from_ray(const BrushPose& pose) {
     const Vec3f w = positions[c.vertex] - pose.tip;
     const float along = w.dot(d);
     const float off_ray = along > 0 ? std::max(0.0f, w.squaredNorm() - along * along) : w.squaredNorm();
-    const bool better = off_ray < best_off_ray || (off_ray == best_off_ray && along < best_along) ||
-                        (off_ray == best_off_ray && along == best_along && c.vertex < inside_[best].vertex);
+    // Nearest the ray, then nearest the tip along it, then the lowest index: independent of visiting order.
+    const bool better =
+        best == kOutside || off_ray < best_off_ray ||
+        (off_ray == best_off_ray && (along < best_along || (along == best_along && c.vertex < inside_[best].vertex)));
     if (better) {
       best = i;
       best_off_ray = off_ray;

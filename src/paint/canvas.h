@@ -62,7 +62,7 @@ struct SampleStats {
   std::size_t painted = 0;
   std::size_t rays = 0;     //!< occlusion rays cast (visible occlusion)
   std::size_t changed = 0;  //!< whose stored value changed
-  int substeps = 0;            //!< of the sweep (0: exact capsule or a single pose)
+  int substeps = 0;         //!< of the sweep (0: exact capsule or a single pose)
 };
 
 struct CanvasOptions {

@@ -15,14 +15,19 @@ void validate_filter(const Filter& filter) {
 
 float filter_alpha(const Filter& filter, float tip_distance, float reach) {
   switch (filter.kind) {
-    case FilterKind::over: return 1.0f;
-    case FilterKind::blend: return filter.alpha;
+    case FilterKind::over:
+      return 1.0f;
+    case FilterKind::blend:
+      return filter.alpha;
     case FilterKind::distance: {
       const float t = reach > 0.0f ? std::clamp(tip_distance / reach, 0.0f, 1.0f) : 0.0f;
       switch (filter.falloff) {
-        case Falloff::linear: return filter.alpha * (1.0f - t);
-        case Falloff::smooth: return filter.alpha * (1.0f - t * t * (3.0f - 2.0f * t));
-        case Falloff::proportional: return filter.alpha * t;
+        case Falloff::linear:
+          return filter.alpha * (1.0f - t);
+        case Falloff::smooth:
+          return filter.alpha * (1.0f - t * t * (3.0f - 2.0f * t));
+        case Falloff::proportional:
+          return filter.alpha * t;
       }
       return filter.alpha;
     }

@@ -20,8 +20,8 @@ void require(bool condition, const std::string& message) {
 
 void require_indices(const std::vector<std::uint32_t>& indices, std::size_t limit, const char* what) {
   for (const std::uint32_t i : indices)
-    require(i < limit, std::string(what) + " index " + std::to_string(i) + " out of range (" +
-                           std::to_string(limit) + ")");
+    require(i < limit,
+            std::string(what) + " index " + std::to_string(i) + " out of range (" + std::to_string(limit) + ")");
 }
 
 // Moves mesh_array[keep..] into tail, or appends tail to mesh_array, as the counts say.
@@ -48,8 +48,8 @@ MeshDelta MeshDelta::for_mesh(const Mesh& mesh) {
 }
 
 bool MeshDelta::is_noop(const Mesh& mesh) const {
-  return color_vertices.empty() && material_vertices.empty() && geometry_vertices.empty() &&
-         triangle_faces.empty() && !changes_counts(mesh);
+  return color_vertices.empty() && material_vertices.empty() && geometry_vertices.empty() && triangle_faces.empty() &&
+         !changes_counts(mesh);
 }
 
 std::size_t MeshDelta::memory_bytes() const {

@@ -82,7 +82,7 @@ class UndoHistory {
   void enforce_budget(bool keep_undo_back, bool keep_redo_back);
 
   std::size_t budget_bytes_;
-  std::deque<MeshDelta> undo_;  // oldest first
+  std::deque<MeshDelta> undo_;   // oldest first
   std::vector<MeshDelta> redo_;  // most recently undone last
   std::size_t bytes_ = 0;
   std::size_t dropped_ = 0;

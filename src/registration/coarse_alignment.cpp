@@ -45,7 +45,8 @@ std::vector<Eigen::Matrix3d> cube_rotations() {
 
 double trimmed_rms(std::vector<double>& distances, double fraction) {
   if (distances.empty()) return std::numeric_limits<double>::infinity();
-  const auto keep = std::max<std::size_t>(1, static_cast<std::size_t>(fraction * static_cast<double>(distances.size())));
+  const auto keep =
+      std::max<std::size_t>(1, static_cast<std::size_t>(fraction * static_cast<double>(distances.size())));
   std::nth_element(distances.begin(), distances.begin() + static_cast<std::ptrdiff_t>(keep - 1), distances.end());
   double sum2 = 0;
   for (std::size_t i = 0; i < keep; ++i) {
@@ -81,7 +82,8 @@ void validate(std::span<const Vec3d> samples, double scale, const CoarseOptions&
     throw InvalidInput("automatic alignment needs at least 10 samples, got " + std::to_string(samples.size()));
   }
   for (std::size_t i = 0; i < samples.size(); ++i) {
-    if (!samples[i].allFinite()) throw InvalidInput("automatic alignment: sample " + std::to_string(i) + " is not finite");
+    if (!samples[i].allFinite())
+      throw InvalidInput("automatic alignment: sample " + std::to_string(i) + " is not finite");
   }
   if (!(scale > 0) || !std::isfinite(scale)) {
     throw InvalidInput("automatic alignment needs a positive finite scale (mesh units per tracker unit), got " +
@@ -204,8 +206,9 @@ CoarseResult coarse_align(const Registrar& registrar, std::span<const Vec3d> sam
   polish.estimate_scale = options.refine_scale;
   polish.convergence.max_iterations = options.polish_iterations;
   polish.parallel = false;
-  std::vector<Candidate> polished(candidates.begin(),
-                                  candidates.begin() + static_cast<std::ptrdiff_t>(std::min(options.polish_count, candidates.size())));
+  std::vector<Candidate> polished(
+      candidates.begin(),
+      candidates.begin() + static_cast<std::ptrdiff_t>(std::min(options.polish_count, candidates.size())));
   std::size_t next = polished.size();
   refine(polished, polish_subset, polish);
   sort_and_dedupe(polished, centroid, rotation_rad, translation);
@@ -228,14 +231,17 @@ CoarseResult coarse_align(const Registrar& registrar, std::span<const Vec3d> sam
   const double r1 = std::max(best.score, 1e-300);
   const double r2 = result.runner_up_trimmed_rms;
   const double separation = std::isfinite(r2) ? std::clamp(1.0 - (r1 / r2) * (r1 / r2), 0.0, 1.0) : 1.0;
-  const double fit = options.expected_noise_tracker > 0 ? std::min(1.0, 3.0 * options.expected_noise_tracker / r1) : 1.0;
+  const double fit =
+      options.expected_noise_tracker > 0 ? std::min(1.0, 3.0 * options.expected_noise_tracker / r1) : 1.0;
   result.confidence = std::isfinite(best.score) ? separation * fit : 0.0;
   result.ambiguous = std::isfinite(r2) && r2 < options.ambiguity_ratio * r1;
 
   if (result.ambiguous) {
-    result.warnings.push_back("automatic alignment is ambiguous: a second orientation fits almost as well (trimmed "
-                              "residual " + format_number(r2) + " vs " + format_number(best.score) +
-                              " tracker units); the object may be symmetric: give correspondence pairs");
+    result.warnings.push_back(
+        "automatic alignment is ambiguous: a second orientation fits almost as well (trimmed "
+        "residual " +
+        format_number(r2) + " vs " + format_number(best.score) +
+        " tracker units); the object may be symmetric: give correspondence pairs");
   } else if (result.confidence < options.low_confidence) {
     result.warnings.push_back("automatic alignment has low confidence (" + format_number(result.confidence) +
                               "): give correspondence pairs");

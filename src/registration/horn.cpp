@@ -77,7 +77,8 @@ double planarity(std::span<const Vec3d> points, std::span<const double> weights,
     const Vec3d d = points[i] - centroid;
     scatter += w * d * d.transpose();
   }
-  const Eigen::Vector3d eig = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter, Eigen::EigenvaluesOnly).eigenvalues();
+  const Eigen::Vector3d eig =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter, Eigen::EigenvaluesOnly).eigenvalues();
   return eig(2) > 0 ? std::max(eig(1), 0.0) / eig(2) : 0.0;
 }
 
@@ -88,7 +89,8 @@ Similarity horn_similarity(std::span<const Vec3d> from, std::span<const Vec3d> t
   const WeightedSets sets = check_and_centre(from, to, weights, "Horn's method");
   // Relative thickness below ~1e-6 of the length: the points lie on a line as far as doubles can tell.
   constexpr double kCollinear = 1e-12;
-  if (planarity(from, weights, sets.from_centroid) < kCollinear || planarity(to, weights, sets.to_centroid) < kCollinear) {
+  if (planarity(from, weights, sets.from_centroid) < kCollinear ||
+      planarity(to, weights, sets.to_centroid) < kCollinear) {
     throw InvalidInput(
         "Horn's method: the correspondence points are collinear, so the rotation about their line is undetermined; "
         "add a pair off that line");
@@ -103,10 +105,12 @@ Similarity horn_similarity(std::span<const Vec3d> from, std::span<const Vec3d> t
   const double syx = s(1, 0), syy = s(1, 1), syz = s(1, 2);
   const double szx = s(2, 0), szy = s(2, 1), szz = s(2, 2);
   Eigen::Matrix4d n;
+  // clang-format off
   n << sxx + syy + szz, syz - szy, szx - sxz, sxy - syx,
        syz - szy, sxx - syy - szz, sxy + syx, szx + sxz,
        szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy,
        sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz;
+  // clang-format on
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> solver(n);
   if (solver.info() != Eigen::Success) throw InvalidInput("Horn's method: the eigen-solve failed");
   const Eigen::Vector4d eig = solver.eigenvalues();  // ascending

@@ -20,15 +20,14 @@ struct HornOptions {
 //! cannot determine a similarity: sizes differ, fewer than 3 pairs with positive weight, a non-finite
 //! coordinate or weight, a negative weight, all points coincident, or collinear points (rotation about
 //! their line undetermined).
-Similarity horn_similarity(std::span<const Vec3d> from, std::span<const Vec3d> to,
-                           std::span<const double> weights = {}, const HornOptions& options = {});
+Similarity horn_similarity(std::span<const Vec3d> from, std::span<const Vec3d> to, std::span<const double> weights = {},
+                           const HornOptions& options = {});
 
 //! The paper's rough alignment: the scale is the ratio of the pairs' spreads about their centroids, the
 //! rotation is `rotation` (identity: the orientation is left to the user), and the translation puts the
 //! centroid of `from` onto the centroid of `to`. Throws InvalidInput as horn_similarity (collinear pairs
 //! are fine here; coincident ones are not).
-Similarity rough_alignment(std::span<const Vec3d> from, std::span<const Vec3d> to,
-                           std::span<const double> weights = {},
+Similarity rough_alignment(std::span<const Vec3d> from, std::span<const Vec3d> to, std::span<const double> weights = {},
                            const Eigen::Quaterniond& rotation = Eigen::Quaterniond::Identity());
 
 }  // namespace scanpaint

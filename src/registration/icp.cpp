@@ -69,7 +69,8 @@ class CorrespondenceFinder {
         cache_origin_(samples.size(), Vec3f::Zero()),
         cache_margin_(samples.size(), -1.0f),
         cache_size_(samples.size(), 0),
-        cache_faces_(samples.size() * kCacheCapacity) {}
+        cache_faces_(samples.size() * kCacheCapacity),
+        cache_distances_(samples.size() * kCacheCapacity) {}
 
   //! Whether a cache margin is small enough to be worth building caches for.
   static bool caches_at(double margin, double diagonal) { return margin <= kMaxCacheMargin * diagonal; }
@@ -131,16 +132,6 @@ class CorrespondenceFinder {
     }
   }
 
-  // Cheap lower bounds on the squared distance from p to a triangle: to its bounding box, and to its plane.
-  static bool cannot_beat(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c, float best2) {
-    const Vec3f below = a.cwiseMin(b).cwiseMin(c) - p;
-    const Vec3f above = p - a.cwiseMax(b).cwiseMax(c);
-    if (below.cwiseMax(above).cwiseMax(0.0f).squaredNorm() > best2) return true;
-    const Vec3f n = (b - a).cross(c - a);
-    const float height = n.dot(p - a);
-    return height * height > best2 * n.squaredNorm();
-  }
-
   // Samples in Morton order: neighbours in the list are neighbours in space, so consecutive BVH traversals
   // share cache lines, and a sample without a previous face can borrow its predecessor's as a bound.
   static std::vector<std::uint32_t> spatial_order(std::span<const Vec3d> samples) {
@@ -173,28 +164,28 @@ class CorrespondenceFinder {
            Correspondence& c) {
     c.sample_mesh = sample_mesh;
     const Vec3f p = sample_mesh.cast<float>();
-    if (cache_margin_[i] >= 0 && (p - cache_origin_[i]).norm() <= cache_margin_[i]) {
-      // The last closest face is in the cache (it was found in it, or the cache was built around it), and
-      // usually still closest: starting from it, the others mostly fall to the cheap bounds.
-      const Mesh& mesh = registrar_.mesh();
+    const float moved = (p - cache_origin_[i]).norm();
+    if (cache_margin_[i] >= 0 && moved <= cache_margin_[i]) {
+      // The cache is sorted by distance from its origin o, and |p - f| >= |o - f| - |p - o|: once that
+      // lower bound passes the best distance so far, no later face can be closer. Late in ICP p has moved
+      // micrometres from o, so the loop stops after the first face or two.
+      const std::uint32_t* faces = &cache_faces_[i * kCacheCapacity];
+      const float* origin_distances = &cache_distances_[i * kCacheCapacity];
       std::uint32_t best_face = last_face_[i];
       TrianglePoint best = distance_to(best_face, p);
-      const std::uint32_t* faces = &cache_faces_[i * kCacheCapacity];
+      double best_distance = std::sqrt(best.distance_squared);
       for (std::uint8_t k = 0; k < cache_size_[i]; ++k) {
-        const std::uint32_t f = faces[k];
-        if (f == best_face) continue;
-        const Triangle& t = mesh.triangles[f];
-        const Vec3f& a = mesh.positions[t[0]];
-        const Vec3f& b = mesh.positions[t[1]];
-        const Vec3f& cc = mesh.positions[t[2]];
-        if (cannot_beat(p, a, b, cc, static_cast<float>(best.distance_squared) * 1.0001f)) continue;
-        const TrianglePoint candidate = closest_point_on_triangle(p, a, b, cc);
+        const double lower = (static_cast<double>(origin_distances[k]) - moved) * (1.0 - 1e-5) - 1e-30;
+        if (lower > best_distance) break;
+        if (faces[k] == best_face) continue;
+        const TrianglePoint candidate = distance_to(faces[k], p);
         if (candidate.distance_squared < best.distance_squared) {
           best = candidate;
-          best_face = f;
+          best_face = faces[k];
+          best_distance = std::sqrt(best.distance_squared);
         }
       }
-      if (std::sqrt(best.distance_squared) <= max_distance_) {
+      if (best_distance <= max_distance_) {
         last_face_[i] = best_face;
         set(c, best_face, best.point, best.u, best.v);
         return;
@@ -209,15 +200,17 @@ class CorrespondenceFinder {
       bound = std::min(bound, prior * (1.0f + 1e-5f) + 1e-30f);
     }
     const SurfaceQuery& surface = registrar_.surface();
-    const bool cache = margin > 0 && caches_at(margin, registrar_.diagonal()) && last_face_[i] != kNoFace &&
-                       std::isfinite(bound);
+    const bool cache =
+        margin > 0 && caches_at(margin, registrar_.diagonal()) && last_face_[i] != kNoFace && std::isfinite(bound);
     if (cache) {
-      // One traversal gathers every face within bound + 2m: the closest one, and the cache around it.
+      // One traversal gathers every face within bound + 2m with its distance: the closest one, and the
+      // cache around it (kept sorted by distance).
       scratch.faces.clear();
       scratch.distances.clear();
       surface.faces_within(p, (bound + 2.0f * margin) * (1.0f + 1e-4f) + 1e-30f, scratch.faces, &scratch.distances);
       if (!scratch.faces.empty()) {
-        const auto nearest = std::min_element(scratch.distances.begin(), scratch.distances.end()) - scratch.distances.begin();
+        const auto nearest =
+            std::min_element(scratch.distances.begin(), scratch.distances.end()) - scratch.distances.begin();
         const std::uint32_t face = scratch.faces[static_cast<std::size_t>(nearest)];
         const TrianglePoint hit = distance_to(face, p);
         const float distance = static_cast<float>(std::sqrt(hit.distance_squared));
@@ -228,13 +221,23 @@ class CorrespondenceFinder {
           const float keep = (distance + 2.0f * margin) * (1.0f + 1e-4f) + 1e-30f;
           std::uint8_t kept = 0;
           bool fits = true;
+          std::uint32_t* faces = &cache_faces_[i * kCacheCapacity];
+          float* origin_distances = &cache_distances_[i * kCacheCapacity];
           for (std::size_t k = 0; k < scratch.faces.size(); ++k) {
             if (scratch.distances[k] > keep) continue;
             if (kept == kCacheCapacity) {
               fits = false;
               break;
             }
-            cache_faces_[i * kCacheCapacity + kept++] = scratch.faces[k];
+            // Insertion into the sorted cache: a couple of dozen entries at most.
+            std::uint8_t at = kept++;
+            while (at > 0 && origin_distances[at - 1] > scratch.distances[k]) {
+              faces[at] = faces[at - 1];
+              origin_distances[at] = origin_distances[at - 1];
+              --at;
+            }
+            faces[at] = scratch.faces[k];
+            origin_distances[at] = scratch.distances[k];
           }
           if (fits) {
             cache_size_[i] = kept;
@@ -265,12 +268,13 @@ class CorrespondenceFinder {
   std::vector<Vec3f> cache_origin_;
   std::vector<float> cache_margin_;  // < 0: no cache
   std::vector<std::uint8_t> cache_size_;
-  std::vector<std::uint32_t> cache_faces_;
+  std::vector<std::uint32_t> cache_faces_;  // per sample, sorted by distance from the cache origin
+  std::vector<float> cache_distances_;      // those distances
 };
 
 struct RobustStats {
-  double cutoff = 0;     // Tukey cut-off, mesh units
-  double rms = 0;        // over inliers, mesh units
+  double cutoff = 0;  // Tukey cut-off, mesh units
+  double rms = 0;     // over inliers, mesh units
   std::size_t inliers = 0;
 };
 
@@ -339,21 +343,25 @@ std::optional<Similarity> point_to_plane_step(const std::vector<Correspondence>&
   // translation ones, so the normal equations stay well conditioned in any unit.
   const double lever = std::sqrt(std::max(spread / weight_sum, 1e-300));
 
-  Eigen::Matrix<double, 7, 7> h = Eigen::Matrix<double, 7, 7>::Zero();
-  Eigen::Matrix<double, 7, 1> g = Eigen::Matrix<double, 7, 1>::Zero();
+  // Rows sqrt(w) [J | r], then H = A^T A and g = A^T b in one blocked product: several times faster than
+  // summing thousands of 7x7 outer products one by one.
+  Eigen::Matrix<double, Eigen::Dynamic, 8> rows(static_cast<Eigen::Index>(used), 8);
+  Eigen::Index row = 0;
   for (const Correspondence& c : pairs) {
     if (!c.valid || c.normal.squaredNorm() == 0) continue;
     const double w = tukey_weight(c.distance, cutoff);
     if (w <= 0) continue;
+    const double root_w = std::sqrt(w);
     const Vec3d arm = (c.sample_mesh - centroid) / lever;
-    Eigen::Matrix<double, 7, 1> j;
-    j.segment<3>(0) = arm.cross(c.normal);
-    j.segment<3>(3) = c.normal;
-    j(6) = with_scale ? c.normal.dot(arm) : 0.0;
-    const double r = c.normal.dot(c.sample_mesh - c.surface);
-    h.noalias() += w * j * j.transpose();
-    g.noalias() += w * r * j;
+    rows.block<1, 3>(row, 0) = root_w * arm.cross(c.normal).transpose();
+    rows.block<1, 3>(row, 3) = root_w * c.normal.transpose();
+    rows(row, 6) = with_scale ? root_w * c.normal.dot(arm) : 0.0;
+    rows(row, 7) = root_w * c.normal.dot(c.sample_mesh - c.surface);
+    ++row;
   }
+  const Eigen::Matrix<double, 8, 8> products = rows.transpose() * rows;
+  Eigen::Matrix<double, 7, 7> h = products.topLeftCorner<7, 7>();
+  const Eigen::Matrix<double, 7, 1> g = products.block<7, 1>(0, 7);
   if (!with_scale) h(6, 6) = 1.0;
   // A whisper of damping keeps flat or rotationally symmetric patches (a null space) from blowing up.
   const double damping = 1e-9 * h.diagonal().maxCoeff();
@@ -475,28 +483,40 @@ IcpResult Registrar::icp(std::span<const Vec3d> samples, const Similarity& initi
   double previous_rms = -1;
   bool evaluated_at_result = false;
   RobustStats stats;
-  // While the steps are large, a quarter of the samples (evenly spread) steers as well as all of them and
-  // costs a quarter; all samples take over once the steps are small enough for the caches.
+  // Three phases. Far from the solution, shrinking the samples onto a patch of the surface lowers the
+  // residual more than aligning them does, so the first steps are rigid; then the scale joins in; and
+  // while the steps are large, a quarter of the samples (evenly spread) steers as well as all of them for
+  // a quarter of the cost. All samples take over once the steps are small enough for the caches, so the
+  // large first scale step is taken on the subset too.
+  enum class Phase { rigid, scaled, all };
   constexpr std::size_t kCoarseStride = 4;
+  constexpr int kMaxPhaseIterations = 15;
   const bool subsample = samples.size() >= 2000;
-  bool large_steps = true;
+  Phase phase = Phase::rigid;
+  int phase_iterations = 0;
+  double phase_rms = -1;  // the previous residual within the current phase
+  const auto next_phase = [&] {
+    phase = phase == Phase::rigid && options.estimate_scale && subsample ? Phase::scaled : Phase::all;
+    phase_iterations = 0;
+    phase_rms = -1;
+  };
   const int max_iterations = options.convergence.max_iterations;
   for (int iteration = 0; iteration < max_iterations; ++iteration) {
     report(options.progress, "icp", static_cast<double>(iteration) / max_iterations);
-    const bool partial = subsample && large_steps && iteration + 1 < max_iterations;
+    if (phase != Phase::all && iteration + 1 == max_iterations) next_phase();  // the last pass sees every sample
+    const bool partial = subsample && phase != Phase::all;
     finder.find(samples, result.mesh_from_tracker, cache_margin, pairs, partial ? kCoarseStride : 1);
     stats = robust_stats(pairs, options, diagonal, scratch);
     evaluated_at_result = !partial;
-    if (!partial && previous_rms >= 0 &&
+    // previous_rms is set only by steps of the last phase (every sample, the full model).
+    if (phase == Phase::all && previous_rms >= 0 &&
         std::abs(previous_rms - stats.rms) <= options.convergence.relative_rms * stats.rms) {
       result.converged = true;
       break;
     }
-    previous_rms = partial ? -1.0 : stats.rms;
 
-    // Far from the solution, shrinking the samples onto a patch of the surface lowers the residual more
-    // than aligning them does: the scale is left alone until the rigid steps have become small.
-    const bool with_scale = options.estimate_scale && !large_steps;
+    const bool with_scale = options.estimate_scale && phase != Phase::rigid;
+    previous_rms = phase == Phase::all ? stats.rms : -1.0;
     std::optional<Similarity> step = options.metric == IcpMetric::point_to_plane
                                          ? point_to_plane_step(pairs, stats.cutoff, options, with_scale)
                                          : point_to_point_step(pairs, stats.cutoff, with_scale, from, to, weights);
@@ -530,14 +550,23 @@ IcpResult Registrar::icp(std::span<const Vec3d> samples, const Similarity& initi
     centroid /= static_cast<double>(pairs.size());
     largest_move = std::sqrt(largest_move);
     // Steps shrink geometrically near convergence, so 1.5 times the last one bounds the motion still to come;
-    // caching during large steps would only gather many triangles for caches that are soon invalid.
-    cache_margin = largest_move < 0.01 * diagonal ? std::max(1.5 * largest_move, 1e-5 * diagonal) : 0.0;
-    large_steps = !(cache_margin > 0 && CorrespondenceFinder::caches_at(cache_margin, diagonal));
+    // the floor keeps a slightly larger next step from voiding every cache. Caching during large steps would
+    // only gather many triangles for caches that are soon invalid.
+    const bool small_step = CorrespondenceFinder::caches_at(1.5 * largest_move, diagonal);
+    cache_margin = small_step ? std::max(1.5 * largest_move, 2e-4 * diagonal) : 0.0;
+    if (phase != Phase::all) {
+      // A phase ends when its steps are small, when its residual stops improving (a rigid fit cannot
+      // mend a wrong scale), or after kMaxPhaseIterations.
+      const bool stalled = phase_rms >= 0 && stats.rms > 0.999 * phase_rms;
+      phase_rms = stats.rms;
+      if (small_step || stalled || ++phase_iterations >= kMaxPhaseIterations) next_phase();
+      continue;
+    }
     const double angle = step->rotation.angularDistance(Eigen::Quaterniond::Identity());
     const double moved = (step->apply(centroid) - centroid).norm();
     const double scaled = std::abs(step->scale - 1.0);
-    if (!partial && with_scale == options.estimate_scale && angle <= options.convergence.rotation_rad &&
-        moved <= options.convergence.translation_relative * diagonal && scaled <= options.convergence.scale_relative) {
+    if (angle <= options.convergence.rotation_rad && moved <= options.convergence.translation_relative * diagonal &&
+        scaled <= options.convergence.scale_relative) {
       result.converged = true;
       break;
     }

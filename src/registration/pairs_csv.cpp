@@ -23,7 +23,8 @@ std::vector<std::string_view> split_fields(std::string_view line) {
   std::size_t start = 0;
   while (true) {
     const std::size_t comma = line.find(',', start);
-    fields.push_back(trim(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
+    fields.push_back(
+        trim(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
     if (comma == std::string_view::npos) break;
     start = comma + 1;
   }
@@ -32,7 +33,8 @@ std::vector<std::string_view> split_fields(std::string_view line) {
 
 std::string lower(std::string_view s) {
   std::string out(s);
-  std::transform(out.begin(), out.end(), out.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(out.begin(), out.end(), out.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return out;
 }
 
@@ -48,7 +50,8 @@ std::vector<CorrespondencePair> parse_pairs_csv(std::string_view text, const Mes
   std::size_t pos = 0;
   while (pos < text.size()) {
     const std::size_t newline = text.find('\n', pos);
-    std::string_view line = text.substr(pos, newline == std::string_view::npos ? std::string_view::npos : newline - pos);
+    std::string_view line =
+        text.substr(pos, newline == std::string_view::npos ? std::string_view::npos : newline - pos);
     pos = newline == std::string_view::npos ? text.size() : newline + 1;
     ++line_number;
     if (line_number == 1 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);  // a spreadsheet's BOM
@@ -68,7 +71,8 @@ std::vector<CorrespondencePair> parse_pairs_csv(std::string_view text, const Mes
       } else if (header == "mx,my,mz,tx,ty,tz") {
         form = Form::point;
       } else {
-        throw IoError(name, "expected the header 'vertex,tx,ty,tz' or 'mx,my,mz,tx,ty,tz', found '" + std::string(line) + "'",
+        throw IoError(name,
+                      "expected the header 'vertex,tx,ty,tz' or 'mx,my,mz,tx,ty,tz', found '" + std::string(line) + "'",
                       where);
       }
       continue;
@@ -76,8 +80,10 @@ std::vector<CorrespondencePair> parse_pairs_csv(std::string_view text, const Mes
 
     const std::size_t expected = *form == Form::vertex ? 4 : 6;
     if (fields.size() != expected) {
-      throw IoError(name, "expected " + std::to_string(expected) + " comma-separated fields, found " +
-                              std::to_string(fields.size()), where);
+      throw IoError(
+          name,
+          "expected " + std::to_string(expected) + " comma-separated fields, found " + std::to_string(fields.size()),
+          where);
     }
     const auto number = [&](std::size_t i) {
       const std::string_view f = fields[i];
@@ -99,8 +105,10 @@ std::vector<CorrespondencePair> parse_pairs_csv(std::string_view text, const Mes
         throw IoError(name, "vertex index '" + std::string(f) + "' is not a non-negative integer", where);
       }
       if (index >= mesh.positions.size()) {
-        throw IoError(name, "vertex index " + std::to_string(index) + " out of range (" +
-                                std::to_string(mesh.positions.size()) + " vertices)", where);
+        throw IoError(name,
+                      "vertex index " + std::to_string(index) + " out of range (" +
+                          std::to_string(mesh.positions.size()) + " vertices)",
+                      where);
       }
       pair.mesh = mesh.positions[index].cast<double>();
     } else {

@@ -21,7 +21,7 @@ struct QualityOptions {
 };
 
 struct QualityReport {
-  double rms = 0;  //!< tracker units
+  double rms = 0;                                            //!< tracker units
   double rms_mm = std::numeric_limits<double>::quiet_NaN();  //!< NaN when the tracker units are unknown
   double inlier_fraction = 0;
   std::vector<std::string> warnings;

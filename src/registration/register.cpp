@@ -57,7 +57,8 @@ RegistrationRecord register_samples(const Registrar& registrar, std::span<const 
     if (samples.size() < 3) {
       // Pairs alone: the residual is that of the pairs themselves.
       double sum2 = 0;
-      for (std::size_t i = 0; i < pairs.size(); ++i) sum2 += (initial.apply(tracker_points[i]) - mesh_points[i]).squaredNorm();
+      for (std::size_t i = 0; i < pairs.size(); ++i)
+        sum2 += (initial.apply(tracker_points[i]) - mesh_points[i]).squaredNorm();
       IcpResult from_pairs;
       from_pairs.mesh_from_tracker = initial;
       from_pairs.rms = std::sqrt(sum2 / static_cast<double>(pairs.size())) / initial.scale;
@@ -80,11 +81,10 @@ RegistrationRecord register_samples(const Registrar& registrar, std::span<const 
                          std::to_string(samples.size()) + " samples and no pairs)");
     }
     if (!unit_scale) {
-      throw InvalidInput(
-          "no correspondence pairs were given and the " +
-          std::string(metres_per_unit(options.mesh_units) ? "tracker" : "mesh") +
-          " units are unknown: the scale between tracker and mesh must come from somewhere; give pairs "
-          "(--pairs) or the units (--mesh-units, --tracker-units)");
+      throw InvalidInput("no correspondence pairs were given and the " +
+                         std::string(metres_per_unit(options.mesh_units) ? "tracker" : "mesh") +
+                         " units are unknown: the scale between tracker and mesh must come from somewhere; give pairs "
+                         "(--pairs) or the units (--mesh-units, --tracker-units)");
     }
     const Stopwatch watch;
     CoarseOptions coarse = options.coarse;

@@ -175,7 +175,8 @@ RegistrationRecord parse_registration_json(std::string_view text, const std::fil
     root = json::parse(text.begin(), text.end());
   } catch (const json::parse_error& e) {
     const std::size_t end = std::min<std::size_t>(e.byte == 0 ? 0 : e.byte - 1, text.size());
-    const auto line = 1 + static_cast<std::uint64_t>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(end), '\n'));
+    const auto line =
+        1 + static_cast<std::uint64_t>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(end), '\n'));
     throw IoError(name, std::string("invalid JSON: ") + e.what(), FileLocation{line, std::nullopt});
   } catch (const json::exception& e) {  // not a parse_error: e.g. a number too large for a double (fuzzer find)
     throw IoError(name, std::string("invalid JSON: ") + e.what());

@@ -28,12 +28,12 @@ namespace scanpaint {
 
 struct RegistrationRecord {
   Similarity mesh_from_tracker;
-  double rms = 0;  //!< tracker units, over the inlier samples
+  double rms = 0;                                            //!< tracker units, over the inlier samples
   double rms_mm = std::numeric_limits<double>::quiet_NaN();  //!< NaN when the tracker units are unknown
   double inlier_fraction = 0;
   int iterations = 0;
   bool converged = false;
-  std::string method;  //!< "pairs", "pairs+icp", "auto+icp", "icp", ...
+  std::string method;                        //!< "pairs", "pairs+icp", "auto+icp", "icp", ...
   std::map<std::string, double> timings_ms;  //!< "pairs", "coarse", "icp" (and "index": spatial structures)
   LengthUnit tracker_units = LengthUnit::in;
   LengthUnit mesh_units = LengthUnit::unknown;

@@ -1,6 +1,8 @@
 #include "spatial/surface_query.h"
 
 #include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <mutex>
@@ -15,13 +17,20 @@ namespace {
 
 std::string embree_error_name(RTCError error) {
   switch (error) {
-    case RTC_ERROR_NONE: return "no error";
-    case RTC_ERROR_UNKNOWN: return "unknown error";
-    case RTC_ERROR_INVALID_ARGUMENT: return "invalid argument";
-    case RTC_ERROR_INVALID_OPERATION: return "invalid operation";
-    case RTC_ERROR_OUT_OF_MEMORY: return "out of memory";
-    case RTC_ERROR_UNSUPPORTED_CPU: return "unsupported CPU";
-    case RTC_ERROR_CANCELLED: return "cancelled";
+    case RTC_ERROR_NONE:
+      return "no error";
+    case RTC_ERROR_UNKNOWN:
+      return "unknown error";
+    case RTC_ERROR_INVALID_ARGUMENT:
+      return "invalid argument";
+    case RTC_ERROR_INVALID_OPERATION:
+      return "invalid operation";
+    case RTC_ERROR_OUT_OF_MEMORY:
+      return "out of memory";
+    case RTC_ERROR_UNSUPPORTED_CPU:
+      return "unsupported CPU";
+    case RTC_ERROR_CANCELLED:
+      return "cancelled";
   }
   return "error " + std::to_string(static_cast<int>(error));
 }
@@ -344,29 +353,29 @@ void SurfaceQuery::occluded_many(const Vec3f& from, std::span<const Vec3f> targe
     std::fill(blocked.begin(), blocked.end(), std::uint8_t{0});
     return;
   }
-  // Rays from one point are coherent: a stream lets Embree trace them as packets.
-  constexpr std::size_t kChunk = 256;
-  RTCRay rays[kChunk];
-  std::size_t traced_index[kChunk];
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  for (std::size_t start = 0; start < targets.size(); start += kChunk) {
-    const std::size_t end = std::min(targets.size(), start + kChunk);
-    unsigned count = 0;
-    for (std::size_t i = start; i < end; ++i) {
+  // One ray at a time: measured faster here than Embree's 16-wide packets (12.6 ms) and its ray streams
+  // (14.1 ms) for the 35,947 vertices of the bunny seen from one point (8.2 ms), because rays to vertices
+  // in index order diverge too much to share a traversal. Large batches are split across threads.
+  const auto trace = [&](std::size_t begin, std::size_t end) {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    for (std::size_t i = begin; i < end; ++i) {
       require_finite(targets[i], "occlusion target");
       const Vec3f d = targets[i] - from;
       const float length = d.norm();
       blocked[i] = 0;
       if (length <= 2.0f * epsilon) continue;
-      rays[count] = make_ray(from, d / length, epsilon, length - epsilon);
-      traced_index[count] = i;
-      ++count;
+      RTCRay ray = make_ray(from, d / length, epsilon, length - epsilon);
+      rtcOccluded1(impl_->scene, &context, &ray);
+      blocked[i] = ray.tfar < 0.0f ? 1 : 0;  // Embree sets tfar to -inf on a hit
     }
-    if (count == 0) continue;
-    rtcOccluded1M(impl_->scene, &context, rays, count, sizeof(RTCRay));
-    for (unsigned k = 0; k < count; ++k) blocked[traced_index[k]] = rays[k].tfar < 0.0f ? 1 : 0;
+  };
+  constexpr std::size_t kParallelChunk = 1024;
+  if (targets.size() >= 4 * kParallelChunk) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, targets.size(), kParallelChunk),
+                      [&](const tbb::blocked_range<std::size_t>& r) { trace(r.begin(), r.end()); });
+  } else {
+    trace(0, targets.size());
   }
 }
 

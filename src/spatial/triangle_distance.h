@@ -10,8 +10,8 @@
 namespace scanpaint {
 
 struct TrianglePoint {
-  Vec3f point;                //!< closest point, = a + u (b - a) + v (c - a)
-  float u = 0, v = 0;         //!< barycentric weights of b and c
+  Vec3f point;         //!< closest point, = a + u (b - a) + v (c - a)
+  float u = 0, v = 0;  //!< barycentric weights of b and c
   double distance_squared = 0;
 };
 

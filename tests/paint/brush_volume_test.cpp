@@ -33,7 +33,8 @@ Vec3d local(const Vec3f& p, const BrushPose& pose) {
 std::vector<Vec3d> cylinder_boundary(double radius, double length, double h) {
   std::vector<Vec3d> out;
   for (double x = -length / 2; x <= length / 2 + 1e-12; x += h)
-    for (double phi = 0; phi < 2 * kPi; phi += h / radius) out.emplace_back(x, radius * std::cos(phi), radius * std::sin(phi));
+    for (double phi = 0; phi < 2 * kPi; phi += h / radius)
+      out.emplace_back(x, radius * std::cos(phi), radius * std::sin(phi));
   for (const double x : {-length / 2, length / 2})
     for (double y = -radius; y <= radius; y += h)
       for (double z = -radius; z <= radius; z += h)
@@ -78,7 +79,9 @@ TEST(BrushVolume, SphereContainmentIsTheBall) {
     const Vec3f p(u(rng), u(rng), u(rng));
     const double d = (test::to_d(p) - test::to_d(pose.tip)).norm();
     EXPECT_NEAR(sphere.signed_distance(p, pose), d - 1.25, 1e-5);
-    if (std::abs(d - 1.25) > 1e-4) { EXPECT_EQ(sphere.contains(p, pose), d <= 1.25); }
+    if (std::abs(d - 1.25) > 1e-4) {
+      EXPECT_EQ(sphere.contains(p, pose), d <= 1.25);
+    }
   }
 }
 
@@ -196,7 +199,8 @@ TEST(BrushVolume, BoundsHoldTheVolumeTightly) {
   std::vector<Vec3d> ball;
   for (double theta = 0; theta <= kPi + 1e-12; theta += h / 0.5)
     for (double phi = 0; phi < 2 * kPi; phi += h / 0.5)
-      ball.emplace_back(0.5 * std::cos(theta), 0.5 * std::sin(theta) * std::cos(phi), 0.5 * std::sin(theta) * std::sin(phi));
+      ball.emplace_back(0.5 * std::cos(theta), 0.5 * std::sin(theta) * std::cos(phi),
+                        0.5 * std::sin(theta) * std::sin(phi));
   expect_tight_bounds(SphereVolume(0.5f), ball, h, 8);
 }
 

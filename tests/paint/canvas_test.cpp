@@ -20,8 +20,8 @@
 namespace scanpaint::paint {
 namespace {
 
-using test::Vec3d;
 using test::to_d;
+using test::Vec3d;
 
 constexpr Rgba8 kWhite{255, 255, 255, 255};
 constexpr Rgba8 kRed{255, 0, 0, 255};
@@ -55,7 +55,9 @@ std::vector<char> changed_from(const Mesh& before, const Mesh& after) {
   return out;
 }
 
-std::size_t count(const std::vector<char>& mask) { return static_cast<std::size_t>(std::count(mask.begin(), mask.end(), 1)); }
+std::size_t count(const std::vector<char>& mask) {
+  return static_cast<std::size_t>(std::count(mask.begin(), mask.end(), 1));
+}
 
 // A stroke of sample poses: tips from `start` in steps of `step`, the direction turning from d0 to d1.
 std::vector<BrushPose> stroke(const Vec3f& start, const Vec3f& step, int samples, const Vec3f& d0, const Vec3f& d1) {
@@ -187,7 +189,9 @@ TEST(Canvas, FloodIsASubsetOfVolume) {
     paint_stroke(flood_canvas, poses);
     const auto volume = changed_from(bunny(), by_volume), flood = changed_from(bunny(), by_flood);
     for (std::size_t v = 0; v < volume.size(); ++v)
-      if (flood[v]) { ASSERT_TRUE(volume[v]) << "flood painted vertex " << v << " outside the volume fill"; }
+      if (flood[v]) {
+        ASSERT_TRUE(volume[v]) << "flood painted vertex " << v << " outside the volume fill";
+      }
     EXPECT_GT(count(flood), count(volume) / 2);
   }
 }
@@ -230,7 +234,9 @@ TEST(Canvas, Fig5AFloodMissesTheFarSideOfAnIndentationVolumeDoesNot) {
       far_by_volume += far_side && volume[v];
       far_by_flood += far_side && flood[v];
       near_by_flood += near_side && flood[v];
-      if (flood[v]) { EXPECT_TRUE(volume[v]); }
+      if (flood[v]) {
+        EXPECT_TRUE(volume[v]);
+      }
     }
     EXPECT_GT(far_by_volume, 50u);
     EXPECT_EQ(far_by_flood, 0u);
@@ -266,7 +272,9 @@ TEST(Canvas, Fig5BFacingPaintsTheOccludedSideVisibleDoesNot) {
   std::size_t occluded_but_painted = 0, clear = 0;
   const double eps = 0.25 * spacing;
   for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
-    if (visible[v]) { ASSERT_TRUE(facing[v]) << "visible must be a subset of facing"; }
+    if (visible[v]) {
+      ASSERT_TRUE(facing[v]) << "visible must be a subset of facing";
+    }
     if (!facing[v]) continue;
     const test::Sight sight = test::brute_sight(mesh, to_d(tip), to_d(mesh.positions[v]), eps);
     if (sight == test::Sight::blocked) {
@@ -302,7 +310,8 @@ TEST(Canvas, GluePutsTheTipOnTheSurfaceAndPaintsWithABrushSmallerThanTheError) {
   EXPECT_NEAR(tip.y(), 0.997f, 1e-5f);
   // A stroke: each sample glued, the sweep runs between the glued tips.
   std::vector<BrushPose> sensors{sensor};
-  for (int i = 1; i <= 8; ++i) sensors.push_back(BrushPose::pointing({1.003f + 0.013f * i, 0.997f, error * (1 + 0.1f * i)}, {0, 0, -1}));
+  for (int i = 1; i <= 8; ++i)
+    sensors.push_back(BrushPose::pointing({1.003f + 0.013f * i, 0.997f, error * (1 + 0.1f * i)}, {0, 0, -1}));
   for (std::size_t i = 1; i < sensors.size(); ++i) canvas.paint(sensors[i]);
   canvas.end_stroke();
   std::vector<BrushPose> glued_poses = sensors;
@@ -320,7 +329,9 @@ TEST(Canvas, GluePutsTheTipOnTheSurfaceAndPaintsWithABrushSmallerThanTheError) {
   EXPECT_LE(r, 1.0f + 1e-5f);
   EXPECT_GE(on_sphere.last_stats().changed, 5u);
   for (std::size_t v = 0; v < sphere.vertex_count(); ++v)
-    if (sphere.colors[v] == kRed) { EXPECT_LE((sphere.positions[v] - on_sphere.last_pose()->tip).norm(), 0.06f); }
+    if (sphere.colors[v] == kRed) {
+      EXPECT_LE((sphere.positions[v] - on_sphere.last_pose()->tip).norm(), 0.06f);
+    }
 }
 
 // Cylinder and cone sweeps on a plane, against a fine brute-force sampling of the continuous motion.
@@ -344,7 +355,8 @@ void expect_swept_shape(const Brush& brush, const BrushVolume& volume, std::uint
     // Vertices beyond reach of the tip's path cannot be inside; skip their fine sampling.
     double path_distance = std::numeric_limits<double>::infinity();
     for (std::size_t i = 1; i < poses.size(); ++i)
-      path_distance = std::min(path_distance, test::segment_distance(to_d(p), to_d(poses[i - 1].tip), to_d(poses[i].tip)));
+      path_distance =
+          std::min(path_distance, test::segment_distance(to_d(p), to_d(poses[i - 1].tip), to_d(poses[i].tip)));
     if (path_distance > volume.reach() + 0.01) {
       EXPECT_FALSE(painted[v]) << "vertex " << v << " painted beyond the brush's reach";
       continue;
@@ -410,7 +422,9 @@ TEST(Canvas, BlendCoverageDoesNotDarkenWhereSamplesOverlap) {
   const BrushPose& p = poses[5];
   const Rgba8 twice = composite(once, kRed, 0.5f);
   for (std::size_t v = 0; v < mesh.vertex_count(); ++v)
-    if ((mesh.positions[v] - p.tip).norm() < 0.045f) { ASSERT_EQ(mesh.colors[v], twice); }
+    if ((mesh.positions[v] - p.tip).norm() < 0.045f) {
+      ASSERT_EQ(mesh.colors[v], twice);
+    }
 }
 
 TEST(Canvas, DistanceFilterFollowsTheTipDistance) {
@@ -424,7 +438,9 @@ TEST(Canvas, DistanceFilterFollowsTheTipDistance) {
     for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
       const double d = (to_d(mesh.positions[v]) - to_d(tip)).norm();
       if (d > 0.1 - 1e-5) {
-        if (d > 0.1 + 1e-5) { ASSERT_EQ(mesh.colors[v], kWhite); }
+        if (d > 0.1 + 1e-5) {
+          ASSERT_EQ(mesh.colors[v], kWhite);
+        }
         continue;
       }
       const double t = d / 0.1;
@@ -482,8 +498,8 @@ Recorded run_session(Occlusion occlusion) {
   brush.fill = Fill::volume;
   brush.channels.specular = true;
   canvas.set_brush(brush);
-  for (const ChangeSet& c :
-       paint_stroke(canvas, stroke(start - inward * radius, inward.unitOrthogonal() * (0.3f * radius), 8, inward, inward)))
+  for (const ChangeSet& c : paint_stroke(
+           canvas, stroke(start - inward * radius, inward.unitOrthogonal() * (0.3f * radius), 8, inward, inward)))
     r.changes.push_back(c.vertices);
   r.colors = mesh.colors;
   r.materials = mesh.materials;
@@ -534,11 +550,17 @@ TEST(Canvas, LightingCoefficientChannels) {
   for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
     EXPECT_EQ(mesh.colors[v], kWhite);
     const bool inside = (mesh.positions[v] - pose.tip).norm() < 0.0799f;
-    if (inside) { EXPECT_EQ(mesh.materials[v], (Material{200, kDefaultMaterial.shininess})); }
-    if ((mesh.positions[v] - pose.tip).norm() > 0.0801f) { EXPECT_EQ(mesh.materials[v], kDefaultMaterial); }
+    if (inside) {
+      EXPECT_EQ(mesh.materials[v], (Material{200, kDefaultMaterial.shininess}));
+    }
+    if ((mesh.positions[v] - pose.tip).norm() > 0.0801f) {
+      EXPECT_EQ(mesh.materials[v], kDefaultMaterial);
+    }
   }
   canvas.undo();
-  for (const Material& m : mesh.materials) { ASSERT_EQ(m, kDefaultMaterial); }
+  for (const Material& m : mesh.materials) {
+    ASSERT_EQ(m, kDefaultMaterial);
+  }
 }
 
 TEST(Canvas, UndoRestoresTheMeshBitForBit) {
@@ -668,7 +690,9 @@ TEST(Canvas, RecordedGeometryEditsUndoAndKeepTheIndexCurrent) {
   canvas.paint(BrushPose::pointing({0, 0, 1}, {0, 0, -1}));
   canvas.end_stroke();
   for (std::uint32_t v = 0; v < mesh.vertex_count(); ++v)
-    if ((mesh.positions[v] - Vec3f(0, 0, 1)).norm() < 0.199f) { EXPECT_EQ(mesh.colors[v], kRed); }
+    if ((mesh.positions[v] - Vec3f(0, 0, 1)).norm() < 0.199f) {
+      EXPECT_EQ(mesh.colors[v], kRed);
+    }
 
   // Appended vertices and triangles.
   const Mesh before_append = mesh;

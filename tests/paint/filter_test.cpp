@@ -40,7 +40,7 @@ TEST(Filter, CompositeMovesColourAndComposesAlphaLikeOver) {
   EXPECT_EQ(c.r, 150);
   EXPECT_EQ(c.g, 100);
   EXPECT_EQ(c.b, 50);
-  EXPECT_EQ(c.a, 139);  // 100 + 0.25 * (255 - 100) = 138.75
+  EXPECT_EQ(c.a, 139);                                                        // 100 + 0.25 * (255 - 100) = 138.75
   EXPECT_EQ(composite(Rgba8{1, 2, 3, 255}, Rgba8{9, 9, 9, 0}, 0.6f).a, 255);  // opaque stays opaque
 }
 

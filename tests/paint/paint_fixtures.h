@@ -51,8 +51,8 @@ inline Sight brute_sight(const Mesh& mesh, const Vec3d& from, const Vec3d& to, d
   const double length = (to - from).norm();
   bool near_hit = false;
   for (const Triangle& t : mesh.triangles) {
-    const double h = ray_triangle(from, d, to_d(mesh.positions[t[0]]), to_d(mesh.positions[t[1]]),
-                                  to_d(mesh.positions[t[2]]));
+    const double h =
+        ray_triangle(from, d, to_d(mesh.positions[t[0]]), to_d(mesh.positions[t[1]]), to_d(mesh.positions[t[2]]));
     if (h >= 2 * eps && h <= length - 2 * eps) return Sight::blocked;
     if (h >= 0.5 * eps && h <= length - 0.5 * eps) near_hit = true;
   }
@@ -101,8 +101,7 @@ inline Mesh indentation(float half_gap, float depth, float spacing) {
 //! Fig. 5B: a height field with two peaks, A (height 2 at x = -1) and B (height 1.5 at x = +1), over
 //! x in [-3, 3], y in [-1.5, 1.5].
 inline float two_peaks_height(float x, float y) {
-  return 2.0f * std::exp(-((x + 1) * (x + 1) + y * y) / 0.25f) +
-         1.5f * std::exp(-((x - 1) * (x - 1) + y * y) / 0.36f);
+  return 2.0f * std::exp(-((x + 1) * (x + 1) + y * y) / 0.25f) + 1.5f * std::exp(-((x - 1) * (x - 1) + y * y) / 0.36f);
 }
 
 inline Mesh two_peaks(float spacing) {

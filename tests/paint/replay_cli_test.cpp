@@ -18,7 +18,7 @@ namespace {
 using test::Vec3d;
 
 struct Sample {
-  Vec3d tip;       // mesh frame
+  Vec3d tip;        // mesh frame
   Vec3d direction;  // mesh frame
   bool pressed;
 };
@@ -26,7 +26,9 @@ struct Sample {
 // Two strokes over the unit sphere, the stylus pointing at the centre, with unpressed samples around them.
 std::vector<Sample> session() {
   std::vector<Sample> out;
-  const auto at = [](double a, double b) { return Vec3d(std::cos(a) * std::cos(b), std::sin(a) * std::cos(b), std::sin(b)); };
+  const auto at = [](double a, double b) {
+    return Vec3d(std::cos(a) * std::cos(b), std::sin(a) * std::cos(b), std::sin(b));
+  };
   for (int i = 0; i < 3; ++i) out.push_back({1.3 * at(0, 0), -at(0, 0), false});
   for (int i = 0; i < 10; ++i) out.push_back({1.02 * at(0.06 * i, 0.1), -at(0.06 * i, 0.1), true});
   for (int i = 0; i < 2; ++i) out.push_back({1.3 * at(1, 1), -at(1, 1), false});
@@ -53,8 +55,9 @@ void write_poses(const std::filesystem::path& path, const std::vector<Sample>& s
     }
     const Eigen::Quaterniond q = Eigen::Quaterniond::FromTwoVectors(Vec3d::UnitX(), direction);
     char line[256];
-    std::snprintf(line, sizeof line, "%.6f,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d\n", 0.01 * static_cast<double>(i),
-                  tip.x(), tip.y(), tip.z(), q.w(), q.x(), q.y(), q.z(), samples[i].pressed ? 1 : 0);
+    std::snprintf(line, sizeof line, "%.6f,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d\n",
+                  0.01 * static_cast<double>(i), tip.x(), tip.y(), tip.z(), q.w(), q.x(), q.y(), q.z(),
+                  samples[i].pressed ? 1 : 0);
     out << line;
   }
 }
@@ -137,8 +140,8 @@ class ReplayCli : public ::testing::Test {
 TEST_F(ReplayCli, PaintsTheRecordedStrokes) {
   write_poses(dir / "POSES.csv", session(), nullptr);
   const auto r = scanpaint::test::run({scanpaint::test::cli_path(), "replay", "--mesh", (dir / "sphere.ply").string(),
-                                       "--poses", (dir / "POSES.csv").string(), "--brush", (dir / "BRUSH.json").string(),
-                                       "-o", (dir / "out.ply").string(), "--stats"});
+                                       "--poses", (dir / "POSES.csv").string(), "--brush",
+                                       (dir / "BRUSH.json").string(), "-o", (dir / "out.ply").string(), "--stats"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   expect_painted_as_brute_force(dir / "out.ply");
   const nlohmann::json stats = nlohmann::json::parse(r.out);
@@ -154,10 +157,10 @@ TEST_F(ReplayCli, MapsTrackerPosesThroughTheRegistration) {
   const Placement placement;
   write_poses(dir / "POSES.csv", session(), &placement);
   write_registration(dir / "REG.json", placement);
-  const auto r = scanpaint::test::run({scanpaint::test::cli_path(), "replay", "--mesh", (dir / "sphere.ply").string(),
-                                       "--poses", (dir / "POSES.csv").string(), "--registration",
-                                       (dir / "REG.json").string(), "--brush", (dir / "BRUSH.json").string(), "-o",
-                                       (dir / "out.glb").string()});
+  const auto r =
+      scanpaint::test::run({scanpaint::test::cli_path(), "replay", "--mesh", (dir / "sphere.ply").string(), "--poses",
+                            (dir / "POSES.csv").string(), "--registration", (dir / "REG.json").string(), "--brush",
+                            (dir / "BRUSH.json").string(), "-o", (dir / "out.glb").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.out.empty());  // no --stats
   expect_painted_as_brute_force(dir / "out.glb");
@@ -167,8 +170,16 @@ TEST_F(ReplayCli, BadInputFailsWithAMessageAndNoOutput) {
   write_poses(dir / "POSES.csv", session(), nullptr);
   std::ofstream(dir / "BAD.json") << R"({"radius": 0.1, "colour": [1, 2, 3]})";
   const auto base = [&](const std::string& brush, const std::string& out) {
-    return std::vector<std::string>{scanpaint::test::cli_path(), "replay", "--mesh", (dir / "sphere.ply").string(),
-                                    "--poses", (dir / "POSES.csv").string(), "--brush", brush, "-o", out};
+    return std::vector<std::string>{scanpaint::test::cli_path(),
+                                    "replay",
+                                    "--mesh",
+                                    (dir / "sphere.ply").string(),
+                                    "--poses",
+                                    (dir / "POSES.csv").string(),
+                                    "--brush",
+                                    brush,
+                                    "-o",
+                                    out};
   };
   auto r = scanpaint::test::run(base((dir / "BAD.json").string(), (dir / "out.ply").string()));
   EXPECT_NE(r.exit_code, 0);

@@ -74,7 +74,8 @@ void expect_no_gaps(const BrushVolume& volume, std::uint32_t seed) {
     from.orientation = random_orientation(rng);
     to.orientation = random_orientation(rng);
     const BrushSweep sweep(volume, from, to);
-    const double motion = (to.tip - from.tip).norm() + volume.reach() * from.orientation.angularDistance(to.orientation);
+    const double motion =
+        (to.tip - from.tip).norm() + volume.reach() * from.orientation.angularDistance(to.orientation);
     EXPECT_GE(sweep.substeps(), std::ceil(motion / (0.1 * volume.size())) - 1e-9);
     EXPECT_LE(sweep.max_gap(), 0.1f * volume.size() * 1.0001f);
     int deep_points = 0;
@@ -82,7 +83,8 @@ void expect_no_gaps(const BrushVolume& volume, std::uint32_t seed) {
       // A point inside the brush somewhere along the continuous motion...
       const BrushPose pose = continuous_pose(from, to, unit(rng));
       const Aabb box = volume.bounds(pose);
-      const Vec3f p = box.min + (box.max - box.min).cwiseProduct(0.5f * (Vec3f(u(rng), u(rng), u(rng)) + Vec3f::Ones()));
+      const Vec3f p =
+          box.min + (box.max - box.min).cwiseProduct(0.5f * (Vec3f(u(rng), u(rng), u(rng)) + Vec3f::Ones()));
       const float sd = volume.signed_distance(p, pose);
       BrushSweep::Hit hit;
       const bool inside = sweep.contains(p, hit);
@@ -123,8 +125,7 @@ TEST(BrushSweep, DirectionAlongTheSweepIsTheSlerp) {
     const BrushSweep sweep(ball, from, to);
     for (int i = 0; i < 20; ++i) {
       const float s = unit(rng);
-      const Vec3d expected =
-          from.orientation.cast<double>().slerp(s, to.orientation.cast<double>()) * Vec3d::UnitX();
+      const Vec3d expected = from.orientation.cast<double>().slerp(s, to.orientation.cast<double>()) * Vec3d::UnitX();
       EXPECT_NEAR((sweep.direction_at(s).cast<double>() - expected).norm(), 0.0, 2e-5);
       // The chord to the start direction is within that of the bound angle.
       EXPECT_LE((expected - from.direction().cast<double>()).norm(),

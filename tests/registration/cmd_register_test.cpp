@@ -59,8 +59,8 @@ class CliRegister : public ::testing::Test {
     EXPECT_GT(r.timings_ms.at("icp"), 0.0);
     std::ifstream in(reg);
     const nlohmann::json j = nlohmann::json::parse(in);
-    for (const char* key : {"mesh_from_tracker", "scale", "rms", "inlier_fraction", "iterations", "converged", "method",
-                            "timings_ms"}) {
+    for (const char* key :
+         {"mesh_from_tracker", "scale", "rms", "inlier_fraction", "iterations", "converged", "method", "timings_ms"}) {
       EXPECT_TRUE(j.contains(key)) << key;
     }
   }
@@ -88,8 +88,8 @@ TEST_F(CliRegister, WithPointPairsAndUnits) {
 }
 
 TEST_F(CliRegister, WithoutPairsFromTheFileUnits) {
-  const auto r = run({cli_path(), "register", "--mesh", path("bunny.ply"), "--samples", path("samples.ply"), "-o",
-                      path("REG.json")});
+  const auto r = run(
+      {cli_path(), "register", "--mesh", path("bunny.ply"), "--samples", path("samples.ply"), "-o", path("REG.json")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   expect_registered(path("REG.json"), "auto+icp");
   const RegistrationRecord record = read_registration(path("REG.json"));
@@ -99,8 +99,8 @@ TEST_F(CliRegister, WithoutPairsFromTheFileUnits) {
 }
 
 TEST_F(CliRegister, WithoutPairsOrUnitsSaysWhereTheScaleMustComeFrom) {
-  const auto r = run({cli_path(), "register", "--mesh", path("bunny.obj"), "--samples", path("samples.ply"), "-o",
-                      path("REG.json")});
+  const auto r = run(
+      {cli_path(), "register", "--mesh", path("bunny.obj"), "--samples", path("samples.ply"), "-o", path("REG.json")});
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("scale"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("--mesh-units"), std::string::npos) << r.err;

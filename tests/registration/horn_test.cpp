@@ -21,7 +21,8 @@ PointSets random_sets(std::mt19937_64& rng, std::size_t n, double noise) {
   std::uniform_real_distribution<double> log_scale(-4.0, 4.0);
   PointSets s;
   s.truth.scale = std::exp(log_scale(rng));
-  s.truth.rotation = Eigen::Quaterniond(Eigen::Vector4d(normal(rng), normal(rng), normal(rng), normal(rng)).normalized());
+  s.truth.rotation =
+      Eigen::Quaterniond(Eigen::Vector4d(normal(rng), normal(rng), normal(rng), normal(rng)).normalized());
   s.truth.translation = 30.0 * Vec3d(normal(rng), normal(rng), normal(rng));
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3d p = 5.0 * Vec3d(normal(rng), normal(rng), normal(rng)) + Vec3d(10, -4, 2);
@@ -145,7 +146,8 @@ TEST(RoughAlignment, ScaleFromSpreadAndCentroidsAligned) {
   EXPECT_LT((rough.apply(from_centroid) - to_centroid).norm(), 1e-9 * to_centroid.norm());
   // A given orientation is kept.
   const Similarity oriented = rough_alignment(s.from, s.to, {}, s.truth.rotation);
-  EXPECT_LT((oriented.matrix() - s.truth.matrix()).cwiseAbs().maxCoeff(), 1e-8 * s.truth.matrix().cwiseAbs().maxCoeff());
+  EXPECT_LT((oriented.matrix() - s.truth.matrix()).cwiseAbs().maxCoeff(),
+            1e-8 * s.truth.matrix().cwiseAbs().maxCoeff());
   // Collinear pairs still give a scale; coincident ones do not.
   const std::vector<Vec3d> line{{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
   const std::vector<Vec3d> line2{{0, 0, 0}, {0, 3, 0}, {0, 6, 0}};

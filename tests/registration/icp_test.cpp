@@ -5,6 +5,7 @@
 #include <random>
 
 #include "core/errors.h"
+#include "core/sampling.h"
 #include "registration/horn.h"
 #include "support/test_meshes.h"
 #include "synthetic_case.h"
@@ -34,10 +35,10 @@ TEST(Icp, PairsThenIcpMeetTheIssueTolerances) {
     const test::RegistrationError before = test::registration_error(c, initial);
     const IcpResult r = registrar.icp(c.samples_tracker, initial);
     const test::RegistrationError e = test::registration_error(c, r.mesh_from_tracker);
-    EXPECT_TRUE(test::within_tolerance(e)) << "seed " << seed << ": rotation " << e.rotation_deg << " deg, scale "
-                                           << e.scale_relative << ", displacement " << e.mean_displacement_relative
-                                           << " (from pairs alone: " << before.rotation_deg << " deg, "
-                                           << before.mean_displacement_relative << ")";
+    EXPECT_TRUE(test::within_tolerance(e))
+        << "seed " << seed << ": rotation " << e.rotation_deg << " deg, scale " << e.scale_relative << ", displacement "
+        << e.mean_displacement_relative << " (from pairs alone: " << before.rotation_deg << " deg, "
+        << before.mean_displacement_relative << ")";
     EXPECT_TRUE(r.converged);
     EXPECT_GT(r.iterations, 0);
     // The normal component of the noise (0.03 / sqrt(3) in per axis), the lifted samples rejected.
@@ -78,8 +79,7 @@ TEST(Icp, RobustWeightingKeepsLiftedSamplesFromBiasing) {
   EXPECT_NEAR(robust.inlier_fraction, 0.8, 0.02);
 }
 
-// Disabled at the end of the first session: failing after an unfinished ICP change; see the closing note.
-TEST(Icp, DISABLED_ExactSamplesConvergeToTheTruth) {
+TEST(Icp, ExactSamplesConvergeToTheTruth) {
   const Mesh sphere_like = test::icosphere(3);
   Mesh ellipsoid = sphere_like;
   for (Vec3f& p : ellipsoid.positions) p = p.cwiseProduct(Vec3f(3.0f, 2.0f, 1.0f));
@@ -169,12 +169,11 @@ TEST(Registrar, ReregistersQuicklyAfterTheObjectWasNudged) {
   EXPECT_LT((registrar.current()->matrix() - again.mesh_from_tracker.matrix()).cwiseAbs().maxCoeff(), 1e-12);
 }
 
-// Disabled at the end of the first session: failing after an unfinished ICP change; see the closing note.
-TEST(Registrar, DISABLED_RefitFollowsAMovedMesh) {
+TEST(Registrar, RefitFollowsAMovedMesh) {
   Mesh mesh = test::icosphere(3);
   Registrar registrar(mesh);
-  std::vector<Vec3d> samples;
-  for (const Vec3f& p : mesh.positions) samples.push_back(p.cast<double>() * 1.01);
+  std::vector<Vec3d> samples;  // on the faces, in a frame 1.01 times larger
+  for (const SurfacePoint& p : sample_surface(mesh, 500, 4)) samples.push_back(p.position * 1.01);
   for (Vec3f& p : mesh.positions) p = 2.0f * p + Vec3f(1, 0, 0);
   registrar.refit();
   EXPECT_NEAR(registrar.surface_centroid().x(), 1.0, 1e-3);
@@ -232,7 +231,6 @@ TEST(Icp, MaxCorrespondenceDistanceExcludesFarSamples) {
   EXPECT_NEAR(r.inlier_fraction, 0.8, 1e-12);
   EXPECT_LT(r.rms, 1e-6);
 }
-
 
 // Per-axis noise of 0.03 in (the stricter reading of the issue): no unbiased estimator can beat the
 // Cramer-Rao bound, computed here in closed form from the Fisher information of the point-to-surface

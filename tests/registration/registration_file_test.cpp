@@ -83,7 +83,9 @@ TEST(RegistrationFile, WritesTheDocumentedKeys) {
   const Eigen::Matrix4d m = sample_record().mesh_from_tracker.matrix();
   for (int r = 0; r < 4; ++r) {
     ASSERT_EQ(j["mesh_from_tracker"][static_cast<std::size_t>(r)].size(), 4u);
-    for (int c = 0; c < 4; ++c) EXPECT_EQ(j["mesh_from_tracker"][static_cast<std::size_t>(r)][static_cast<std::size_t>(c)].get<double>(), m(r, c));
+    for (int c = 0; c < 4; ++c)
+      EXPECT_EQ(j["mesh_from_tracker"][static_cast<std::size_t>(r)][static_cast<std::size_t>(c)].get<double>(),
+                m(r, c));
   }
   EXPECT_DOUBLE_EQ(j["scale"].get<double>(), 0.0254);
   EXPECT_EQ(j["tracker_units"], "in");
@@ -142,14 +144,16 @@ TEST(RegistrationFile, ErrorsNameTheFileAndTheKey) {
   expect_error_naming(with("warnings", nlohmann::json::array({1, 2})), "warnings");
   expect_error_naming(with("timings_ms", nlohmann::json{{"icp", "fast"}}), "timings_ms.icp");
   expect_error_naming(with("mesh_from_tracker", nlohmann::json::array({1, 2, 3})), "mesh_from_tracker");
-  expect_error_naming(with("mesh_from_tracker", nlohmann::json{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}}), "mesh_from_tracker");
-  // Shear, non-uniform scale, a reflection: not a similarity.
-  expect_error_naming(with("mesh_from_tracker", nlohmann::json{{1, 0.3, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}),
+  expect_error_naming(with("mesh_from_tracker", nlohmann::json{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}}),
                       "mesh_from_tracker");
+  // Shear, non-uniform scale, a reflection: not a similarity.
+  expect_error_naming(
+      with("mesh_from_tracker", nlohmann::json{{1, 0.3, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}),
+      "mesh_from_tracker");
   expect_error_naming(with("mesh_from_tracker", nlohmann::json{{2, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}),
                       "not a similarity");
-  expect_error_naming(with("mesh_from_tracker", nlohmann::json{{-1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}),
-                      "reflection");
+  expect_error_naming(
+      with("mesh_from_tracker", nlohmann::json{{-1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}), "reflection");
   expect_error_naming(with("mesh_from_tracker", nlohmann::json{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 1, 1}}),
                       "last row");
   expect_error_naming("[1, 2, 3]", "object");

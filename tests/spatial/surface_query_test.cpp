@@ -45,16 +45,16 @@ double brute_closest_distance(const Mesh& mesh, const Vec3f& pf) {
   double best = std::numeric_limits<double>::infinity();
   const Vec3d p = pf.cast<double>();
   for (const Triangle& t : mesh.triangles) {
-    best = std::min(best, brute_triangle_distance(p, mesh.positions[t[0]].cast<double>(),
-                                                  mesh.positions[t[1]].cast<double>(),
-                                                  mesh.positions[t[2]].cast<double>()));
+    best = std::min(best,
+                    brute_triangle_distance(p, mesh.positions[t[0]].cast<double>(), mesh.positions[t[1]].cast<double>(),
+                                            mesh.positions[t[2]].cast<double>()));
   }
   return best;
 }
 
 // Möller–Trumbore in double, over every triangle: the nearest t in [t_min, t_max] or nullopt.
 std::optional<std::pair<double, std::uint32_t>> brute_ray(const Mesh& mesh, const Vec3d& o, const Vec3d& d,
-                                                           double t_min, double t_max) {
+                                                          double t_min, double t_max) {
   std::optional<std::pair<double, std::uint32_t>> best;
   for (std::uint32_t f = 0; f < mesh.triangles.size(); ++f) {
     const Triangle& t = mesh.triangles[f];
@@ -111,8 +111,8 @@ void expect_closest_matches_brute_force(const Mesh& mesh, const SurfaceQuery& qu
     // The returned point is the one its face and barycentrics describe.
     ASSERT_LT(hit->face, mesh.triangles.size());
     const Triangle& t = mesh.triangles[hit->face];
-    const Vec3f from_bary = (1 - hit->u - hit->v) * mesh.positions[t[0]] + hit->u * mesh.positions[t[1]] +
-                            hit->v * mesh.positions[t[2]];
+    const Vec3f from_bary =
+        (1 - hit->u - hit->v) * mesh.positions[t[0]] + hit->u * mesh.positions[t[1]] + hit->v * mesh.positions[t[2]];
     EXPECT_LT((from_bary - hit->point).norm(), 1e-5 * scale);
     EXPECT_GE(hit->u, -1e-6f);
     EXPECT_GE(hit->v, -1e-6f);
