@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cctype>
 #include <string>
+#include <system_error>
 
 #include "core/errors.h"
+#include "core/memory_budget.h"
 #include "io/formats.h"
 #include "io/mapped_file.h"
 
@@ -47,6 +49,20 @@ Mesh read_mesh_from_memory(std::span<const char> bytes, MeshFormat format, const
 
 Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options) {
   const MeshFormat format = format_from_extension(path);
+  if (options.check_memory) {
+    // The file's bytes stay in memory while the arrays are filled. Binary data expands at most about 1:1
+    // into the arrays; text (PLY may be ASCII) at most 1.5:1 (an 8-byte line "v 0 0 0" becomes a 12-byte
+    // position).
+    std::error_code error;
+    const std::uintmax_t size = std::filesystem::file_size(path, error);
+    if (!error) {
+      const bool text = format == MeshFormat::obj || format == MeshFormat::off || format == MeshFormat::ply;
+      const double factor = text ? 2.5 : 2.0;
+      const double estimate = std::min(static_cast<double>(size) * factor, 1.8e19);
+      check_bytes_fit(static_cast<std::uint64_t>(estimate), path.string(), "reading this " +
+                      std::to_string(size) + "-byte file", options.available_memory_bytes);
+    }
+  }
   const MappedFile file(path);
   return read_mesh_from_memory(file.bytes(), format, path, options);
 }

@@ -8,7 +8,9 @@
 //
 // All formats keep vertex count and order exactly as in the file, unreferenced vertices included.
 
+#include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 
@@ -26,6 +28,12 @@ std::string_view to_string(MeshFormat format);
 
 struct ReadOptions {
   const Progress* progress = nullptr;
+  //! Refuse, with ResourceLimit and an estimate, a file whose mesh would not fit in available memory
+  //! (read_mesh: the file's buffer and the arrays it can hold; PLY and OFF: the arrays their headers
+  //! announce), instead of being killed by the kernel halfway.
+  bool check_memory = true;
+  //! The memory to check against; nullopt: MemAvailable from /proc/meminfo.
+  std::optional<std::uint64_t> available_memory_bytes;
 };
 
 struct WriteOptions {
@@ -36,6 +44,8 @@ struct WriteOptions {
   const Progress* progress = nullptr;
 };
 
+//! Throws IoError naming the file and place for bad input, ResourceLimit when the mesh would not fit in
+//! memory (see ReadOptions::check_memory).
 Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options = {});
 //! `name` is used in error messages only.
 Mesh read_mesh_from_memory(std::span<const char> bytes, MeshFormat format, const std::filesystem::path& name,

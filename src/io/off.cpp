@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/errors.h"
+#include "core/memory_budget.h"
 #include "core/memory.h"
 #include "io/formats.h"
 #include "io/text_io.h"
@@ -108,6 +109,14 @@ class OffReader {
     header_line_ = scan_.line();
     scan_.next_line();
     check_counts_fit();
+    if (options_.check_memory) {
+      const std::uint64_t per_vertex = sizeof(Vec3f) + (variant_.normals ? sizeof(Vec3f) : 0) + sizeof(Rgba8);
+      check_bytes_fit(vertex_count_ * per_vertex + face_count_ * sizeof(Triangle),
+                      scan_.name().string(),
+                      "the " + std::to_string(vertex_count_) + " vertices and " + std::to_string(face_count_) +
+                          " faces its header announces",
+                      options_.available_memory_bytes);
+    }
     mesh_.positions.reserve(vertex_count_);
     mesh_.triangles.reserve(face_count_);
     advise_huge_pages(mesh_.positions.data(), mesh_.positions.capacity() * sizeof(Vec3f));

@@ -22,6 +22,7 @@
 #include <sys/mman.h>
 
 #include "core/errors.h"
+#include "core/memory_budget.h"
 #include "io/formats.h"
 
 namespace scanpaint {
@@ -852,7 +853,8 @@ bool decode_vertex_records(const char* base, const VertexPlan& plan, std::size_t
       p.y() = static_cast<float>(value_of(record, plan.field(Role::y)));
       p.z() = static_cast<float>(value_of(record, plan.field(Role::z)));
     }
-    finite &= finite_float(p.x()) & finite_float(p.y()) & finite_float(p.z());
+    // Branch-free on purpose (this loop runs at GB/s): bitwise and of the flags as integers.
+    finite &= (unsigned{finite_float(p.x())} & unsigned{finite_float(p.y())} & unsigned{finite_float(p.z())}) != 0;
     if (plan.normals) {
       Vec3f& n = mesh.normals[i];
       if (!Swap && plan.packed_normals) {
@@ -917,7 +919,8 @@ bool decode_triangle_records(const char* base, const IndexListPlan& plan, std::s
             index < 0 ? std::numeric_limits<std::uint32_t>::max() : static_cast<std::uint32_t>(index);
       }
     }
-    ok &= (count == 3) & (t[0] < vertex_count) & (t[1] < vertex_count) & (t[2] < vertex_count);
+    ok &= (unsigned{count == 3} & unsigned{t[0] < vertex_count} & unsigned{t[1] < vertex_count} &
+           unsigned{t[2] < vertex_count}) != 0;
     out[i] = t;
   }
   return ok;
@@ -1153,6 +1156,19 @@ Mesh read_ply(std::span<const char> bytes, const std::filesystem::path& name, co
   }
   if (!vertex_element) throw IoError(name, "bad header: no 'vertex' element", at_line(header.end_header_line));
   check_counts_fit(header, bytes.size() - header.data_offset, name);
+  if (options.check_memory) {
+    std::uint64_t faces = 0;
+    for (const auto& element : header.elements)
+      if (element.name == "face" || element.name == "tristrips") faces += element.count;
+    const std::uint64_t vertices = vertex_element->count;
+    const std::uint64_t per_vertex = sizeof(Vec3f) + (plans.vertices->normals ? sizeof(Vec3f) : 0) +
+                                     (plans.vertices->colors ? sizeof(Rgba8) : 0) +
+                                     (plans.vertices->materials ? sizeof(Material) : 0);
+    check_bytes_fit(vertices * per_vertex + faces * sizeof(Triangle), name.string(),
+                    "the " + std::to_string(vertices) + " vertices and " + std::to_string(faces) +
+                        " faces its header announces",
+                    options.available_memory_bytes);
+  }
 
   Mesh mesh;
   mesh.units = header.units;

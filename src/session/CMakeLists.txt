@@ -3,7 +3,6 @@ scanpaint_add_library(session
     crc32.cpp
     hash.cpp
     journal.cpp
-    memory_budget.cpp
     mesh_codec.cpp
     project.cpp
     session.cpp

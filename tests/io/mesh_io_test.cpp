@@ -181,5 +181,53 @@ TEST(MeshIo, WriteBeyondFileSizeLimitFailsCleanly) {
   EXPECT_EQ(listing(dir.path()).size(), 1u);
 }
 
+
+// A mesh that would not fit in memory is refused with an estimate before its arrays are allocated. The
+// available memory is given explicitly, so the test does not depend on the machine.
+TEST(MeshIo, MeshTooLargeForMemoryIsRefusedWithAnEstimate) {
+  test::TempDir dir;
+  const Mesh sphere = test::icosphere(3);
+  write_mesh(sphere, dir / "sphere.ply");
+  const auto size = std::filesystem::file_size(dir / "sphere.ply");
+  ReadOptions tight;
+  tight.available_memory_bytes = size;  // the file alone fits, the file and its arrays do not
+  try {
+    (void)read_mesh(dir / "sphere.ply", tight);
+    FAIL() << "expected ResourceLimit";
+  } catch (const ResourceLimit& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("sphere.ply"), std::string::npos) << what;
+    EXPECT_NE(what.find("needs about"), std::string::npos) << what;
+    EXPECT_NE(what.find("is available"), std::string::npos) << what;
+  }
+  // Enough memory, or the check turned off: the same file reads.
+  ReadOptions ample;
+  ample.available_memory_bytes = 3 * size;
+  EXPECT_EQ(read_mesh(dir / "sphere.ply", ample).vertex_count(), sphere.vertex_count());
+  ReadOptions unchecked = tight;
+  unchecked.check_memory = false;
+  EXPECT_EQ(read_mesh(dir / "sphere.ply", unchecked).vertex_count(), sphere.vertex_count());
+}
+
+// From memory (no file size to go by), PLY and OFF check what their headers announce: 12 bytes a position
+// and 12 a triangle, plus the attributes present.
+TEST(MeshIo, HeaderCountsAreCheckedAgainstMemory) {
+  const Mesh sphere = test::icosphere(2);
+  for (const MeshFormat format : {MeshFormat::ply, MeshFormat::off}) {
+    MemorySink sink;
+    WriteOptions no_normals;
+    no_normals.normals = false;
+    write_mesh_to_sink(sphere, format, sink, no_normals);
+    const std::uint64_t arrays = sphere.vertex_count() * sizeof(Vec3f) + sphere.face_count() * sizeof(Triangle);
+    ReadOptions below;
+    below.available_memory_bytes = arrays - 1;
+    EXPECT_THROW((void)read_mesh_from_memory(sink.bytes(), format, "m", below), ResourceLimit) << to_string(format);
+    ReadOptions enough;
+    enough.available_memory_bytes = 2 * arrays + 16 * sphere.vertex_count();
+    EXPECT_EQ(read_mesh_from_memory(sink.bytes(), format, "m", enough).face_count(), sphere.face_count())
+        << to_string(format);
+  }
+}
+
 }  // namespace
 }  // namespace scanpaint

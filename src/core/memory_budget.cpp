@@ -1,4 +1,4 @@
-#include "session/memory_budget.h"
+#include "core/memory_budget.h"
 
 #include <cstdio>
 #include <fstream>
@@ -7,7 +7,7 @@
 
 #include "core/errors.h"
 
-namespace scanpaint::session {
+namespace scanpaint {
 
 std::optional<std::uint64_t> available_memory_bytes() {
   std::ifstream in("/proc/meminfo");
@@ -40,6 +40,14 @@ std::string format_bytes(std::uint64_t bytes) {
   return text;
 }
 
+void check_bytes_fit(std::uint64_t bytes, const std::string& what, const std::string& purpose,
+                     std::optional<std::uint64_t> available_bytes) {
+  if (!available_bytes) available_bytes = available_memory_bytes();
+  if (!available_bytes || bytes <= *available_bytes) return;
+  throw ResourceLimit(what + ": " + purpose + " needs about " + format_bytes(bytes) + ", but only " +
+                      format_bytes(*available_bytes) + " of memory is available");
+}
+
 void check_mesh_fits(std::uint64_t vertices, std::uint64_t faces, const std::string& what,
                      std::optional<std::uint64_t> available_bytes) {
   if (!available_bytes) available_bytes = available_memory_bytes();
@@ -53,4 +61,4 @@ void check_mesh_fits(std::uint64_t vertices, std::uint64_t faces, const std::str
   }
 }
 
-}  // namespace scanpaint::session
+}  // namespace scanpaint
