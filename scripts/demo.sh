@@ -15,5 +15,9 @@ mkdir -p out
 ./build/release/src/cli/scanpaint convert "$bunny" out/bunny.glb
 ./build/release/src/cli/scanpaint convert "$bunny" out/bunny-x16.ply --subdivide 2
 ./build/release/src/cli/scanpaint info out/bunny-x16.ply
-./build/release/src/cli/scanpaint demo --headless -o out/demo
-echo "demo: wrote out/bunny.ply, out/bunny.glb and out/bunny-x16.ply (subdivided twice), and the painted demo session under out/demo"
+echo "demo: wrote out/bunny.ply, out/bunny.glb and out/bunny-x16.ply (subdivided twice)"
+# With a display the painter opens (close its window to finish); without one, or with
+# SCANPAINT_DEMO_HEADLESS=1, the same session runs headless and writes under out/demo.
+demo_flags=()
+if [ -z "${DISPLAY:-}${WAYLAND_DISPLAY:-}" ] || [ "${SCANPAINT_DEMO_HEADLESS:-0}" = 1 ]; then demo_flags+=(--headless); fi
+./build/release/src/cli/scanpaint demo -o out/demo "${demo_flags[@]}"
