@@ -2,6 +2,7 @@ scanpaint_add_library(core
   SOURCES
     errors.cpp
     memory.cpp
+    editable_topology.cpp
     mesh.cpp
     sampling.cpp
     subdivide.cpp

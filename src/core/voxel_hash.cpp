@@ -239,8 +239,18 @@ void VoxelHash::move_vertex(std::uint32_t v, const Vec3f& old_position) {
   const Key new_k = key_of((*positions_)[v]);
   const std::uint64_t new_key = pack(new_k);
   if (old_key == new_key) return;
+  erase(v, old_key);
+  add_vertex(v);
+}
+
+void VoxelHash::remove_vertex(std::uint32_t v, const Vec3f& position) {
+  SCANPAINT_CHECK(positions_ != nullptr, "remove_vertex: empty hash");
+  erase(v, pack(key_of(position)));
+}
+
+void VoxelHash::erase(std::uint32_t v, std::uint64_t packed) {
   bool removed = false;
-  if (Slot* s = const_cast<Slot*>(find(old_key))) {
+  if (Slot* s = const_cast<Slot*>(find(packed))) {
     for (std::uint32_t i = 0; i < s->count; ++i) {
       if (entries_[s->begin + i] == v) {
         entries_[s->begin + i] = entries_[s->begin + s->count - 1];
@@ -251,7 +261,7 @@ void VoxelHash::move_vertex(std::uint32_t v, const Vec3f& old_position) {
     }
   }
   if (!removed) {
-    if (auto it = overflow_.find(old_key); it != overflow_.end()) {
+    if (auto it = overflow_.find(packed); it != overflow_.end()) {
       auto& list = it->second;
       if (auto pos = std::find(list.begin(), list.end(), v); pos != list.end()) {
         *pos = list.back();
@@ -261,8 +271,7 @@ void VoxelHash::move_vertex(std::uint32_t v, const Vec3f& old_position) {
       if (list.empty()) overflow_.erase(it);
     }
   }
-  SCANPAINT_CHECK(removed, "move_vertex: vertex " + std::to_string(v) + " was not indexed at its old position");
-  add_vertex(v);
+  SCANPAINT_CHECK(removed, "voxel hash: vertex " + std::to_string(v) + " was not indexed at its old position");
 }
 
 void VoxelHash::add_vertex(std::uint32_t v) {

@@ -53,6 +53,9 @@ class VoxelHash {
   void move_vertex(std::uint32_t v, const Vec3f& old_position);
   //! Vertex v (usually just appended) is not yet indexed; index it at its current position.
   void add_vertex(std::uint32_t v);
+  //! Vertex v, indexed at `position`, leaves the index (before the position array drops it). Throws
+  //! InternalError when it was not indexed there.
+  void remove_vertex(std::uint32_t v, const Vec3f& position);
 
   struct Key {
     std::int32_t x, y, z;
@@ -72,6 +75,7 @@ class VoxelHash {
   const Slot* find(std::uint64_t packed) const;
   Slot* find_or_insert(std::uint64_t packed);
   void grow();
+  void erase(std::uint32_t v, std::uint64_t packed);
   template <class Fn>
   void for_each_in_voxel(std::uint64_t packed, Fn&& fn) const;
 

@@ -3,6 +3,7 @@ scanpaint_add_library(paint
     brush_file.cpp
     brush_volume.cpp
     canvas.cpp
+    canvas_geometry.cpp
     filter.cpp
     sweep.cpp
     undo.cpp

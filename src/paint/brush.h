@@ -4,6 +4,7 @@
 // surface (paper §4.4).
 
 #include <memory>
+#include <optional>
 
 #include "paint/brush_volume.h"
 #include "paint/color_source.h"
@@ -32,6 +33,20 @@ enum class Occlusion {
   none,
 };
 
+//! The displacement brush (paper §4.3, the bumpy wolf): each sample moves the vertices it reaches along the
+//! brush direction instead of painting them, and splits the edges that stretches too long (the
+//! re-polygonalization the paper wished for).
+struct Displacement {
+  //! How far a vertex moves per sample, mesh units, > 0: amount · the filter's alpha at its distance from the
+  //! tip (so `over` moves every reached vertex by amount, `distance` tapers it to nothing at the edge).
+  float amount = 0;
+  //! +1 pulls the surface towards the stylus (against the brush direction), -1 pushes it in.
+  int sign = 1;
+  //! Edges longer than this after a sample are split (longest first, with the triangles on both sides, so
+  //! no T-junction appears), mesh units, > 0.
+  float max_edge_length = 0;
+};
+
 struct Brush {
   BrushShape shape;
   Fill fill = Fill::volume;
@@ -42,9 +57,15 @@ struct Brush {
   bool glue = false;
   //! Never null in a valid brush.
   std::shared_ptr<const ColorSource> source = std::make_shared<SolidColor>(Rgba8{255, 0, 0, 255});
+  //! When set the brush moves the surface and paints nothing (source, channels unused).
+  std::optional<Displacement> displace;
+  //! Before painting, split the triangles under the brush until their edges are at most half the source's
+  //! detail_length() (nothing happens for sources without detail), so the paint shows it.
+  bool refine = false;
 };
 
-//! Throws InvalidInput naming the value when the shape, the filter, the source or the channels are unusable.
+//! Throws InvalidInput naming the value when the shape, the filter, the source, the channels or the
+//! displacement are unusable.
 void validate_brush(const Brush& brush);
 
 }  // namespace scanpaint::paint

@@ -5,11 +5,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <string>
 #include <utility>
 
 #include "core/errors.h"
+#include "core/editable_topology.h"
 #include "core/topology.h"
 #include "core/voxel_hash.h"
 #include "spatial/surface_query.h"
@@ -42,6 +44,15 @@ void validate_brush(const Brush& brush) {
   validate_filter(brush.filter);
   if (!brush.source) throw InvalidInput("brush has no colour source");
   if (!brush.channels.any()) throw InvalidInput("brush paints no channel (colour, specular or shininess)");
+  if (const auto& d = brush.displace) {
+    if (!(d->amount > 0.0f) || !std::isfinite(d->amount))
+      throw InvalidInput("displacement amount must be positive and finite, got " + std::to_string(d->amount));
+    if (d->sign != 1 && d->sign != -1)
+      throw InvalidInput("displacement sign must be +1 (pull) or -1 (push), got " + std::to_string(d->sign));
+    if (!(d->max_edge_length > 0.0f) || !std::isfinite(d->max_edge_length))
+      throw InvalidInput("displacement max_edge_length must be positive and finite, got " +
+                         std::to_string(d->max_edge_length));
+  }
 }
 
 Canvas::Canvas(Mesh& mesh, const Brush& brush, const CanvasOptions& options)
@@ -61,7 +72,7 @@ void Canvas::rebuild_index() {
   mesh_.ensure_colors();
   if (!mesh_.has_normals()) compute_vertex_normals(mesh_);
   report(options_.progress, "paint index: topology", 0.0);
-  topology_ = std::make_unique<Topology>(build_topology(mesh_));
+  topology_ = std::make_unique<EditableTopology>(build_topology(mesh_));
   base_voxel_size_ = VoxelHash::suggest_voxel_size(mesh_);
   // suggest_voxel_size is about 2.5 mean edges; the occlusion epsilon is measured in edges.
   mean_edge_length_ = base_voxel_size_ / 2.5f;
@@ -70,6 +81,8 @@ void Canvas::rebuild_index() {
   inside_slot_.assign(vertices, kOutside);
   stroke_slot_.assign(vertices, 0);
   face_stamp_.assign(faces, 0);
+  geometry_slot_.assign(vertices, 0);
+  face_slot_.assign(faces, 0);
   generation_ = 0;
   report(options_.progress, "paint index: voxel hash", 0.4);
   voxels_.reset();
@@ -101,7 +114,8 @@ std::size_t Canvas::memory_bytes() const {
   return topology_->memory_bytes() + voxels_->memory_bytes() + bytes_of(vertex_stamp_) + bytes_of(inside_slot_) +
          bytes_of(face_stamp_) + bytes_of(stroke_slot_) + bytes_of(inside_) + bytes_of(selected_) + bytes_of(reached_) +
          bytes_of(queue_) + bytes_of(pending_) + bytes_of(blocked_) + bytes_of(stroke_) + bytes_of(changes_.vertices) +
-         bytes_of(changes_.triangles);
+         bytes_of(changes_.triangles) + bytes_of(geometry_slot_) + bytes_of(face_slot_) + bytes_of(stroke_geometry_) +
+         bytes_of(stroke_faces_);
 }
 
 void Canvas::set_brush(const Brush& brush) {
@@ -118,19 +132,39 @@ void Canvas::set_brush(const Brush& brush) {
 void Canvas::begin_stroke() {
   end_stroke();
   in_stroke_ = true;
+  stroke_vertex_count_ = mesh_.vertex_count();
+  stroke_face_count_ = mesh_.face_count();
 }
 
 void Canvas::end_stroke() {
   if (!in_stroke_) return;
   in_stroke_ = false;
   last_pose_.reset();
-  // The undo step holds the stroke's starting values of the vertices that really changed.
+  // The undo step holds the stroke's starting values of the vertices that really changed; vertices and faces
+  // the stroke appended go as a whole (the delta's counts are those at the start of the stroke).
   std::size_t color_count = 0, material_count = 0;
+  std::erase_if(stroke_, [&](const StrokeVertex& r) { return r.vertex >= stroke_vertex_count_; });
   for (const StrokeVertex& r : stroke_) {
     if (mesh_.colors[r.vertex] != r.start_color) ++color_count;
     if (!mesh_.materials.empty() && mesh_.materials[r.vertex] != r.start_material) ++material_count;
   }
   MeshDelta delta = MeshDelta::for_mesh(mesh_);
+  delta.vertex_count = stroke_vertex_count_;
+  delta.face_count = stroke_face_count_;
+  const auto same = [](const Vec3f& x, const Vec3f& y) { return std::memcmp(x.data(), y.data(), sizeof(Vec3f)) == 0; };
+  for (const StrokeGeometry& g : stroke_geometry_) {
+    if (same(mesh_.positions[g.vertex], g.position) && same(mesh_.normals[g.vertex], g.normal)) continue;
+    delta.geometry_vertices.push_back(g.vertex);
+    delta.positions.push_back(g.position);
+    delta.normals.push_back(g.normal);
+  }
+  for (const StrokeFace& r : stroke_faces_) {
+    if (mesh_.triangles[r.face] == r.triangle) continue;
+    delta.triangle_faces.push_back(r.face);
+    delta.triangles.push_back(r.triangle);
+  }
+  stroke_geometry_.clear();
+  stroke_faces_.clear();
   delta.color_vertices.reserve(color_count);
   delta.colors.reserve(color_count);
   delta.material_vertices.reserve(material_count);
@@ -165,7 +199,7 @@ BrushPose Canvas::glued(const BrushPose& sensor_pose) {
   pose.orientation.normalize();
   if (brush_.glue) {
     ensure_surface_query();
-    if (const std::optional<ClosestPoint> closest = surface_->closest_point(pose.tip)) pose.tip = closest->point;
+    if (const std::optional<ClosestPoint> closest = surface().closest_point(pose.tip)) pose.tip = closest->point;
   }
   return pose;
 }
@@ -182,7 +216,9 @@ const ChangeSet& Canvas::paint_segment(const BrushPose& from, const BrushPose& t
   stats_ = SampleStats{};
   stats_.substeps = sweep_.substeps();
   changes_.clear();
+  const std::size_t vertices_before = mesh_.vertex_count(), faces_before = mesh_.face_count();
   collect_inside();
+  if (brush_.refine && brush_.source->detail_length() > 0.0f && refine_under_brush()) collect_inside();
   if (brush_.fill == Fill::flood) {
     flood_fill();
   } else {
@@ -191,10 +227,25 @@ const ChangeSet& Canvas::paint_segment(const BrushPose& from, const BrushPose& t
       if (inside_[i].facing) selected_.push_back(i);
     stats_.filled = inside_.size();
   }
-  weigh_paint();
-  if (brush_.occlusion == Occlusion::visible) apply_occlusion();
-  lay_paint();
-  collect_triangles(changes_, generation_);
+  if (brush_.displace) {
+    weigh_displacement();
+    if (brush_.occlusion == Occlusion::visible) apply_occlusion();
+    displace();
+  } else {
+    weigh_paint();
+    if (brush_.occlusion == Occlusion::visible) apply_occlusion();
+    lay_paint();
+    if (mesh_.vertex_count() != vertices_before) {
+      // Refinement appended vertices: they are new geometry whether or not the paint reached them.
+      const std::uint32_t generation = next_generation();
+      for (const std::uint32_t v : changes_.vertices) vertex_stamp_[v] = generation;
+      for (auto v = static_cast<std::uint32_t>(vertices_before); v < mesh_.vertex_count(); ++v)
+        if (vertex_stamp_[v] != generation) changes_.vertices.push_back(v);
+      changes_.geometry = true;
+    }
+  }
+  changes_.topology = mesh_.vertex_count() != vertices_before || mesh_.face_count() != faces_before;
+  collect_triangles(changes_, next_generation());
   last_pose_ = to;
   return changes_;
 }
@@ -274,13 +325,12 @@ void Canvas::flood_fill() {
   seed_from_ray(sweep_.to());
   if (sweep_.from().tip != sweep_.to().tip || sweep_.from().orientation.coeffs() != sweep_.to().orientation.coeffs())
     seed_from_ray(sweep_.from());
-  const Csr& neighbours = topology_->vertex_vertices;
   const std::uint32_t generation = generation_;
   // Breadth-first over mesh edges, through every vertex inside the volume (facing or not: the flood
   // follows the surface, the occlusion test decides what gets paint).
   for (std::size_t head = 0; head < queue_.size(); ++head) {
     const std::uint32_t v = inside_[queue_[head]].vertex;
-    for (const std::uint32_t w : neighbours.row(v)) {
+    for (const std::uint32_t w : topology_->neighbours(v)) {
       if (vertex_stamp_[w] != generation) continue;  // not a candidate: outside every box, so outside
       const std::uint32_t slot = inside_slot_[w];
       if (slot == kOutside || reached_[slot]) continue;
@@ -319,10 +369,11 @@ void Canvas::apply_occlusion() {
   blocked_.assign(n, 0);
   const float epsilon = kOcclusionEpsilonEdges * mean_edge_length_;
   const std::vector<Vec3f>& positions = mesh_.positions;
+  const SurfaceQuery& query = surface();
   const auto test = [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
       const InsideVertex& c = inside_[pending_[i].slot];
-      blocked_[i] = surface_->occluded(sweep_.tip_at(c.s), positions[c.vertex], epsilon) ? 1 : 0;
+      blocked_[i] = query.occluded(sweep_.tip_at(c.s), positions[c.vertex], epsilon) ? 1 : 0;
     }
   };
   if (n < kParallelRays) {
@@ -377,9 +428,8 @@ void Canvas::lay_paint() {
 }
 
 void Canvas::collect_triangles(ChangeSet& changes, std::uint32_t generation) {
-  const Csr& faces = topology_->vertex_faces;
   for (const std::uint32_t v : changes.vertices) {
-    for (const std::uint32_t f : faces.row(v)) {
+    for (const std::uint32_t f : topology_->faces(v)) {
       if (face_stamp_[f] == generation) continue;
       face_stamp_[f] = generation;
       changes.triangles.push_back(f);
@@ -424,22 +474,38 @@ const ChangeSet& Canvas::record_edit(MeshDelta previous) {
 }
 
 void Canvas::refresh_geometry(const MeshDelta& delta, bool structural) {
-  if (structural) {
-    rebuild_index();
-    return;
-  }
-  if (delta.geometry_vertices.empty()) return;
-  // The delta holds the positions the index still has: move each vertex from there.
+  // The delta holds the values the index still has (its counts are those before the change): every index
+  // follows the change incrementally.
+  grow_scratch();
   for (std::size_t i = 0; i < delta.geometry_vertices.size(); ++i)
     voxels_->move_vertex(delta.geometry_vertices[i], delta.positions[i]);
-  if (surface_) surface_->refit();
+  const std::size_t vertices = mesh_.vertex_count(), faces = mesh_.face_count();
+  for (std::size_t v = vertices; v < delta.vertex_count; ++v)
+    voxels_->remove_vertex(static_cast<std::uint32_t>(v), delta.tail.positions[v - vertices]);
+  for (std::size_t v = delta.vertex_count; v < vertices; ++v) voxels_->add_vertex(static_cast<std::uint32_t>(v));
+  ray_faces_.clear();
+  if (structural) {
+    std::vector<EditableTopology::FaceChange> face_changes;
+    face_changes.reserve(delta.triangle_faces.size() + (std::max(faces, delta.face_count) - std::min(faces, delta.face_count)));
+    for (std::size_t i = 0; i < delta.triangle_faces.size(); ++i)
+      face_changes.push_back({delta.triangle_faces[i], delta.triangles[i]});
+    for (std::size_t f = faces; f < delta.face_count; ++f)
+      face_changes.push_back({static_cast<std::uint32_t>(f), delta.tail.triangles[f - faces]});
+    for (std::size_t f = delta.face_count; f < faces; ++f) face_changes.push_back({static_cast<std::uint32_t>(f), std::nullopt});
+    topology_->apply(mesh_, face_changes);
+    for (const EditableTopology::FaceChange& c : face_changes) ray_faces_.push_back(c.face);
+  }
+  if (!surface_) return;
+  for (const std::uint32_t v : delta.geometry_vertices)
+    for (const std::uint32_t f : topology_->faces(v)) ray_faces_.push_back(f);
+  surface_->update_faces(ray_faces_);
 }
 
 void Canvas::changes_from_delta(const MeshDelta& delta, bool structural) {
   const std::uint32_t generation = next_generation();
   const auto add = [&](const std::vector<std::uint32_t>& vertices) {
     for (const std::uint32_t v : vertices) {
-      if (v >= vertex_stamp_.size() || vertex_stamp_[v] == generation) continue;
+      if (v >= mesh_.vertex_count() || vertex_stamp_[v] == generation) continue;
       vertex_stamp_[v] = generation;
       changes_.vertices.push_back(v);
     }
@@ -447,7 +513,11 @@ void Canvas::changes_from_delta(const MeshDelta& delta, bool structural) {
   add(delta.color_vertices);
   add(delta.material_vertices);
   add(delta.geometry_vertices);
-  changes_.geometry = !delta.geometry_vertices.empty();
+  for (auto v = static_cast<std::uint32_t>(delta.vertex_count); v < mesh_.vertex_count(); ++v) {
+    vertex_stamp_[v] = generation;
+    changes_.vertices.push_back(v);
+  }
+  changes_.geometry = !delta.geometry_vertices.empty() || delta.vertex_count != mesh_.vertex_count();
   changes_.topology = structural;
   collect_triangles(changes_, generation);
 }

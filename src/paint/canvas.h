@@ -30,7 +30,7 @@
 namespace scanpaint {
 class VoxelHash;
 class SurfaceQuery;
-struct Topology;
+class EditableTopology;
 }  // namespace scanpaint
 
 namespace scanpaint::paint {
@@ -63,6 +63,8 @@ struct SampleStats {
   std::size_t rays = 0;     //!< occlusion rays cast (visible occlusion)
   std::size_t changed = 0;  //!< whose stored value changed
   int substeps = 0;         //!< of the sweep (0: exact capsule or a single pose)
+  std::size_t moved = 0;    //!< vertices displaced (displacement brush)
+  std::size_t splits = 0;   //!< edges split (displacement brush, refinement)
 };
 
 struct CanvasOptions {
@@ -93,8 +95,11 @@ class Canvas {
   //! Starts a stroke (ending one in progress). paint() starts one by itself when none is in progress.
   void begin_stroke();
   //! Paints one sample of the current stroke at `sensor_pose` (mesh coordinates; with glue the tip moves to
-  //! the closest point of the mesh). Modifies mesh colours (and coefficients) only. The result is valid until
-  //! the next call on this canvas. Throws InvalidInput for a non-finite or non-unit pose.
+  //! the closest point of the mesh). Modifies mesh colours (and coefficients); a displacement brush modifies
+  //! positions and normals instead, and it and refinement split triangles: rewritten in place and appended,
+  //! with new vertices appended (original vertices keep their indices). The index follows incrementally. The
+  //! result is valid until the next call on this canvas. Throws InvalidInput for a non-finite or non-unit
+  //! pose.
   const ChangeSet& paint(const BrushPose& sensor_pose);
   //! Ends the stroke and records it for undo (if it changed anything).
   void end_stroke();
@@ -140,6 +145,24 @@ class Canvas {
     Material start_material;
     float alpha;  // the largest alpha of the stroke so far
   };
+  struct StrokeGeometry {
+    std::uint32_t vertex;
+    Vec3f position, normal;  // at the start of the stroke
+  };
+  struct StrokeFace {
+    std::uint32_t face;
+    Triangle triangle;  // at the start of the stroke
+  };
+  struct EdgeEntry {
+    float length_squared;
+    std::uint32_t a, b;
+    bool operator<(const EdgeEntry& o) const {
+      // Longest first; ties by index so the order never depends on the heap's history.
+      if (length_squared != o.length_squared) return length_squared < o.length_squared;
+      if (a != o.a) return a > o.a;
+      return b > o.b;
+    }
+  };
 
   void rebuild_index();
   void ensure_voxel_hash();
@@ -154,6 +177,19 @@ class Canvas {
   void collect_triangles(ChangeSet& changes, std::uint32_t generation);
   void changes_from_delta(const MeshDelta& delta, bool counts_changed);
   void refresh_geometry(const MeshDelta& delta, bool counts_changed);
+  // Geometry (canvas_geometry.cpp).
+  SurfaceQuery& surface();
+  void grow_scratch();
+  void remember_geometry(std::uint32_t v);
+  void remember_face(std::uint32_t f);
+  void push_edge(std::uint32_t a, std::uint32_t b, float limit_squared);
+  std::uint32_t split_edge(std::uint32_t a, std::uint32_t b, bool interpolate_normal);
+  template <class Eligible>
+  std::size_t split_long_edges(float limit, std::size_t cap, bool interpolate_normal, Eligible&& eligible);
+  bool refine_under_brush();
+  void weigh_displacement();
+  void displace();
+  void finish_geometry_sample(bool recompute_normals);
 
   friend ChangeSet paint_sample(Mesh&, const Brush&, const BrushPose&, const std::optional<BrushPose>&);
   BrushPose glued(const BrushPose& sensor_pose);
@@ -164,7 +200,7 @@ class Canvas {
   Brush brush_;
   std::unique_ptr<BrushVolume> volume_;
   BrushSweep sweep_;
-  std::unique_ptr<Topology> topology_;
+  std::unique_ptr<EditableTopology> topology_;
   std::unique_ptr<VoxelHash> voxels_;
   float base_voxel_size_ = 0;
   float mean_edge_length_ = 0;
@@ -190,6 +226,19 @@ class Canvas {
   bool in_stroke_ = false;
   std::optional<BrushPose> last_pose_;
   std::vector<StrokeVertex> stroke_;
+  // Geometry of the stroke: counts at its start, and the starting values of what it moved or rewrote.
+  std::size_t stroke_vertex_count_ = 0, stroke_face_count_ = 0;
+  std::vector<StrokeGeometry> stroke_geometry_;
+  std::vector<std::uint32_t> geometry_slot_;  // sparse set into stroke_geometry_
+  std::vector<StrokeFace> stroke_faces_;
+  std::vector<std::uint32_t> face_slot_;  // sparse set into stroke_faces_
+  // Per-sample geometry scratch.
+  std::vector<std::uint32_t> moved_;       // vertices displaced this sample
+  std::vector<std::uint32_t> edit_faces_;  // faces rewritten or appended this sample
+  std::vector<EdgeEntry> edge_heap_;
+  std::vector<std::uint32_t> edge_faces_;
+  std::vector<std::uint32_t> normal_vertices_;
+  std::vector<std::uint32_t> ray_faces_;
   UndoHistory history_;
 };
 

@@ -15,6 +15,7 @@ class ColorSource {
   //! The paint for `vertex` at `position` (mesh coordinates). Its alpha is the paint's opacity, which scales
   //! the filter's alpha. Called concurrently from several threads: implementations must be thread-safe.
   virtual Rgba8 color_at(std::uint32_t vertex, const Vec3f& position) const = 0;
+  virtual float detail_length() const { return 0; }
 };
 
 class SolidColor final : public ColorSource {

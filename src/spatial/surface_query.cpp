@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <cmath>
+#include <algorithm>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -64,9 +65,20 @@ void require_finite(const Vec3f& v, const char* what) {
   if (!finite(v)) throw InvalidInput(std::string("SurfaceQuery: ") + what + " is not finite");
 }
 
-struct ClosestPointSearch {
+// The triangles one Embree scene holds: the base (mesh faces by primitive index, some masked) or the overlay
+// (its own compact vertex array, primitive i being mesh face face_of[i]).
+struct SceneView {
   const float* vertices;  // xyz per vertex, stride 3
   const Triangle* triangles;
+  const std::uint8_t* masked = nullptr;     // base: per primitive, nonzero when the overlay serves it
+  const std::uint32_t* face_of = nullptr;  // overlay: the mesh face of each primitive
+  std::uint32_t face(std::uint32_t prim) const { return face_of ? face_of[prim] : prim; }
+  bool skip(std::uint32_t prim) const { return masked && masked[prim]; }
+  Vec3f vertex(std::uint32_t i) const { return Eigen::Map<const Vec3f>(vertices + 3 * std::size_t{i}); }
+};
+
+struct ClosestPointSearch {
+  SceneView view;
   Vec3f query;
   ClosestPoint best;
   bool found = false;
@@ -74,9 +86,9 @@ struct ClosestPointSearch {
 
 bool closest_point_callback(RTCPointQueryFunctionArguments* args) {
   auto* search = static_cast<ClosestPointSearch*>(args->userPtr);
-  const Triangle& t = search->triangles[args->primID];
-  const auto vertex = [&](std::uint32_t i) { return Eigen::Map<const Vec3f>(search->vertices + 3 * std::size_t{i}); };
-  const Vec3f a = vertex(t[0]), b = vertex(t[1]), c = vertex(t[2]);
+  if (search->view.skip(args->primID)) return false;
+  const Triangle& t = search->view.triangles[args->primID];
+  const Vec3f a = search->view.vertex(t[0]), b = search->view.vertex(t[1]), c = search->view.vertex(t[2]);
   // Embree hands over every triangle of each leaf near the sphere; most are rejected by two cheap bounds
   // (distance to the triangle's box, to its plane) before the exact, branchy closest-point computation.
   const Vec3f& q = search->query;
@@ -93,7 +105,7 @@ bool closest_point_callback(RTCPointQueryFunctionArguments* args) {
   if (distance > args->query->radius || (search->found && distance >= search->best.distance)) return false;
   search->found = true;
   search->best.point = hit.point;
-  search->best.face = args->primID;
+  search->best.face = search->view.face(args->primID);
   search->best.u = hit.u;
   search->best.v = hit.v;
   search->best.distance = distance;
@@ -103,8 +115,7 @@ bool closest_point_callback(RTCPointQueryFunctionArguments* args) {
 }
 
 struct FacesWithinSearch {
-  const float* vertices;
-  const Triangle* triangles;
+  SceneView view;
   Vec3f query;
   float radius;
   std::vector<std::uint32_t>* faces;
@@ -113,9 +124,9 @@ struct FacesWithinSearch {
 
 bool faces_within_callback(RTCPointQueryFunctionArguments* args) {
   auto* search = static_cast<FacesWithinSearch*>(args->userPtr);
-  const Triangle& t = search->triangles[args->primID];
-  const auto vertex = [&](std::uint32_t i) { return Eigen::Map<const Vec3f>(search->vertices + 3 * std::size_t{i}); };
-  const Vec3f a = vertex(t[0]), b = vertex(t[1]), c = vertex(t[2]);
+  if (search->view.skip(args->primID)) return false;
+  const Triangle& t = search->view.triangles[args->primID];
+  const Vec3f a = search->view.vertex(t[0]), b = search->view.vertex(t[1]), c = search->view.vertex(t[2]);
   const Vec3f& q = search->query;
   const float radius2 = search->radius * search->radius;
   const Vec3f below = a.cwiseMin(b).cwiseMin(c) - q;
@@ -123,10 +134,20 @@ bool faces_within_callback(RTCPointQueryFunctionArguments* args) {
   if (below.cwiseMax(above).cwiseMax(0.0f).squaredNorm() > radius2) return false;
   const double distance2 = closest_point_on_triangle(q, a, b, c).distance_squared;
   if (distance2 <= static_cast<double>(search->radius) * search->radius) {
-    search->faces->push_back(args->primID);
+    search->faces->push_back(search->view.face(args->primID));
     if (search->distances) search->distances->push_back(static_cast<float>(std::sqrt(distance2)));
   }
   return false;  // the radius stays: every triangle inside it is wanted
+}
+
+// Rejects hits on masked base faces (the overlay holds their current triangles).
+void masked_filter(const RTCFilterFunctionNArguments* args) {
+  const auto* masked = static_cast<const std::vector<std::uint8_t>*>(args->geometryUserPtr);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const std::uint32_t prim = RTCHitN_primID(args->hit, args->N, i);
+    if (prim < masked->size() && (*masked)[prim]) args->valid[i] = 0;
+  }
 }
 
 RTCRay make_ray(const Vec3f& origin, const Vec3f& unit_direction, float t_min, float t_max) {
@@ -151,25 +172,51 @@ RTCRay make_ray(const Vec3f& origin, const Vec3f& unit_direction, float t_min, f
 struct SurfaceQuery::Impl {
   const Mesh& mesh;
   std::shared_ptr<RTCDeviceTy> device;
+  // The base: every face at the last full build, in Embree's own copies (the mesh's arrays may move).
   RTCScene scene = nullptr;
   RTCGeometry geometry = nullptr;
-  float* vertices = nullptr;  // Embree's padded copy of mesh.positions
-  const Triangle* shared_triangles = nullptr;
+  float* vertices = nullptr;
+  Triangle* triangles = nullptr;
   std::size_t vertex_count = 0;
   std::size_t face_count = 0;
+  std::vector<std::uint8_t> masked;  // per base face: served by the overlay (or gone)
+  // The overlay: the current triangles of changed, moved and appended faces.
+  RTCScene overlay_scene = nullptr;
+  RTCGeometry overlay_geometry = nullptr;
+  float* overlay_vertices = nullptr;
+  Triangle* overlay_triangles = nullptr;
+  std::vector<std::uint32_t> overlay_face_of;  // mesh face per overlay primitive
+  std::vector<std::uint32_t> listed;            // faces the overlay must serve
+  std::vector<std::uint8_t> is_listed;          // per face index
+  std::vector<std::uint32_t> local_of;          // scratch: overlay vertex of a mesh vertex
+  bool dirty = false;
 
   explicit Impl(const Mesh& m) : mesh(m), device(shared_device()) { build(); }
   ~Impl() { release(); }
   Impl(const Impl&) = delete;
   Impl& operator=(const Impl&) = delete;
 
+  SceneView base_view() const { return {vertices, triangles, masked.data(), nullptr}; }
+  SceneView overlay_view() const { return {overlay_vertices, overlay_triangles, nullptr, overlay_face_of.data()}; }
+
+  void release_overlay() {
+    if (overlay_scene) rtcReleaseScene(overlay_scene);
+    if (overlay_geometry) rtcReleaseGeometry(overlay_geometry);
+    overlay_scene = nullptr;
+    overlay_geometry = nullptr;
+    overlay_vertices = nullptr;
+    overlay_triangles = nullptr;
+    overlay_face_of.clear();
+  }
+
   void release() {
+    release_overlay();
     if (scene) rtcReleaseScene(scene);
     if (geometry) rtcReleaseGeometry(geometry);
     scene = nullptr;
     geometry = nullptr;
     vertices = nullptr;
-    shared_triangles = nullptr;
+    triangles = nullptr;
   }
 
   void validate_triangles() const {
@@ -212,6 +259,10 @@ struct SurfaceQuery::Impl {
     RTCDevice dev = device.get();
     vertex_count = mesh.positions.size();
     face_count = mesh.triangles.size();
+    masked.assign(face_count, 0);
+    listed.clear();
+    is_listed.assign(face_count, 0);
+    dirty = false;
     scene = rtcNewScene(dev);
     throw_if_embree_failed(dev, "create a scene");
     // Robust traversal: a ray through a shared edge or vertex must not slip between triangles, or occlusion
@@ -225,10 +276,13 @@ struct SurfaceQuery::Impl {
                                                              3 * sizeof(float), vertex_count));
       throw_if_embree_failed(dev, "allocate the vertex buffer");
       copy_positions();
-      // The index buffer is shared, not copied: the mesh outlives this object by contract.
-      shared_triangles = mesh.triangles.data();
-      rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, shared_triangles, 0,
-                                 sizeof(Triangle), face_count);
+      triangles = static_cast<Triangle*>(
+          rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, sizeof(Triangle), face_count));
+      throw_if_embree_failed(dev, "allocate the index buffer");
+      std::copy(mesh.triangles.begin(), mesh.triangles.end(), triangles);
+      rtcSetGeometryUserData(geometry, &masked);
+      rtcSetGeometryIntersectFilterFunction(geometry, masked_filter);
+      rtcSetGeometryOccludedFilterFunction(geometry, masked_filter);
       rtcCommitGeometry(geometry);
       rtcAttachGeometry(scene, geometry);
       throw_if_embree_failed(dev, "set up the triangle geometry");
@@ -243,9 +297,9 @@ struct SurfaceQuery::Impl {
   }
 
   void refit() {
-    if (mesh.positions.size() != vertex_count || mesh.triangles.size() != face_count ||
-        (face_count > 0 && mesh.triangles.data() != shared_triangles)) {
-      rebuild();  // the arrays were resized or moved: a refit would read stale memory
+    if (mesh.positions.size() != vertex_count || mesh.triangles.size() != face_count || !listed.empty() ||
+        std::any_of(masked.begin(), masked.end(), [](std::uint8_t m) { return m != 0; })) {
+      rebuild();  // the faces changed since the build: a refit would keep stale triangles
       return;
     }
     if (face_count == 0) return;
@@ -255,25 +309,141 @@ struct SurfaceQuery::Impl {
     rtcCommitScene(scene);
     throw_if_embree_failed(device.get(), "refit the BVH");
   }
+
+  void update_faces(std::span<const std::uint32_t> faces) {
+    for (const std::uint32_t f : faces) {
+      if (f >= is_listed.size()) is_listed.resize(std::max<std::size_t>(f + 1, 2 * is_listed.size()), 0);
+      if (f < face_count) masked[f] = 1;
+      if (!is_listed[f]) {
+        is_listed[f] = 1;
+        listed.push_back(f);
+      }
+    }
+    if (!faces.empty()) dirty = true;
+  }
+
+  void commit() {
+    if (!dirty) return;
+    dirty = false;
+    // Faces no longer in the mesh leave the overlay (masked, if they were base faces, until the next build).
+    std::size_t kept = 0;
+    for (const std::uint32_t f : listed) {
+      if (f < mesh.face_count()) {
+        listed[kept++] = f;
+      } else {
+        is_listed[f] = 0;
+      }
+    }
+    listed.resize(kept);
+    // A large overlay slows every query and its rebuild: fold it into a new base.
+    if (listed.size() > std::max<std::size_t>(kOverlayMinimum, face_count / kOverlayFraction)) {
+      rebuild();
+      return;
+    }
+    release_overlay();
+    if (listed.empty()) return;
+    RTCDevice dev = device.get();
+    const std::size_t n = mesh.vertex_count();
+    if (local_of.size() < n) local_of.resize(n, kNoVertex);
+    std::vector<std::uint32_t> used;
+    used.reserve(listed.size());
+    std::vector<Triangle> local(listed.size());
+    for (std::size_t i = 0; i < listed.size(); ++i) {
+      const Triangle& t = mesh.triangles[listed[i]];
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t v = t[k];
+        SCANPAINT_CHECK(v < n, "SurfaceQuery: an updated triangle names a missing vertex");
+        if (local_of[v] == kNoVertex) {
+          local_of[v] = static_cast<std::uint32_t>(used.size());
+          used.push_back(v);
+        }
+        local[i][k] = local_of[v];
+      }
+    }
+    overlay_scene = rtcNewScene(dev);
+    rtcSetSceneFlags(overlay_scene, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(overlay_scene, RTC_BUILD_QUALITY_LOW);
+    overlay_geometry = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+    throw_if_embree_failed(dev, "create the overlay geometry");
+    overlay_vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
+        overlay_geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), used.size()));
+    overlay_triangles = static_cast<Triangle*>(rtcSetNewGeometryBuffer(
+        overlay_geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, sizeof(Triangle), local.size()));
+    throw_if_embree_failed(dev, "allocate the overlay buffers");
+    for (std::size_t i = 0; i < used.size(); ++i) {
+      const Vec3f& p = mesh.positions[used[i]];
+      if (!finite(p))
+        throw InvalidInput("SurfaceQuery: vertex " + std::to_string(used[i]) + " has a non-finite position");
+      overlay_vertices[3 * i + 0] = p.x();
+      overlay_vertices[3 * i + 1] = p.y();
+      overlay_vertices[3 * i + 2] = p.z();
+      local_of[used[i]] = kNoVertex;
+    }
+    std::copy(local.begin(), local.end(), overlay_triangles);
+    overlay_face_of = listed;
+    rtcCommitGeometry(overlay_geometry);
+    rtcAttachGeometry(overlay_scene, overlay_geometry);
+    rtcCommitScene(overlay_scene);
+    throw_if_embree_failed(dev, "build the overlay BVH");
+  }
+
+  static constexpr std::uint32_t kNoVertex = ~std::uint32_t{0};
+  static constexpr std::size_t kOverlayMinimum = 1 << 16;
+  static constexpr std::size_t kOverlayFraction = 8;
+
+  bool empty() const { return face_count == 0 && overlay_face_of.empty(); }
+
+  bool blocked(const Vec3f& origin, const Vec3f& unit_direction, float near, float far) const {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRay ray = make_ray(origin, unit_direction, near, far);
+    rtcOccluded1(scene, &context, &ray);
+    if (ray.tfar < 0.0f) return true;  // Embree sets tfar to -inf on a hit
+    if (!overlay_scene) return false;
+    ray = make_ray(origin, unit_direction, near, far);
+    rtcInitIntersectContext(&context);
+    rtcOccluded1(overlay_scene, &context, &ray);
+    return ray.tfar < 0.0f;
+  }
+
+  void require_current() const {
+    SCANPAINT_CHECK(!dirty, "SurfaceQuery: faces were updated but not committed");
+  }
 };
 
 SurfaceQuery::SurfaceQuery(const Mesh& mesh) : impl_(std::make_unique<Impl>(mesh)) {}
 SurfaceQuery::~SurfaceQuery() = default;
 
-std::optional<ClosestPoint> SurfaceQuery::closest_point(const Vec3f& p, float max_distance) const {
-  require_finite(p, "closest-point query point");
-  if (std::isnan(max_distance)) throw InvalidInput("SurfaceQuery: closest-point max_distance is NaN");
-  if (impl_->face_count == 0 || max_distance < 0) return std::nullopt;
-  ClosestPointSearch search{impl_->vertices, impl_->shared_triangles, p, {}, false};
+namespace {
+
+RTCPointQuery make_point_query(const Vec3f& p, float radius) {
   RTCPointQuery query;
   query.x = p.x();
   query.y = p.y();
   query.z = p.z();
   query.time = 0.0f;
-  query.radius = max_distance;
+  query.radius = radius;
+  return query;
+}
+
+}  // namespace
+
+std::optional<ClosestPoint> SurfaceQuery::closest_point(const Vec3f& p, float max_distance) const {
+  require_finite(p, "closest-point query point");
+  if (std::isnan(max_distance)) throw InvalidInput("SurfaceQuery: closest-point max_distance is NaN");
+  impl_->require_current();
+  if (impl_->empty() || max_distance < 0) return std::nullopt;
+  ClosestPointSearch search{impl_->base_view(), p, {}, false};
+  RTCPointQuery query = make_point_query(p, max_distance);
   RTCPointQueryContext context;
   rtcInitPointQueryContext(&context);
   rtcPointQuery(impl_->scene, &query, &context, closest_point_callback, &search);
+  if (impl_->overlay_scene) {
+    search.view = impl_->overlay_view();
+    query = make_point_query(p, search.found ? search.best.distance : max_distance);
+    rtcInitPointQueryContext(&context);
+    rtcPointQuery(impl_->overlay_scene, &query, &context, closest_point_callback, &search);
+  }
   if (!search.found) return std::nullopt;
   return search.best;
 }
@@ -282,17 +452,19 @@ void SurfaceQuery::faces_within(const Vec3f& p, float radius, std::vector<std::u
                                 std::vector<float>* distances) const {
   require_finite(p, "faces_within query point");
   if (std::isnan(radius)) throw InvalidInput("SurfaceQuery: faces_within radius is NaN");
-  if (impl_->face_count == 0 || radius < 0) return;
-  FacesWithinSearch search{impl_->vertices, impl_->shared_triangles, p, radius, &faces, distances};
-  RTCPointQuery query;
-  query.x = p.x();
-  query.y = p.y();
-  query.z = p.z();
-  query.time = 0.0f;
-  query.radius = radius;
+  impl_->require_current();
+  if (impl_->empty() || radius < 0) return;
+  FacesWithinSearch search{impl_->base_view(), p, radius, &faces, distances};
+  RTCPointQuery query = make_point_query(p, radius);
   RTCPointQueryContext context;
   rtcInitPointQueryContext(&context);
   rtcPointQuery(impl_->scene, &query, &context, faces_within_callback, &search);
+  if (impl_->overlay_scene) {
+    search.view = impl_->overlay_view();
+    query = make_point_query(p, radius);
+    rtcInitPointQueryContext(&context);
+    rtcPointQuery(impl_->overlay_scene, &query, &context, faces_within_callback, &search);
+  }
 }
 
 std::optional<RayHit> SurfaceQuery::intersect(const Vec3f& origin, const Vec3f& direction, float t_min,
@@ -303,27 +475,40 @@ std::optional<RayHit> SurfaceQuery::intersect(const Vec3f& origin, const Vec3f& 
   if (!(length > 0.0f)) throw InvalidInput("SurfaceQuery: ray direction is zero");
   if (!(t_min >= 0.0f)) throw InvalidInput("SurfaceQuery: ray t_min must be >= 0 (and not NaN)");
   if (std::isnan(t_max)) throw InvalidInput("SurfaceQuery: ray t_max is NaN");
-  if (impl_->face_count == 0 || t_min > t_max) return std::nullopt;
+  impl_->require_current();
+  if (impl_->empty() || t_min > t_max) return std::nullopt;
 
+  const auto trace = [&](RTCScene scene, float far, RTCRayHit& rayhit) {
+    rayhit.ray = make_ray(origin, direction / length, t_min, far);
+    rayhit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rayhit.hit.primID = RTC_INVALID_GEOMETRY_ID;
+    rayhit.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    rtcIntersect1(scene, &context, &rayhit);
+    return rayhit.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+  };
   RTCRayHit rayhit;
-  rayhit.ray = make_ray(origin, direction / length, t_min, t_max);
-  rayhit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rayhit.hit.primID = RTC_INVALID_GEOMETRY_ID;
-  rayhit.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  rtcIntersect1(impl_->scene, &context, &rayhit);
-  if (rayhit.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+  std::optional<SceneView> view;
+  RTCRayHit best;
+  if (trace(impl_->scene, t_max, rayhit)) {
+    best = rayhit;
+    view = impl_->base_view();
+  }
+  if (impl_->overlay_scene && trace(impl_->overlay_scene, view ? best.ray.tfar : t_max, rayhit)) {
+    best = rayhit;
+    view = impl_->overlay_view();
+  }
+  if (!view) return std::nullopt;
 
   RayHit hit;
-  hit.t = rayhit.ray.tfar;
-  hit.face = rayhit.hit.primID;
-  hit.u = rayhit.hit.u;
-  hit.v = rayhit.hit.v;
+  hit.t = best.ray.tfar;
+  hit.face = view->face(best.hit.primID);
+  hit.u = best.hit.u;
+  hit.v = best.hit.v;
   // The point from the barycentrics lies on the triangle itself, not a rounding step off it.
-  const Triangle& t = impl_->shared_triangles[hit.face];
-  const auto vertex = [&](std::uint32_t i) { return Eigen::Map<const Vec3f>(impl_->vertices + 3 * std::size_t{i}); };
-  hit.point = (1.0f - hit.u - hit.v) * vertex(t[0]) + hit.u * vertex(t[1]) + hit.v * vertex(t[2]);
+  const Triangle& t = view->triangles[best.hit.primID];
+  hit.point = (1.0f - hit.u - hit.v) * view->vertex(t[0]) + hit.u * view->vertex(t[1]) + hit.v * view->vertex(t[2]);
   return hit;
 }
 
@@ -331,14 +516,11 @@ bool SurfaceQuery::occluded(const Vec3f& a, const Vec3f& b, float epsilon) const
   require_finite(a, "occlusion segment start");
   require_finite(b, "occlusion segment end");
   if (!(epsilon >= 0.0f)) throw InvalidInput("SurfaceQuery: occlusion epsilon must be >= 0 (and not NaN)");
+  impl_->require_current();
   const Vec3f d = b - a;
   const float length = d.norm();
-  if (impl_->face_count == 0 || length <= 2.0f * epsilon) return false;
-  RTCRay ray = make_ray(a, d / length, epsilon, length - epsilon);
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  rtcOccluded1(impl_->scene, &context, &ray);
-  return ray.tfar < 0.0f;  // Embree sets tfar to -inf on a hit
+  if (impl_->empty() || length <= 2.0f * epsilon) return false;
+  return impl_->blocked(a, d / length, epsilon, length - epsilon);
 }
 
 void SurfaceQuery::occluded_many(const Vec3f& from, std::span<const Vec3f> targets, float epsilon,
@@ -349,7 +531,8 @@ void SurfaceQuery::occluded_many(const Vec3f& from, std::span<const Vec3f> targe
     throw InvalidInput("SurfaceQuery: occluded_many needs one output per target (" + std::to_string(targets.size()) +
                        " targets, " + std::to_string(blocked.size()) + " outputs)");
   }
-  if (impl_->face_count == 0) {
+  impl_->require_current();
+  if (impl_->empty()) {
     std::fill(blocked.begin(), blocked.end(), std::uint8_t{0});
     return;
   }
@@ -357,17 +540,13 @@ void SurfaceQuery::occluded_many(const Vec3f& from, std::span<const Vec3f> targe
   // (14.1 ms) for the 35,947 vertices of the bunny seen from one point (8.2 ms), because rays to vertices
   // in index order diverge too much to share a traversal. Large batches are split across threads.
   const auto trace = [&](std::size_t begin, std::size_t end) {
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
     for (std::size_t i = begin; i < end; ++i) {
       require_finite(targets[i], "occlusion target");
       const Vec3f d = targets[i] - from;
       const float length = d.norm();
       blocked[i] = 0;
       if (length <= 2.0f * epsilon) continue;
-      RTCRay ray = make_ray(from, d / length, epsilon, length - epsilon);
-      rtcOccluded1(impl_->scene, &context, &ray);
-      blocked[i] = ray.tfar < 0.0f ? 1 : 0;  // Embree sets tfar to -inf on a hit
+      blocked[i] = impl_->blocked(from, d / length, epsilon, length - epsilon) ? 1 : 0;
     }
   };
   constexpr std::size_t kParallelChunk = 1024;
@@ -378,6 +557,11 @@ void SurfaceQuery::occluded_many(const Vec3f& from, std::span<const Vec3f> targe
     trace(0, targets.size());
   }
 }
+
+void SurfaceQuery::update_faces(std::span<const std::uint32_t> faces) { impl_->update_faces(faces); }
+void SurfaceQuery::commit() { impl_->commit(); }
+bool SurfaceQuery::needs_commit() const { return impl_->dirty; }
+std::size_t SurfaceQuery::overlay_faces() const { return impl_->listed.size(); }
 
 void SurfaceQuery::refit() { impl_->refit(); }
 void SurfaceQuery::rebuild() { impl_->rebuild(); }

@@ -1,6 +1,10 @@
 #pragma once
 // Ray, occlusion and closest-point queries on a mesh's triangles, backed by Embree 3. Build once per mesh;
-// after positions change (displacement), call refit() (or rebuild() after a topology change).
+// after positions change everywhere, call refit() (or rebuild() after a topology change). Local edits (the
+// displacement brush: a few moved vertices, split or appended faces) go through update_faces() and
+// commit(): the faces named there leave the base BVH (masked by a filter, the BVH untouched) and live in a
+// small overlay BVH rebuilt at each commit, until the overlay grows past max(65,536, 1/8 of the base) faces
+// and a commit rebuilds everything. The index keeps its own copy of positions and triangles.
 //
 // Thread safety: queries are const and may run concurrently; refit/rebuild may not overlap queries.
 
@@ -56,8 +60,16 @@ class SurfaceQuery {
   void occluded_many(const Vec3f& from, std::span<const Vec3f> targets, float epsilon,
                      std::span<std::uint8_t> blocked) const;
 
-  //! Positions moved, topology unchanged.
+  //! Positions moved, topology unchanged. Rebuilds instead when faces were updated since the last build.
   void refit();
+  //! The triangles of these faces changed, or their vertices moved, or they were appended, or they are gone
+  //! (index at or beyond the mesh's face count). Queries are refused (InternalError) until commit().
+  void update_faces(std::span<const std::uint32_t> faces);
+  //! Brings the index up to date with the mesh after update_faces (cost: the overlay's faces).
+  void commit();
+  bool needs_commit() const;
+  //! Faces currently served by the overlay.
+  std::size_t overlay_faces() const;
   //! Triangles were added or changed.
   void rebuild();
 
