@@ -124,6 +124,11 @@ class Canvas {
   const Mesh& mesh() const { return mesh_; }
   //! Current voxel edge of the index (chosen from the brush reach).
   float voxel_size() const;
+  //! The incrementally maintained index (for checks against one rebuilt from scratch).
+  const EditableTopology& topology() const { return *topology_; }
+  const VoxelHash& voxel_hash() const { return *voxels_; }
+  //! The ray index brought up to date with the mesh, or nullptr when no brush so far needed one.
+  const SurfaceQuery* ray_index();
   //! Bytes of index and scratch memory held by the canvas (not the mesh, the undo history or Embree's BVH).
   std::size_t memory_bytes() const;
 

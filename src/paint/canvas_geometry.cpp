@@ -36,6 +36,8 @@ SurfaceQuery& Canvas::surface() {
   return *surface_;
 }
 
+const SurfaceQuery* Canvas::ray_index() { return surface_ ? &surface() : nullptr; }
+
 void Canvas::grow_scratch() {
   const std::size_t vertices = mesh_.vertex_count(), faces = mesh_.face_count();
   if (vertex_stamp_.size() < vertices) {

@@ -2,6 +2,7 @@ set(paint_test_sources
   brush_file_test.cpp
   brush_volume_test.cpp
   canvas_test.cpp
+  displace_test.cpp
   filter_test.cpp
   sweep_test.cpp
   undo_test.cpp)

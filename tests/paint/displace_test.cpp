@@ -1,0 +1,222 @@
+// The displacement brush: closed-form motion on a plane, splitting after strong pulls (edge bound, no
+// slivers, closed manifold stays so), original indices kept, undo and redo bit for bit, and the incremental
+// index against one rebuilt from scratch.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "core/errors.h"
+#include "core/topology.h"
+#include "geometry_checks.h"
+#include "paint/canvas.h"
+#include "support/test_meshes.h"
+
+namespace scanpaint::paint {
+namespace {
+
+using test::expect_bitwise_equal;
+
+Brush displace_brush(float radius, float amount, int sign, float max_edge, FilterKind kind = FilterKind::distance) {
+  Brush b;
+  b.shape.radius = radius;
+  b.filter.kind = kind;
+  b.filter.alpha = 1.0f;
+  b.filter.falloff = Falloff::linear;
+  b.displace = Displacement{amount, sign, max_edge};
+  return b;
+}
+
+bool same(const Vec3f& a, const Vec3f& b) { return std::memcmp(a.data(), b.data(), sizeof(Vec3f)) == 0; }
+
+TEST(Displace, PlaneMovesByFalloffScaledAmountClosedForm) {
+  for (const int sign : {1, -1}) {
+    Mesh mesh = scanpaint::test::grid_plane(40, 40, 0.05f);  // 2 x 2, facing +z
+    const float radius = 0.4f, amount = 0.1f;
+    Canvas canvas(mesh, displace_brush(radius, amount, sign, 10.0f));
+    const Mesh before = mesh;
+    const Vec3f tip(1.01f, 0.97f, 0.0f);
+    const ChangeSet& changes = canvas.paint(BrushPose::pointing(tip, Vec3f(0, 0, -1)));
+    EXPECT_TRUE(changes.geometry);
+    EXPECT_FALSE(changes.topology);
+    ASSERT_EQ(mesh.vertex_count(), before.vertex_count());
+    std::size_t inside = 0;
+    for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+      const Vec3f& p0 = before.positions[v];
+      const double d = (p0 - tip).cast<double>().norm();
+      if (d <= radius) {
+        ++inside;
+        // Pull (+1) moves against the brush direction -z, i.e. up.
+        const double expected = sign * amount * (1.0 - d / radius);
+        EXPECT_NEAR(mesh.positions[v].z(), expected, 1e-6) << v;
+        EXPECT_EQ(mesh.positions[v].x(), p0.x());
+        EXPECT_EQ(mesh.positions[v].y(), p0.y());
+      } else {
+        EXPECT_TRUE(same(mesh.positions[v], p0)) << "vertex " << v << " outside the brush moved";
+      }
+    }
+    EXPECT_GT(inside, 150u);
+    // Normals: those of the displaced region and its ring equal a from-scratch computation; the rest are
+    // the plane's.
+    Mesh reference = mesh;
+    compute_vertex_normals(reference);
+    for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+      EXPECT_NEAR((mesh.normals[v] - reference.normals[v]).norm(), 0.0f, 1e-5f) << v;
+      if ((before.positions[v] - tip).norm() > radius + 0.2f) {
+        EXPECT_TRUE(same(mesh.normals[v], before.normals[v]));
+      }
+    }
+  }
+}
+
+TEST(Displace, OverFilterMovesEveryReachedVertexByAmount) {
+  Mesh mesh = scanpaint::test::grid_plane(20, 20, 0.1f);
+  Canvas canvas(mesh, displace_brush(0.35f, 0.05f, -1, 10.0f, FilterKind::over));
+  const Mesh before = mesh;
+  const Vec3f tip(1.0f, 1.0f, 0.0f);
+  canvas.paint(BrushPose::pointing(tip, Vec3f(0, 0, -1)));
+  for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+    const bool in = (before.positions[v] - tip).norm() <= 0.35f;
+    EXPECT_NEAR(mesh.positions[v].z(), in ? -0.05f : 0.0f, 1e-7f) << v;
+  }
+}
+
+struct PullResult {
+  Mesh before, after;
+};
+
+// Pulls the north cap of an icosphere far out, 40 samples at a drifting pose.
+void pull_cap(Canvas& canvas, int samples) {
+  canvas.begin_stroke();
+  for (int i = 0; i < samples; ++i) {
+    const float x = 0.01f * static_cast<float>(i % 7);
+    canvas.paint(BrushPose::pointing(Vec3f(x, 0.0f, 1.05f), Vec3f(0, 0, -1)));
+  }
+  canvas.end_stroke();
+}
+
+TEST(Displace, StrongPullsSplitEdgesKeepManifoldAndNoSlivers) {
+  Mesh mesh = scanpaint::test::icosphere(3);
+  const std::size_t original_vertices = mesh.vertex_count(), original_faces = mesh.face_count();
+  const float max_edge = 0.2f;
+  ASSERT_LT(test::longest_edge(mesh), max_edge);
+  const double original_min_angle = test::min_angle_deg(mesh);
+  Brush brush = displace_brush(0.5f, 0.04f, 1, max_edge);
+  brush.filter.falloff = Falloff::smooth;
+  brush.occlusion = Occlusion::none;
+  Canvas canvas(mesh, brush);
+  const Mesh before = mesh;
+  pull_cap(canvas, 40);
+  // The cap rose towards the tip and past it, until it left the brush: far past the edge bound.
+  float top = 0;
+  for (const Vec3f& p : mesh.positions) top = std::max(top, p.z());
+  EXPECT_GT(top, 1.4f);
+  EXPECT_GT(mesh.vertex_count(), original_vertices + 100);
+  EXPECT_EQ(mesh.face_count() - original_faces, 2 * (mesh.vertex_count() - original_vertices));
+  EXPECT_LE(test::longest_edge(mesh), max_edge * (1 + 1e-5));
+  const double min_angle = test::min_angle_deg(mesh);
+  RecordProperty("min_angle_deg", std::to_string(min_angle));
+  EXPECT_GT(original_min_angle, 50.0);
+  EXPECT_GT(min_angle, 10.0) << "a sliver: " << min_angle << " degrees";
+  const TopologyReport report = analyze_topology(mesh, build_topology(mesh));
+  EXPECT_EQ(report.boundary_edges, 0u);
+  EXPECT_EQ(report.nonmanifold_edges, 0u);
+  EXPECT_EQ(report.degenerate_faces, 0u);
+  EXPECT_EQ(report.duplicate_faces, 0u);
+  EXPECT_EQ(report.components_with_faces, 1u);
+  // Original vertices keep their indices; those the brush never reached keep their positions.
+  for (std::size_t v = 0; v < original_vertices; ++v) {
+    if (before.positions[v].z() < 1.05f - 0.5f - 0.07f) {
+      EXPECT_TRUE(same(mesh.positions[v], before.positions[v])) << v;
+    }
+  }
+}
+
+TEST(Displace, UndoRestoresBitForBitAndRedoReapplies) {
+  Mesh mesh = scanpaint::test::icosphere(3);
+  Brush brush = displace_brush(0.5f, 0.04f, 1, 0.2f);
+  brush.occlusion = Occlusion::none;
+  brush.glue = true;  // the ray index exists from the start and follows every edit
+  Canvas canvas(mesh, brush);
+  scanpaint::test::randomize_colors(mesh, 7);
+  const Mesh before = mesh;
+  pull_cap(canvas, 25);
+  const Mesh after = mesh;
+  ASSERT_GT(after.vertex_count(), before.vertex_count());
+  test::expect_index_matches_rebuilt(canvas, 1, /*check_rays=*/true);
+
+  const ChangeSet& undone = canvas.undo();
+  EXPECT_TRUE(undone.topology);
+  EXPECT_TRUE(undone.geometry);
+  expect_bitwise_equal(mesh, before);
+  test::expect_index_matches_rebuilt(canvas, 2, true);
+
+  const ChangeSet& redone = canvas.redo();
+  EXPECT_TRUE(redone.topology);
+  expect_bitwise_equal(mesh, after);
+  test::expect_index_matches_rebuilt(canvas, 3, true);
+
+  // A second stroke on top, then both undone.
+  pull_cap(canvas, 10);
+  canvas.undo();
+  expect_bitwise_equal(mesh, after);
+  canvas.undo();
+  expect_bitwise_equal(mesh, before);
+  test::expect_index_matches_rebuilt(canvas, 4, true);
+  EXPECT_FALSE(canvas.can_undo());
+}
+
+TEST(Displace, PlaneStrokeIndexMatchesRebuilt) {
+  Mesh mesh = scanpaint::test::grid_plane(30, 30, 0.05f);
+  Brush brush = displace_brush(0.3f, 0.03f, 1, 0.08f);
+  brush.occlusion = Occlusion::visible;
+  Canvas canvas(mesh, brush);
+  canvas.begin_stroke();
+  for (int i = 0; i < 30; ++i)
+    canvas.paint(BrushPose::pointing(Vec3f(0.4f + 0.03f * static_cast<float>(i), 0.7f, 0.0f), Vec3f(0, 0, -1)));
+  canvas.end_stroke();
+  EXPECT_GT(canvas.last_stats().splits + mesh.vertex_count(), 961u);
+  EXPECT_GT(mesh.vertex_count(), 961u);
+  EXPECT_LE(test::longest_edge(mesh), 0.08 * (1 + 1e-5));
+  const TopologyReport report = analyze_topology(mesh, build_topology(mesh));
+  EXPECT_EQ(report.boundary_edges, 4u * 30u);  // the rim is never reached: no T-junction, no hole
+  EXPECT_EQ(report.nonmanifold_edges, 0u);
+  test::expect_index_matches_rebuilt(canvas, 5, true);
+}
+
+TEST(Displace, FlatFillFollowsSplitTopology) {
+  Mesh mesh = scanpaint::test::grid_plane(20, 20, 0.1f);
+  Brush brush = displace_brush(0.4f, 0.08f, 1, 0.12f);
+  brush.fill = Fill::flood;
+  Canvas canvas(mesh, brush);
+  for (int i = 0; i < 6; ++i) canvas.paint(BrushPose::pointing(Vec3f(1.0f, 1.0f, 0.0f), Vec3f(0, 0, -1)));
+  canvas.end_stroke();
+  // The flood reached the new vertices: the bump's apex rose 6 samples' worth.
+  float top = 0;
+  for (const Vec3f& p : mesh.positions) top = std::max(top, p.z());
+  EXPECT_GT(top, 0.25f);
+  test::expect_index_matches_rebuilt(canvas, 6, false);
+}
+
+TEST(Displace, ValidationNamesTheValue) {
+  Brush brush;
+  brush.displace = Displacement{0.0f, 1, 0.1f};
+  EXPECT_THROW(validate_brush(brush), InvalidInput);
+  brush.displace = Displacement{0.1f, 0, 0.1f};
+  EXPECT_THROW(validate_brush(brush), InvalidInput);
+  brush.displace = Displacement{0.1f, 1, -1.0f};
+  EXPECT_THROW(validate_brush(brush), InvalidInput);
+  brush.displace = Displacement{0.1f, 1, std::nanf("")};
+  try {
+    validate_brush(brush);
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("max_edge_length"), std::string::npos);
+  }
+  brush.displace = Displacement{0.1f, -1, 0.1f};
+  EXPECT_NO_THROW(validate_brush(brush));
+}
+
+}  // namespace
+}  // namespace scanpaint::paint
