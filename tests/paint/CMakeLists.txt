@@ -3,6 +3,7 @@ set(paint_test_sources
   brush_volume_test.cpp
   canvas_test.cpp
   displace_test.cpp
+  refine_test.cpp
   filter_test.cpp
   sweep_test.cpp
   undo_test.cpp)
