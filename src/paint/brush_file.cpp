@@ -61,6 +61,32 @@ const char* name_of(Enum e, const std::pair<const char*, Enum> (&options)[N]) {
   return "?";
 }
 
+constexpr std::pair<const char*, int> kDirections[] = {{"pull", 1}, {"push", -1}};
+
+Displacement parse_displace(const json& value, const std::filesystem::path& name) {
+  if (!value.is_object())
+    bad_key(name, "displace", "must be an object {\"amount\", \"direction\", \"max_edge_length\"}, got " + value.dump());
+  Displacement d;
+  std::optional<float> amount, max_edge;
+  for (const auto& [key, item] : value.items()) {
+    const std::string path = "displace." + key;
+    if (key == "amount") {
+      amount = positive(item, name, path);
+    } else if (key == "direction") {
+      d.sign = choice(item, name, path, kDirections);
+    } else if (key == "max_edge_length") {
+      max_edge = positive(item, name, path);
+    } else {
+      bad_key(name, path, "unknown key (known: amount, direction, max_edge_length)");
+    }
+  }
+  if (!amount) bad_key(name, "displace.amount", "is required");
+  if (!max_edge) bad_key(name, "displace.max_edge_length", "is required");
+  d.amount = *amount;
+  d.max_edge_length = *max_edge;
+  return d;
+}
+
 std::uint64_t line_of(std::string_view text, std::size_t byte) {
   byte = std::min(byte, text.size());
   std::uint64_t line = 1;
@@ -126,13 +152,18 @@ Brush parse_brush_json(std::string_view text, const std::filesystem::path& name,
       brush.fill = choice(value, name, key, kFills);
     } else if (key == "occlusion") {
       brush.occlusion = choice(value, name, key, kOcclusions);
+    } else if (key == "displace") {
+      brush.displace = parse_displace(value, name);
+    } else if (key == "refine") {
+      if (!value.is_boolean()) bad_key(name, key, "must be true or false, got " + value.dump());
+      brush.refine = value.get<bool>();
     } else if (key == "glue") {
       if (!value.is_boolean()) bad_key(name, key, "must be true or false, got " + value.dump());
       brush.glue = value.get<bool>();
     } else {
       bad_key(name, key,
               "unknown key (known: shape, radius, length, angle_deg, height, color, filter, alpha, "
-              "falloff, fill, occlusion, glue)");
+              "falloff, fill, occlusion, glue, displace, refine)");
     }
   }
   const bool needs_default = !radius || (!length && brush.shape.kind == BrushShapeKind::cylinder) ||
@@ -174,6 +205,14 @@ std::string brush_to_json(const Brush& brush) {
   j["fill"] = name_of(brush.fill, kFills);
   j["occlusion"] = name_of(brush.occlusion, kOcclusions);
   j["glue"] = brush.glue;
+  if (const auto& d = brush.displace) {
+    nlohmann::ordered_json displace;
+    displace["amount"] = d->amount;
+    displace["direction"] = d->sign < 0 ? "push" : "pull";
+    displace["max_edge_length"] = d->max_edge_length;
+    j["displace"] = displace;
+  }
+  j["refine"] = brush.refine;
   return j.dump(2) + "\n";
 }
 

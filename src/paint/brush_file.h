@@ -3,6 +3,8 @@
 //
 //   {"shape": "cone", "angle_deg": 20, "height": 0.02, "color": [200, 30, 30, 255],
 //    "filter": "distance", "falloff": "smooth", "alpha": 0.8, "fill": "volume", "occlusion": "visible"}
+//   {"shape": "sphere", "radius": 0.01, "filter": "distance", "falloff": "smooth", "alpha": 1,
+//    "displace": {"amount": 0.0005, "direction": "pull", "max_edge_length": 0.003}}
 //
 // Keys, all optional:
 //   shape      "sphere" | "cylinder" | "cone"                       default "sphere"
@@ -17,6 +19,12 @@
 //   fill       "flood" | "volume"                                   default "volume"
 //   occlusion  "facing" | "visible" | "none"                        default "facing"
 //   glue       true | false                                         default false
+//   displace   the displacement brush (brush.h): moves the surface instead of painting it, e.g.
+//                {"amount": 0.001, "direction": "pull", "max_edge_length": 0.004}
+//              amount (> 0) and max_edge_length (> 0), mesh units, required; direction "pull" (towards
+//              the stylus) | "push", default "pull"                default none (the brush paints)
+//   refine     true | false: split triangles under the brush until the colour source's detail shows
+//                                                                   default false
 // reference_length is the size sizes default against; the CLI passes the mesh's bounding-box diagonal.
 
 #include <filesystem>

@@ -131,5 +131,37 @@ TEST(BrushFile, ReadsFiles) {
   EXPECT_THROW(read_brush_file(dir / "missing.json", 1.0f), IoError);
 }
 
+TEST(BrushFile, DisplaceAndRefine) {
+  Brush b = parse_brush_json(
+      R"({"displace": {"amount": 0.25, "direction": "push", "max_edge_length": 0.5}, "refine": true})", "b", 1.0f);
+  ASSERT_TRUE(b.displace.has_value());
+  EXPECT_EQ(b.displace->amount, 0.25f);
+  EXPECT_EQ(b.displace->sign, -1);
+  EXPECT_EQ(b.displace->max_edge_length, 0.5f);
+  EXPECT_TRUE(b.refine);
+  const Brush again = parse_brush_json(brush_to_json(b), "again", 1.0f);
+  ASSERT_TRUE(again.displace.has_value());
+  EXPECT_EQ(again.displace->amount, 0.25f);
+  EXPECT_EQ(again.displace->sign, -1);
+  EXPECT_EQ(again.displace->max_edge_length, 0.5f);
+  EXPECT_TRUE(again.refine);
+  const Brush pull = parse_brush_json(R"({"displace": {"amount": 1, "max_edge_length": 2}})", "b", 1.0f);
+  EXPECT_EQ(pull.displace->sign, 1);
+  EXPECT_FALSE(pull.refine);
+  EXPECT_FALSE(parse_brush_json(brush_to_json(Brush{}), "plain", 1.0f).displace.has_value());
+
+  EXPECT_NE(error_of(R"({"displace": 1})").find("\"displace\""), std::string::npos);
+  EXPECT_NE(error_of(R"({"displace": {"max_edge_length": 1}})").find("\"displace.amount\""), std::string::npos);
+  EXPECT_NE(error_of(R"({"displace": {"amount": 1}})").find("\"displace.max_edge_length\""), std::string::npos);
+  EXPECT_NE(error_of(R"({"displace": {"amount": -1, "max_edge_length": 1}})").find("\"displace.amount\""),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"displace": {"amount": 1, "max_edge_length": 1, "direction": "up"}})")
+                .find("\"displace.direction\""),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"displace": {"amount": 1, "max_edge_length": 1, "speed": 2}})").find("\"displace.speed\""),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"refine": 1})").find("\"refine\""), std::string::npos);
+}
+
 }  // namespace
 }  // namespace scanpaint::paint
