@@ -1,5 +1,5 @@
 // The paint engine per sample, on the glmark2 bunny subdivided to 1.1M (level 2) and 17.8M (level 4)
-// triangles: a slow sphere stroke painting about 2,000 vertices per sample, the same with `visible`
+// triangles (the displacement brush also on the bunny itself): a slow sphere stroke painting about 2,000 vertices per sample, the same with `visible`
 // occlusion and with flood fill, fast strokes, cylinder and cone sweeps, and the undo memory per painted
 // vertex. Each iteration is one sample of a stroke that wanders over the surface; per-sample times are
 // reported as counters (median_ms, p99_ms) besides Google Benchmark's mean.
@@ -92,7 +92,8 @@ void run_stroke(benchmark::State& state, const Scene& s, const Brush& brush, std
   Canvas canvas(mesh, brush);
   std::vector<double> ms;
   ms.reserve(1 << 16);
-  std::size_t i = 0, in_stroke = 0, in_volume = 0, changed = 0, samples = 0, candidates = 0, substeps = 0, rays = 0;
+  std::size_t i = 0, in_stroke = 0, in_volume = 0, changed = 0, samples = 0, candidates = 0, substeps = 0, rays = 0,
+              splits = 0;
   for (auto _ : state) {
     if (in_stroke == stroke_samples) {
       state.PauseTiming();
@@ -114,6 +115,7 @@ void run_stroke(benchmark::State& state, const Scene& s, const Brush& brush, std
     candidates += canvas.last_stats().candidates;
     substeps += static_cast<std::size_t>(canvas.last_stats().substeps);
     rays += canvas.last_stats().rays;
+    splits += canvas.last_stats().splits;
   }
   state.counters["median_ms"] = percentile(ms, 0.5);
   state.counters["p99_ms"] = percentile(ms, 0.99);
@@ -123,6 +125,7 @@ void run_stroke(benchmark::State& state, const Scene& s, const Brush& brush, std
   state.counters["substeps"] = static_cast<double>(substeps) / static_cast<double>(samples);
   state.counters["rays"] = static_cast<double>(rays) / static_cast<double>(samples);
   state.counters["triangles"] = static_cast<double>(mesh.face_count());
+  state.counters["splits"] = static_cast<double>(splits) / static_cast<double>(samples);
 }
 
 Brush sphere(float radius, Fill fill, Occlusion occlusion) {
@@ -183,6 +186,32 @@ void BM_ConeStroke(benchmark::State& state) {
 BENCHMARK(BM_ConeStroke)->Arg(2)->Arg(4)->Unit(benchmark::kMicrosecond)->Iterations(2000);
 
 // Not a timing: undo bytes per painted vertex after strokes of the slow sphere path.
+// The displacement brush: the same slow walk pulling the surface out by a fiftieth of the radius per sample
+// (smooth falloff), edges split past twice the mean edge length. Arg: subdivision levels (0: the bunny).
+Brush displace_brush(const Scene& s, bool glue) {
+  Brush b = sphere(s.radius, Fill::volume, Occlusion::facing);
+  b.filter.kind = FilterKind::distance;
+  b.filter.falloff = Falloff::smooth;
+  b.filter.alpha = 1.0f;
+  const float mean_edge = VoxelHash::suggest_voxel_size(s.mesh) / 2.5f;
+  b.displace = Displacement{0.02f * s.radius, 1, 2.0f * mean_edge};
+  b.glue = glue;
+  return b;
+}
+
+void BM_DisplaceStroke(benchmark::State& state) {
+  const Scene& s = scene(static_cast<int>(state.range(0)));
+  run_stroke(state, s, displace_brush(s, false), 1);
+}
+BENCHMARK(BM_DisplaceStroke)->Arg(0)->Arg(2)->Unit(benchmark::kMicrosecond)->Iterations(3000);
+
+// The same with glue: the ray index (overlay BVH) is brought up to date before every sample.
+void BM_DisplaceStrokeGlue(benchmark::State& state) {
+  const Scene& s = scene(static_cast<int>(state.range(0)));
+  run_stroke(state, s, displace_brush(s, true), 1);
+}
+BENCHMARK(BM_DisplaceStrokeGlue)->Arg(0)->Arg(2)->Unit(benchmark::kMicrosecond)->Iterations(3000);
+
 void BM_UndoMemoryPerPaintedVertex(benchmark::State& state) {
   const Scene& s = scene(static_cast<int>(state.range(0)));
   Mesh mesh = s.mesh;
