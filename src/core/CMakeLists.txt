@@ -1,5 +1,6 @@
 scanpaint_add_library(core
   SOURCES
+    editable_topology.cpp
     errors.cpp
     memory.cpp
     memory_budget.cpp
