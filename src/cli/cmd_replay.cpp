@@ -1,8 +1,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "cli/commands.h"
 #include "cli/progress_bar.h"
@@ -12,6 +14,9 @@
 #include "paint/canvas.h"
 #include "registration/registration_file.h"
 #include "tracking/pose_log.h"
+#ifdef SCANPAINT_HAVE_SESSION
+#include "session/session.h"
+#endif
 
 namespace scanpaint::cli {
 namespace {
@@ -24,89 +29,219 @@ double percentile(std::vector<double> values, double q) {
   return values[std::clamp<std::size_t>(rank, 1, values.size()) - 1];
 }
 
-}  // namespace
+struct Options {
+  std::string mesh, poses, registration, brush, output, project;
+  int station = 1;
+  bool stats = false;
+  bool recover_only = false;
+  bool discard = false;
+  bool realtime = false;
+  bool echo_samples = false;
+};
 
-void add_replay_command(CLI::App& app) {
-  struct Options {
-    std::string mesh, poses, registration, brush, output;
-    int station = 1;
-    bool stats = false;
-  };
-  auto o = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand(
-      "replay", "Paint a mesh with a recorded tracker session (POSES.csv) and a brush (BRUSH.json), no window");
-  cmd->add_option("--mesh", o->mesh, "Mesh to paint (.ply .obj .off .stl .glb)")->required();
-  cmd->add_option("--poses", o->poses, "POSES.csv: t,x,y,z,qw,qx,qy,qz,pressed; a stroke is a run of pressed samples")
-      ->required();
-  cmd->add_option("--registration", o->registration,
-                  "REG.json from `scanpaint register` (mesh_from_tracker); without it the tracker frame is the mesh's");
-  cmd->add_option("--brush", o->brush, "BRUSH.json (see paint/brush_file.h); sizes in mesh units")->required();
-  cmd->add_option("-o,--output", o->output, "Painted mesh (.ply or .glb): same vertices, same order")->required();
-  cmd->add_option("--station", o->station, "Paint with this station's samples of a multi-station log")
-      ->check(CLI::Range(1, 64));
-  cmd->add_flag("--stats", o->stats,
-                "Print one JSON object: samples, strokes, vertices painted, per-sample paint time (ms)");
-  cmd->callback([o] {
-    const MeshFormat out_format = format_from_extension(o->output);
-    if (out_format != MeshFormat::ply && out_format != MeshFormat::glb)
-      throw InvalidInput("replay writes PLY or GLB (colours per vertex, vertex order kept), not " + o->output);
-    TerminalProgress progress;
-    ReadOptions read_options;
-    read_options.progress = &progress;
-    Mesh mesh = read_mesh(o->mesh, read_options);
-    const bool had_normals = mesh.has_normals();
-    const std::vector<tracking::PoseSample> samples = tracking::read_pose_log(o->poses);
-    Similarity mesh_from_tracker;
-    if (!o->registration.empty()) mesh_from_tracker = read_registration(o->registration).mesh_from_tracker;
-    const paint::Brush brush = paint::read_brush_file(o->brush, bounds(mesh).diagonal());
+// What painting the log did, for --stats.
+struct ReplayStats {
+  std::vector<double> sample_ms;
+  std::vector<std::uint8_t> painted;
+  std::size_t station_samples = 0, strokes = 0;
+};
 
-    paint::CanvasOptions canvas_options;
-    canvas_options.undo_budget_bytes = 0;  // a replay never undoes
-    canvas_options.progress = &progress;
-    paint::Canvas canvas(mesh, brush, canvas_options);
-
-    std::vector<double> sample_ms;
-    std::vector<std::uint8_t> painted(mesh.vertex_count(), 0);
-    std::size_t station_samples = 0, strokes = 0;
-    const Eigen::Quaterniond rotation = mesh_from_tracker.rotation;
-    for (const tracking::PoseSample& s : samples) {
-      if (s.station != o->station) continue;
-      ++station_samples;
-      if (!s.pressed) {
-        canvas.end_stroke();
-        continue;
-      }
-      if (!canvas.in_stroke()) {
-        canvas.begin_stroke();
-        ++strokes;
+// Paints the station's samples of the log through `paint_sample` (a stroke is a run of pressed samples),
+// ending strokes through `end_stroke`. `log_index` of each sample is its row in the log.
+template <typename Paint, typename End>
+ReplayStats paint_log(const Options& o, const std::vector<tracking::PoseSample>& samples,
+                      const Similarity& mesh_from_tracker, std::size_t vertex_count, Paint&& paint_sample,
+                      End&& end_stroke) {
+  ReplayStats r;
+  r.painted.assign(vertex_count, 0);
+  const Eigen::Quaterniond rotation = mesh_from_tracker.rotation;
+  bool in_stroke = false;
+  const auto start = std::chrono::steady_clock::now();
+  const double t0 = samples.empty() ? 0.0 : samples.front().t_s;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const tracking::PoseSample& s = samples[i];
+    if (s.station != o.station) continue;
+    ++r.station_samples;
+    if (o.realtime)
+      std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                std::chrono::duration<double>(std::max(0.0, s.t_s - t0))));
+    if (!s.pressed) {
+      end_stroke();
+      in_stroke = false;
+    } else {
+      if (!in_stroke) {
+        end_stroke();
+        ++r.strokes;
+        in_stroke = true;
       }
       paint::BrushPose pose;
       pose.tip = mesh_from_tracker.apply(s.position).cast<float>();
       pose.orientation = (rotation * s.orientation).normalized().cast<float>();
-      const auto t0 = std::chrono::steady_clock::now();
-      const paint::ChangeSet& changes = canvas.paint(pose);
-      const auto t1 = std::chrono::steady_clock::now();
-      sample_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-      for (const std::uint32_t v : changes.vertices) painted[v] = 1;
+      const auto t_start = std::chrono::steady_clock::now();
+      const paint::ChangeSet& changes = paint_sample(pose);
+      const auto t_end = std::chrono::steady_clock::now();
+      r.sample_ms.push_back(std::chrono::duration<double, std::milli>(t_end - t_start).count());
+      for (const std::uint32_t v : changes.vertices) r.painted[v] = 1;
     }
-    canvas.end_stroke();
+    // Painted (and, with a project, journaled): what a watcher may count on.
+    if (o.echo_samples) {
+      std::printf("sample %zu\n", i);
+      std::fflush(stdout);
+    }
+  }
+  end_stroke();
+  return r;
+}
 
+void print_stats(const ReplayStats& r, std::size_t vertices) {
+  nlohmann::ordered_json j;
+  j["samples"] = r.station_samples;
+  j["pressed_samples"] = r.sample_ms.size();
+  j["strokes"] = r.strokes;
+  j["vertices_painted"] = static_cast<std::size_t>(std::count(r.painted.begin(), r.painted.end(), 1));
+  j["vertices"] = vertices;
+  j["paint_ms_median"] = percentile(r.sample_ms, 0.5);
+  j["paint_ms_p99"] = percentile(r.sample_ms, 0.99);
+  std::cout << j.dump(2) << "\n";
+}
+
+void check_output_format(const std::string& output) {
+  const MeshFormat format = format_from_extension(output);
+  if (format != MeshFormat::ply && format != MeshFormat::glb)
+    throw InvalidInput("replay writes PLY or GLB (colours per vertex, vertex order kept), not " + output);
+}
+
+void replay_plain(const Options& o) {
+  if (o.output.empty()) throw InvalidInput("replay: -o,--output is required (or give --project)");
+  check_output_format(o.output);
+  TerminalProgress progress;
+  ReadOptions read_options;
+  read_options.progress = &progress;
+  Mesh mesh = read_mesh(o.mesh, read_options);
+  const bool had_normals = mesh.has_normals();
+  const std::vector<tracking::PoseSample> samples = tracking::read_pose_log(o.poses);
+  Similarity mesh_from_tracker;
+  if (!o.registration.empty()) mesh_from_tracker = read_registration(o.registration).mesh_from_tracker;
+  const paint::Brush brush = paint::read_brush_file(o.brush, bounds(mesh).diagonal());
+
+  paint::CanvasOptions canvas_options;
+  canvas_options.undo_budget_bytes = 0;  // a replay never undoes
+  canvas_options.progress = &progress;
+  paint::Canvas canvas(mesh, brush, canvas_options);
+  const ReplayStats r = paint_log(
+      o, samples, mesh_from_tracker, mesh.vertex_count(),
+      [&](const paint::BrushPose& pose) -> const paint::ChangeSet& { return canvas.paint(pose); },
+      [&] { canvas.end_stroke(); });
+
+  WriteOptions write_options;
+  write_options.normals = had_normals;  // the canvas computes normals it needs; do not add them to the file
+  write_options.progress = &progress;
+  write_mesh(mesh, o.output, write_options);
+  if (o.stats) print_stats(r, mesh.vertex_count());
+}
+
+#ifdef SCANPAINT_HAVE_SESSION
+// With --project: every sample is journaled as it is painted, so a killed replay loses nothing; the next
+// run on the project recovers it first (or sets it aside with --discard) and says what it found.
+void replay_project(const Options& o) {
+  if (!o.output.empty()) check_output_format(o.output);
+  // Messages go to stderr when stdout carries --stats JSON or --echo-samples lines.
+  std::ostream& say = (o.stats || o.echo_samples) ? std::cerr : std::cout;
+  TerminalProgress progress;
+  session::SessionOptions options;
+  options.canvas.undo_budget_bytes = 0;  // a replay never undoes
+  options.canvas.progress = &progress;
+  options.recovery = o.discard ? session::Recovery::discard : session::Recovery::replay;
+  std::error_code error;
+  std::unique_ptr<session::Session> s;
+  if (!std::filesystem::exists(o.project, error)) {
+    if (o.recover_only) throw IoError(o.project, "no such project to recover");
+    if (o.mesh.empty())
+      throw InvalidInput("replay: --project " + o.project + " does not exist: give --mesh to make it");
+    s = session::Session::create(o.mesh, o.project, options);
+    say << "new project " << o.project << " from " << o.mesh << "\n";
+  } else {
+    s = std::make_unique<session::Session>(o.project, options);
+    const session::RecoveryReport& recovery = s->recovery();
+    if (recovery.journal_found) {
+      say << o.project << ": " << recovery.message << "\n";
+    } else if (o.recover_only) {
+      say << o.project << ": nothing to recover (no unsaved changes)\n";
+    }
+    if (!o.mesh.empty() && !o.recover_only)
+      say << "painting the project's own mesh (--mesh only makes a new project)\n";
+  }
+  if (!o.recover_only) {
+    const std::vector<tracking::PoseSample> samples = tracking::read_pose_log(o.poses);
+    Similarity mesh_from_tracker;
+    if (!o.registration.empty()) {
+      RegistrationRecord record = read_registration(o.registration);
+      mesh_from_tracker = record.mesh_from_tracker;
+      s->project().registration = std::move(record);
+      s->settings_changed();
+    }
+    s->set_brush(paint::read_brush_file(o.brush, bounds(s->mesh()).diagonal()));
+    const ReplayStats r = paint_log(
+        o, samples, mesh_from_tracker, s->mesh().vertex_count(),
+        [&](const paint::BrushPose& pose) -> const paint::ChangeSet& { return s->paint(pose); },
+        [&] { s->end_stroke(); });
+    if (o.stats) print_stats(r, s->mesh().vertex_count());
+  }
+  s->save();
+  say << "saved " << o.project << "\n";
+  if (!o.output.empty()) {
     WriteOptions write_options;
-    write_options.normals = had_normals;  // the canvas computes normals it needs; do not add them to the file
     write_options.progress = &progress;
-    write_mesh(mesh, o->output, write_options);
+    write_mesh(s->mesh(), o.output, write_options);
+    say << "wrote " << o.output << "\n";
+  }
+}
+#endif
 
-    if (o->stats) {
-      nlohmann::ordered_json j;
-      j["samples"] = station_samples;
-      j["pressed_samples"] = sample_ms.size();
-      j["strokes"] = strokes;
-      j["vertices_painted"] = static_cast<std::size_t>(std::count(painted.begin(), painted.end(), 1));
-      j["vertices"] = mesh.vertex_count();
-      j["paint_ms_median"] = percentile(sample_ms, 0.5);
-      j["paint_ms_p99"] = percentile(sample_ms, 0.99);
-      std::cout << j.dump(2) << "\n";
+}  // namespace
+
+void add_replay_command(CLI::App& app) {
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand(
+      "replay", "Paint a mesh with a recorded tracker session (POSES.csv) and a brush (BRUSH.json), no window");
+  cmd->add_option("--mesh", o->mesh,
+                  "Mesh to paint (.ply .obj .off .stl .glb); with --project, only to make a new project");
+  cmd->add_option("--poses", o->poses, "POSES.csv: t,x,y,z,qw,qx,qy,qz,pressed; a stroke is a run of pressed samples");
+  cmd->add_option("--registration", o->registration,
+                  "REG.json from `scanpaint register` (mesh_from_tracker); without it the tracker frame is the mesh's");
+  cmd->add_option("--brush", o->brush, "BRUSH.json (see paint/brush_file.h); sizes in mesh units");
+  cmd->add_option("-o,--output", o->output,
+                  "Painted mesh (.ply or .glb): same vertices, same order (optional with --project)");
+  cmd->add_option("--station", o->station, "Paint with this station's samples of a multi-station log")
+      ->check(CLI::Range(1, 64));
+  cmd->add_flag("--stats", o->stats,
+                "Print one JSON object: samples, strokes, vertices painted, per-sample paint time (ms)");
+#ifdef SCANPAINT_HAVE_SESSION
+  cmd->add_option("--project", o->project,
+                  "Paint into this project (.scanpaint; made from --mesh when absent), journaling every sample so "
+                  "that a killed or crashed replay can be recovered; saved at the end");
+  cmd->add_flag("--recover", o->recover_only,
+                "With --project: recover the unsaved changes of an interrupted run, save, and stop (no painting)");
+  cmd->add_flag("--discard", o->discard,
+                "With --project: set an interrupted run's journal aside instead of recovering it");
+#endif
+  cmd->add_flag("--realtime", o->realtime, "Paint at the pace of the log's timestamps, as it was recorded");
+  cmd->add_flag("--echo-samples", o->echo_samples,
+                "Print `sample N` (N: the row in the log) once each sample is painted (and journaled)");
+  cmd->callback([o] {
+    if (o->project.empty()) {
+      if (o->recover_only || o->discard) throw InvalidInput("replay: --recover and --discard need --project");
+      if (o->mesh.empty() || o->poses.empty() || o->brush.empty())
+        throw InvalidInput("replay: --mesh, --poses and --brush are required");
+      replay_plain(*o);
+      return;
     }
+#ifdef SCANPAINT_HAVE_SESSION
+    if (o->recover_only && o->discard) throw InvalidInput("replay: --recover and --discard exclude each other");
+    if (!o->recover_only && (o->poses.empty() || o->brush.empty()))
+      throw InvalidInput("replay: --poses and --brush are required (or --recover)");
+    replay_project(*o);
+#endif
   });
 }
 

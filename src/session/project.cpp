@@ -66,6 +66,14 @@ json tracker_to_json(const TrackerSettings& t) {
               {"rotation_beta", finite(t.filter.rotation_beta, "rotation_beta")},
               {"derivative_cutoff_hz", finite(t.filter.derivative_cutoff_hz, "derivative_cutoff_hz")},
               {"reset_gap_s", finite(t.filter.reset_gap_s, "reset_gap_s")}}}};
+  j["replay"] = {{"speed", finite(t.replay_speed, "replay_speed")}, {"loop", t.replay_loop}};
+  const VirtualFastrakSettings& v = t.virtual_fastrak;
+  j["virtual_fastrak"] = {{"hand", v.hand},
+                          {"scan_count", v.scan_count},
+                          {"inches_per_mesh_unit", finite(v.inches_per_mesh_unit, "inches_per_mesh_unit")},
+                          {"rate_hz", finite(v.rate_hz, "rate_hz")},
+                          {"noise_in", finite(v.noise_in, "noise_in")},
+                          {"seed", v.seed}};
   if (t.tip_offset) {
     if (!t.tip_offset->allFinite()) throw InvalidInput("tracker setting tip_offset is not finite");
     j["tip_offset"] = {(*t.tip_offset)[0], (*t.tip_offset)[1], (*t.tip_offset)[2]};
@@ -125,8 +133,9 @@ class MetaReader {
 TrackerSettings tracker_from_json(const json& j, const MetaReader& m) {
   TrackerSettings t;
   t.source = m.string(m.field(j, "source", "tracker."), "tracker.source");
-  if (t.source != "none" && t.source != "fastrak" && t.source != "opentrack" && t.source != "replay")
-    m.fail("tracker.source", "must be none, fastrak, opentrack or replay, got \"" + t.source + "\"");
+  if (t.source != "none" && t.source != "fastrak" && t.source != "virtual_fastrak" && t.source != "opentrack" &&
+      t.source != "replay")
+    m.fail("tracker.source", "must be none, fastrak, virtual_fastrak, opentrack or replay, got \"" + t.source + "\"");
   t.device = m.string(m.field(j, "device", "tracker."), "tracker.device");
   t.baud = m.integer(m.field(j, "baud", "tracker."), "tracker.baud");
   t.stylus_station = m.integer(m.field(j, "stylus_station", "tracker."), "tracker.stylus_station");
@@ -156,6 +165,30 @@ TrackerSettings tracker_from_json(const json& j, const MetaReader& m) {
   } catch (const InvalidInput& e) {
     m.fail("tracker.filter", e.what());
   }
+  // Version 2 keys; a version 1 file has none of them and keeps the defaults.
+  if (j.contains("replay")) {
+    const json& r = j["replay"];
+    t.replay_speed = m.number(m.field(r, "speed", "tracker.replay."), "tracker.replay.speed");
+    if (!(t.replay_speed > 0)) m.fail("tracker.replay.speed", "must be positive");
+    t.replay_loop = m.boolean(m.field(r, "loop", "tracker.replay."), "tracker.replay.loop");
+  }
+  if (j.contains("virtual_fastrak")) {
+    const json& v = j["virtual_fastrak"];
+    const std::string p = "tracker.virtual_fastrak.";
+    VirtualFastrakSettings& s = t.virtual_fastrak;
+    s.hand = m.string(m.field(v, "hand", p), p + "hand");
+    if (s.hand != "scan" && s.hand != "idle") m.fail(p + "hand", "must be scan or idle, got \"" + s.hand + "\"");
+    const std::uint64_t count = m.count(m.field(v, "scan_count", p), p + "scan_count");
+    if (count < 10 || count > 10000000) m.fail(p + "scan_count", "must be 10..10000000");
+    s.scan_count = static_cast<std::uint32_t>(count);
+    s.inches_per_mesh_unit = m.number(m.field(v, "inches_per_mesh_unit", p), p + "inches_per_mesh_unit");
+    if (s.inches_per_mesh_unit < 0) m.fail(p + "inches_per_mesh_unit", "must not be negative");
+    s.rate_hz = m.number(m.field(v, "rate_hz", p), p + "rate_hz");
+    if (!(s.rate_hz > 0) || s.rate_hz > 10000) m.fail(p + "rate_hz", "must be in (0, 10000]");
+    s.noise_in = m.number(m.field(v, "noise_in", p), p + "noise_in");
+    if (s.noise_in < 0) m.fail(p + "noise_in", "must not be negative");
+    s.seed = m.count(m.field(v, "seed", p), p + "seed");
+  }
   return t;
 }
 
@@ -164,9 +197,8 @@ json brush_to_project_json(const paint::Brush& brush) {
   paint::Brush colour_only = brush;
   colour_only.channels = paint::Channels{};
   json j = json::parse(paint::brush_to_json(colour_only));
-  j["channels"] = {{"color", brush.channels.color},
-                   {"specular", brush.channels.specular},
-                   {"shininess", brush.channels.shininess}};
+  j["channels"] = {
+      {"color", brush.channels.color}, {"specular", brush.channels.specular}, {"shininess", brush.channels.shininess}};
   return j;
 }
 
@@ -258,9 +290,9 @@ void decode_meta(std::string_view text, const std::filesystem::path& name, std::
   if (m.string(m.field(meta, "format", ""), "format") != "scanpaint-project")
     m.fail("format", "must be \"scanpaint-project\"");
   const auto version = m.count(m.field(meta, "version", ""), "version");
-  if (version != kProjectVersion)
+  if (version < kOldestProjectVersion || version > kProjectVersion)
     m.fail("version", "project version " + std::to_string(version) + " (this build reads " +
-                          std::to_string(kProjectVersion) + ")");
+                          std::to_string(kOldestProjectVersion) + " to " + std::to_string(kProjectVersion) + ")");
   p.id = m.hex(m.field(meta, "id", ""), "id");
   const json& mesh = m.field(meta, "mesh", "");
   p.mesh_source = m.string(m.field(mesh, "source", "mesh."), "mesh.source");
@@ -295,9 +327,9 @@ Project decode_project(std::span<const char> bytes, const std::filesystem::path&
     throw IoError(name, "not a scanpaint project (no SPPROJ header)", FileLocation{std::nullopt, 0});
   in.get_bytes(sizeof kMagic, "magic");
   const auto version = in.get<std::uint32_t>("version");
-  if (version != kProjectVersion)
-    in.fail("project version " + std::to_string(version) + " (this build reads " + std::to_string(kProjectVersion) +
-            ")");
+  if (version < kOldestProjectVersion || version > kProjectVersion)
+    in.fail("project version " + std::to_string(version) + " (this build reads " +
+            std::to_string(kOldestProjectVersion) + " to " + std::to_string(kProjectVersion) + ")");
   const auto chunks = in.get<std::uint32_t>("chunk count");
   if (chunks > kMaxChunks) in.fail(std::to_string(chunks) + " chunks (at most " + std::to_string(kMaxChunks) + ")");
 
@@ -325,7 +357,8 @@ Project decode_project(std::span<const char> bytes, const std::filesystem::path&
       if (have_mesh) throw IoError(name, "two MESH chunks", FileLocation{std::nullopt, start});
       ByteReader mesh_in(payload, name, payload_offset);
       const DecodedArrays d = decode_mesh_arrays(mesh_in, p.mesh, true);
-      if (!mesh_in.at_end()) mesh_in.fail("MESH chunk has " + std::to_string(mesh_in.remaining()) + " bytes after its arrays");
+      if (!mesh_in.at_end())
+        mesh_in.fail("MESH chunk has " + std::to_string(mesh_in.remaining()) + " bytes after its arrays");
       if (!(d.arrays & mesh_arrays::positions) || !(d.arrays & mesh_arrays::triangles))
         throw IoError(name, "MESH chunk lacks positions or triangles", FileLocation{std::nullopt, payload_offset});
       try {
@@ -356,6 +389,15 @@ Project new_project(const std::filesystem::path& mesh_path) {
   p.mesh_source_hash = hash64(file.bytes().data(), file.bytes().size());
   p.mesh = read_mesh_from_memory(file.bytes(), format, mesh_path);
   check_mesh_fits(p.mesh.vertex_count(), p.mesh.face_count(), mesh_path.string());
+  return p;
+}
+
+Project new_project(Mesh mesh, const std::filesystem::path& source) {
+  check_mesh_fits(mesh.vertex_count(), mesh.face_count(), source.string());
+  Project p;
+  p.id = fresh_id();
+  p.mesh_source = source;
+  p.mesh = std::move(mesh);
   return p;
 }
 

@@ -2,9 +2,9 @@
 // The project file (NAME.scanpaint): everything needed to resume a painting session, in one binary
 // container written atomically.
 //
-//   "SPPROJ\r\n", u32 version (1), u32 chunk count, then chunks:
+//   "SPPROJ\r\n", u32 version (2; version 1 files are read too), u32 chunk count, then chunks:
 //     char tag[4], u64 payload bytes, payload, u32 CRC-32 of tag, length and payload
-//   META  JSON: {"format": "scanpaint-project", "version": 1, "id": "<16 hex>",
+//   META  JSON: {"format": "scanpaint-project", "version": 2, "id": "<16 hex>",
 //                "mesh": {"source": path, "source_hash": "<16 hex>", "source_bytes": n, "vertices": n,
 //                         "faces": n},
 //                "registration": REG.json object or null,
@@ -33,11 +33,26 @@
 
 namespace scanpaint::session {
 
-inline constexpr std::uint32_t kProjectVersion = 1;
+//! Version 2 added the tracker panel's settings (TrackerSettings::replay_speed and on, source
+//! "virtual_fastrak"); a version 1 file reads with their defaults.
+inline constexpr std::uint32_t kProjectVersion = 2;
+inline constexpr std::uint32_t kOldestProjectVersion = 1;
 
-//! How the painter reaches its tracker (see tracking/).
+//! The virtual Fastrak the painter's tracker panel can start (tracking/virtual_fastrak.h).
+struct VirtualFastrakSettings {
+  //! "scan" (the hand runs over the surface) or "idle" (it hovers).
+  std::string hand = "scan";
+  std::uint32_t scan_count = 600;
+  //! Object size: inches per mesh unit; 0 takes it from the mesh's units.
+  double inches_per_mesh_unit = 0;
+  double rate_hz = 120;
+  double noise_in = 0.03;
+  std::uint64_t seed = 1;
+};
+
+//! How the painter reaches its tracker (see tracking/), as its tracker panel sets it.
 struct TrackerSettings {
-  //! "none", "fastrak", "opentrack" or "replay".
+  //! "none", "fastrak", "virtual_fastrak", "opentrack" or "replay".
   std::string source = "none";
   //! Serial port (fastrak), "address:port" (opentrack) or POSES.csv (replay).
   std::string device;
@@ -47,6 +62,11 @@ struct TrackerSettings {
   //! Stylus tip in the sensor frame, tracker units (from calibrate-tip).
   std::optional<Eigen::Vector3d> tip_offset;
   tracking::OneEuroConfig filter;
+  // Version 2 (META tracker keys "replay" and "virtual_fastrak").
+  //! POSES.csv replay: speed factor and whether it loops.
+  double replay_speed = 1.0;
+  bool replay_loop = false;
+  VirtualFastrakSettings virtual_fastrak;
 };
 
 struct Project {
@@ -68,6 +88,9 @@ struct Project {
 //! fresh id. Throws IoError as read_mesh, and ResourceLimit (with an estimate) when painting a mesh of its
 //! size would not fit in available memory.
 Project new_project(const std::filesystem::path& mesh_path);
+//! A new project from a mesh made in memory: `source` is recorded as its origin (size and hash 0, so
+//! source_unchanged is false). Throws ResourceLimit as new_project.
+Project new_project(Mesh mesh, const std::filesystem::path& source);
 
 //! The file's bytes. Throws InvalidInput for a project that cannot be written: an invalid mesh, a brush
 //! brush_to_json refuses, an active_brush out of range, non-finite tracker settings.

@@ -72,22 +72,27 @@ Session::Session(const std::filesystem::path& project_path, const SessionOptions
         unreadable = e.what();
       }
       if (scanned && (scanned->header.base_mesh_hash != saved_.mesh_hash || scanned->header.project_id != project_.id))
-        unreadable = "it was written for another save of the project (its changes are in the saved file or lost "
-                     "with a newer save)";
-      if (scanned && unreadable.empty() && scanned->change_records > 0) {
+        unreadable =
+            "it was written for another save of the project (its changes are in the saved file or lost "
+            "with a newer save)";
+      // Settings alone (a registration, a brush) are worth recovering too.
+      if (scanned && unreadable.empty() && (scanned->change_records > 0 || scanned->settings_records > 0)) {
         recovery_.journal_found = true;
         if (options.recovery == Recovery::replay) {
           recovery_.journal = replay_journal(file.bytes(), jpath, project_.mesh);
           recovery_.replayed = true;
           resume_at = recovery_.journal.good_bytes;
-          recovery_.message = "recovered " + std::to_string(recovery_.journal.change_records) +
-                              " unsaved changes (painting up to " +
-                              clock_time(recovery_.journal.last_change_unix_ns) + ")";
+          recovery_.message = "recovered " + std::to_string(recovery_.journal.change_records) + " unsaved changes";
+          if (recovery_.journal.last_change_unix_ns > 0)
+            recovery_.message += " (painting up to " + clock_time(recovery_.journal.last_change_unix_ns) + ")";
+          if (recovery_.journal.settings_records > 0)
+            recovery_.message += " and the brush, registration and tracker settings";
           if (!recovery_.journal.settings.empty()) {
             try {
               decode_settings(recovery_.journal.settings, jpath, project_);
             } catch (const IoError& e) {
-              recovery_.message += "; the brush and tracker settings could not be restored (" + std::string(e.what()) + ")";
+              recovery_.message +=
+                  "; the brush and tracker settings could not be restored (" + std::string(e.what()) + ")";
             }
           }
           if (!recovery_.journal.clean())
@@ -110,8 +115,8 @@ Session::Session(const std::filesystem::path& project_path, const SessionOptions
     }
   }
 
-  const paint::Brush brush = project_.brushes.empty() ? default_brush(project_.mesh)
-                                                      : project_.brushes[project_.active_brush];
+  const paint::Brush brush =
+      project_.brushes.empty() ? default_brush(project_.mesh) : project_.brushes[project_.active_brush];
   canvas_ = std::make_unique<paint::Canvas>(project_.mesh, brush, options_.canvas);
   if (resume_at)
     journal_ = JournalWriter::resume(jpath, *resume_at, project_.mesh, options_.journal);
@@ -123,7 +128,11 @@ Session::Session(const std::filesystem::path& project_path, const SessionOptions
 
 std::unique_ptr<Session> Session::create(const std::filesystem::path& mesh_path,
                                          const std::filesystem::path& project_path, const SessionOptions& options) {
-  Project project = new_project(mesh_path);
+  return create(new_project(mesh_path), project_path, options);
+}
+
+std::unique_ptr<Session> Session::create(Project project, const std::filesystem::path& project_path,
+                                         const SessionOptions& options) {
   // What the canvas would add on opening, saved now so that a new project starts with an empty journal.
   project.mesh.ensure_colors();
   if (!project.mesh.has_normals()) compute_vertex_normals(project.mesh);
@@ -190,8 +199,10 @@ const paint::ChangeSet& Session::redo() {
 void Session::set_brush(const paint::Brush& brush) {
   end_stroke();
   canvas_->set_brush(brush);
-  if (project_.brushes.empty()) project_.brushes.push_back(brush);
-  else project_.brushes[project_.active_brush] = brush;
+  if (project_.brushes.empty())
+    project_.brushes.push_back(brush);
+  else
+    project_.brushes[project_.active_brush] = brush;
   journal_guarded([&] { journal_->sync_arrays(project_.mesh); });
   settings_changed();
 }
@@ -227,7 +238,8 @@ void Session::save() {
     journal_ = std::make_unique<JournalWriter>(journal_path(path_), saved_, options_.journal);
   } catch (const IoError& e) {
     throw IoError(path_, std::string("saved, but the journal could not be restarted (painting is not protected "
-                                     "until it can be): ") + e.what());
+                                     "until it can be): ") +
+                             e.what());
   }
 }
 

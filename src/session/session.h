@@ -5,12 +5,12 @@
 //   PROJECT.scanpaint           the saved state (project.h)
 //   PROJECT.scanpaint.journal   every change since that save (journal.h)
 //
-// Opening a project whose journal holds changes means the last session ended without saving (a crash, a
-// power loss, a kill). Recovery::replay applies the journal's good records to the saved mesh, which gives
-// exactly the attributes that were on screen (bit for bit) up to the last record written, and painting goes
-// on in the same journal, with the brushes and settings the journal last recorded; Recovery::discard sets
-// the journal aside (renamed, never deleted). The undo history is not part of the journal: after recovery,
-// undo starts empty, and the stroke that was in progress is finished.
+// Opening a project whose journal holds changes (paint, or settings alone) means the last session ended
+// without saving (a crash, a power loss, a kill). Recovery::replay applies the journal's good records to the
+// saved mesh, which gives exactly the attributes that were on screen (bit for bit) up to the last record
+// written, and painting goes on in the same journal, with the brushes and settings the journal last
+// recorded; Recovery::discard sets the journal aside (renamed, never deleted). The undo history is not part
+// of the journal: after recovery, undo starts empty, and the stroke that was in progress is finished.
 
 #include <cstdint>
 #include <filesystem>
@@ -34,9 +34,9 @@ struct SessionOptions {
 };
 
 struct RecoveryReport {
-  bool journal_found = false;  //!< a journal with changes, or an unreadable one, was beside the project
-  bool replayed = false;       //!< its changes were applied
-  JournalReplay journal;       //!< what it held (when it could be read)
+  bool journal_found = false;       //!< a journal with changes, or an unreadable one, was beside the project
+  bool replayed = false;            //!< its changes were applied
+  JournalReplay journal;            //!< what it held (when it could be read)
   std::filesystem::path set_aside;  //!< where it was moved when not replayed
   std::string message;              //!< for the user
 };
@@ -57,6 +57,10 @@ class Session {
   //! Makes a project from a mesh file (new_project), saves it at project_path and opens it.
   static std::unique_ptr<Session> create(const std::filesystem::path& mesh_path,
                                          const std::filesystem::path& project_path, const SessionOptions& options = {});
+  //! Saves `project` (new_project) at project_path, replacing any project and journal there, and opens it.
+  //! Throws as save_project and the constructor.
+  static std::unique_ptr<Session> create(Project project, const std::filesystem::path& project_path,
+                                         const SessionOptions& options = {});
   ~Session();
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;

@@ -16,6 +16,9 @@ target_link_libraries(test_session_kill PRIVATE scanpaint::session scanpaint::io
                                                 GTest::gtest_main)
 target_compile_definitions(test_session_kill PRIVATE SCANPAINT_KILL_DRIVER_PATH="$<TARGET_FILE:session_kill_driver>")
 add_dependencies(test_session_kill session_kill_driver)
+if(TARGET scanpaint)
+  add_dependencies(test_session_kill scanpaint)  # it kills `scanpaint replay --project` too
+endif()
 scanpaint_target_defaults(test_session_kill)
 gtest_discover_tests(test_session_kill DISCOVERY_TIMEOUT 60 PROPERTIES LABELS session)
 

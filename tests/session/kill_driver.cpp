@@ -1,7 +1,9 @@
 // Paints the scripted session (scripted_painting.h) into a project, reporting each sample on stdout once it
 // is painted and journaled ("on screen"), so a test can SIGKILL it at any moment and compare what recovery
 // gives with what had been reported.
-//   session_kill_driver PROJECT SAMPLES PERIOD_MS
+//   session_kill_driver PROJECT SAMPLES PERIOD_US BURST
+// sleeps PERIOD_US after every BURST samples: BURST 1 paces it like a tracker; a larger BURST paints at full
+// speed in bursts, with short pauses that let the test's kill catch up with it mid-session.
 
 #include <chrono>
 #include <cstdio>
@@ -11,21 +13,24 @@
 #include "scripted_painting.h"
 
 int main(int argc, char** argv) {
-  if (argc != 4) {
-    std::fprintf(stderr, "usage: session_kill_driver PROJECT SAMPLES PERIOD_MS\n");
+  if (argc != 5) {
+    std::fprintf(stderr, "usage: session_kill_driver PROJECT SAMPLES PERIOD_US BURST\n");
     return 2;
   }
   try {
     scanpaint::session::Session session(argv[1]);
     const int samples = std::atoi(argv[2]);
-    const auto period = std::chrono::milliseconds(std::atoi(argv[3]));
+    const auto period = std::chrono::microseconds(std::atoi(argv[3]));
+    const int burst = std::max(1, std::atoi(argv[4]));
     auto next = std::chrono::steady_clock::now();
     for (int i = 0; i < samples; ++i) {
       scanpaint::session::test::script_step(session, i);
       std::printf("%d\n", i);
       std::fflush(stdout);
-      next += period;
-      std::this_thread::sleep_until(next);
+      if ((i + 1) % burst == 0) {
+        next = std::max(next + period, std::chrono::steady_clock::now() + period / 2);
+        std::this_thread::sleep_until(next);
+      }
     }
     session.end_stroke();
     std::printf("done\n");

@@ -1,8 +1,8 @@
 #include "session/project.h"
 
 #include <gtest/gtest.h>
-#include <sys/mount.h>
 #include <sched.h>
+#include <sys/mount.h>
 
 #include "core/errors.h"
 #include "io/mesh_io.h"
@@ -28,7 +28,7 @@ Project sample_project() {
   compute_vertex_normals(p.mesh);
   p.mesh.ensure_materials({10, 20});
   p.mesh.materials[5] = {200, 100};
-  p.mesh.positions[3] *= 1.01f;  // a displaced vertex
+  p.mesh.positions[3] *= 1.01f;           // a displaced vertex
   p.mesh.positions.push_back({2, 2, 2});  // an unreferenced one
   p.mesh.normals.push_back({0, 0, 1});
   p.mesh.colors.push_back({1, 2, 3, 4});
@@ -231,7 +231,8 @@ TEST(Project, SaveWithoutPermissionLeavesTheOldFile) {
   save_project(p, path);
   const std::string before = test::read_bytes(path);
   std::filesystem::permissions(dir.path(), std::filesystem::perms::owner_all | std::filesystem::perms::group_read |
-                                               std::filesystem::perms::group_exec | std::filesystem::perms::others_read |
+                                               std::filesystem::perms::group_exec |
+                                               std::filesystem::perms::others_read |
                                                std::filesystem::perms::others_exec);
   const int status = test::in_child([&] {
     // Root ignores permissions: become nobody (when running as root) so that they apply.
@@ -279,6 +280,47 @@ TEST(Project, MetaErrorsNameTheKey) {
   p.active_brush = 5;
   EXPECT_THROW(encode_project(p), InvalidInput);
   EXPECT_THROW(save_project(p, "/nonexistent/p.scanpaint"), IoError);
+}
+
+TEST(Project, TrackerPanelSettingsRoundTrip) {
+  Project p = sample_project();
+  p.tracker.source = "virtual_fastrak";
+  p.tracker.replay_speed = 2.5;
+  p.tracker.replay_loop = true;
+  p.tracker.virtual_fastrak = {"idle", 1234, 0.75, 90, 0.01, 42};
+  const Project q = decode_project(encode_project(p), "p.scanpaint");
+  EXPECT_EQ(q.tracker.source, "virtual_fastrak");
+  EXPECT_EQ(q.tracker.replay_speed, 2.5);
+  EXPECT_TRUE(q.tracker.replay_loop);
+  EXPECT_EQ(q.tracker.virtual_fastrak.hand, "idle");
+  EXPECT_EQ(q.tracker.virtual_fastrak.scan_count, 1234u);
+  EXPECT_EQ(q.tracker.virtual_fastrak.inches_per_mesh_unit, 0.75);
+  EXPECT_EQ(q.tracker.virtual_fastrak.rate_hz, 90);
+  EXPECT_EQ(q.tracker.virtual_fastrak.noise_in, 0.01);
+  EXPECT_EQ(q.tracker.virtual_fastrak.seed, 42u);
+
+  p.tracker.virtual_fastrak.hand = "wave";
+  try {
+    decode_project(encode_project(p), "p.scanpaint");
+    ADD_FAILURE();
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("tracker.virtual_fastrak.hand"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Project, VersionOneFilesStillOpen) {
+  // Written by the version 1 build (the fuzzer's seed): no replay or virtual_fastrak keys.
+  const auto path = std::filesystem::path(SCANPAINT_SOURCE_DIR) / "fuzz" / "corpus" / "project" / "full.scanpaint";
+  const std::string bytes = test::read_bytes(path);
+  ASSERT_GT(bytes.size(), 12u);
+  std::uint32_t version = 0;
+  std::memcpy(&version, bytes.data() + 8, 4);
+  ASSERT_EQ(version, 1u) << "the seed is not a version 1 file any more";
+  const Project p = load_project(path);
+  const TrackerSettings defaults;
+  EXPECT_EQ(p.tracker.replay_speed, defaults.replay_speed);
+  EXPECT_EQ(p.tracker.virtual_fastrak.scan_count, defaults.virtual_fastrak.scan_count);
+  EXPECT_GT(p.mesh.vertex_count(), 0u);
 }
 
 }  // namespace

@@ -175,6 +175,20 @@ TEST(Session, JournalOfAnotherSaveIsSetAsideNotReplayed) {
   EXPECT_TRUE(identical(session.mesh(), saved));
 }
 
+TEST(Session, SettingsAloneAreRecovered) {
+  scanpaint::test::TempDir dir;
+  const auto path = make_project(dir);
+  {
+    Session session(path, fast());
+    session.project().tracker.source = "opentrack";
+    session.project().tracker.device = "10.0.0.2:5555";
+    session.settings_changed();
+  }
+  Session recovered(path, fast());
+  EXPECT_TRUE(recovered.recovery().replayed) << recovered.recovery().message;
+  EXPECT_EQ(recovered.project().tracker.device, "10.0.0.2:5555");
+}
+
 TEST(Session, GarbageJournalIsSetAside) {
   scanpaint::test::TempDir dir;
   const auto path = make_project(dir);
