@@ -520,6 +520,15 @@ void Canvas::changes_from_delta(const MeshDelta& delta, bool structural) {
   changes_.geometry = !delta.geometry_vertices.empty() || delta.vertex_count != mesh_.vertex_count();
   changes_.topology = structural;
   collect_triangles(changes_, generation);
+  // Rewritten and appended faces, even where none of their vertices changed (the journal and the renderer
+  // need every face whose indices differ).
+  const auto add_face = [&](std::uint32_t f) {
+    if (f >= mesh_.face_count() || face_stamp_[f] == generation) return;
+    face_stamp_[f] = generation;
+    changes_.triangles.push_back(f);
+  };
+  for (const std::uint32_t f : delta.triangle_faces) add_face(f);
+  for (auto f = static_cast<std::uint32_t>(delta.face_count); f < mesh_.face_count(); ++f) add_face(f);
 }
 
 ChangeSet paint_sample(Mesh& mesh, const Brush& brush, const BrushPose& sensor_pose,

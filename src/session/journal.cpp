@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <limits>
 
 #include "core/errors.h"
 #include "paint/canvas.h"
@@ -19,7 +20,7 @@ namespace scanpaint::session {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'P', 'J', 'R', 'N', 'L', '\r', '\n'};
-constexpr std::uint8_t kDelta = 1, kArrays = 2, kGroupEnd = 3, kSettings = 4;
+constexpr std::uint8_t kDelta = 1, kArrays = 2, kGroupEnd = 3, kSettings = 4, kResize = 5;
 constexpr std::size_t kFrameBytes = 4 + 1 + 4;  // length, type, CRC
 constexpr std::uint8_t kDeltaArrays =
     mesh_arrays::colors | mesh_arrays::materials | mesh_arrays::positions | mesh_arrays::normals;
@@ -147,6 +148,84 @@ void apply_delta(const Delta& d, Mesh& mesh) {
   }
 }
 
+// A resize record: the counts change (a displacement split edges, or its undo dropped the new vertices),
+// and it carries every vertex and face the change touched, appended ones included, so the rest of the mesh
+// is kept as it is. Decoded and checked whole before anything is applied.
+struct Resize {
+  std::uint64_t vertex_count = 0, face_count = 0;
+  Delta vertices;
+  std::vector<std::uint32_t> faces;
+  std::vector<Triangle> triangles;
+};
+
+Resize decode_resize(ByteReader& in, const Mesh& mesh) {
+  Resize r;
+  r.vertex_count = in.get<std::uint64_t>("resize vertex count");
+  r.face_count = in.get<std::uint64_t>("resize face count");
+  const std::uint64_t old_vertices = mesh.vertex_count(), old_faces = mesh.face_count();
+  // Every appended vertex and face is listed, so the counts can grow by at most what the record holds.
+  if (r.vertex_count > old_vertices + in.remaining() / 4 || r.face_count > old_faces + in.remaining() / 4 ||
+      r.vertex_count >= std::numeric_limits<std::uint32_t>::max())
+    in.fail("resize record counts " + std::to_string(r.vertex_count) + " / " + std::to_string(r.face_count) +
+            " cannot be reached from " + std::to_string(old_vertices) + " / " + std::to_string(old_faces));
+  Delta& d = r.vertices;
+  d.arrays = in.get<std::uint8_t>("resize arrays");
+  if (d.arrays != (present_arrays(mesh) & kDeltaArrays))
+    in.fail("resize record arrays " + std::to_string(d.arrays) + " are not the mesh's");
+  const auto n = in.get<std::uint32_t>("resize vertex entries");
+  in.get_array(n, d.vertices, "resize vertices");
+  if (d.arrays & mesh_arrays::positions) in.get_array(n, d.positions, "resize positions");
+  if (d.arrays & mesh_arrays::normals) in.get_array(n, d.normals, "resize normals");
+  if (d.arrays & mesh_arrays::colors) in.get_array(n, d.colors, "resize colours");
+  if (d.arrays & mesh_arrays::materials) in.get_array(n, d.materials, "resize materials");
+  const auto m = in.get<std::uint32_t>("resize face entries");
+  in.get_array(m, r.faces, "resize faces");
+  in.get_array(m, r.triangles, "resize triangles");
+  if (!in.at_end()) in.fail("resize record has " + std::to_string(in.remaining()) + " bytes after its values");
+  for (const Vec3f& p : d.positions)
+    if (!p.allFinite()) in.fail("resize position is not finite");
+  // Appended vertices and faces must all be listed; every index must fit the new counts.
+  std::vector<bool> seen_vertex(r.vertex_count > old_vertices ? r.vertex_count - old_vertices : 0, false);
+  for (const std::uint32_t v : d.vertices) {
+    if (v >= r.vertex_count) in.fail("resize vertex " + std::to_string(v) + " out of range");
+    if (v >= old_vertices) seen_vertex[v - old_vertices] = true;
+  }
+  std::vector<bool> seen_face(r.face_count > old_faces ? r.face_count - old_faces : 0, false);
+  for (std::size_t i = 0; i < r.faces.size(); ++i) {
+    const std::uint32_t f = r.faces[i];
+    if (f >= r.face_count) in.fail("resize face " + std::to_string(f) + " out of range");
+    if (f >= old_faces) seen_face[f - old_faces] = true;
+    for (const std::uint32_t v : r.triangles[i])
+      if (v >= r.vertex_count) in.fail("resize face " + std::to_string(f) + " uses vertex " + std::to_string(v));
+  }
+  if (std::find(seen_vertex.begin(), seen_vertex.end(), false) != seen_vertex.end())
+    in.fail("resize record leaves an appended vertex without values");
+  if (std::find(seen_face.begin(), seen_face.end(), false) != seen_face.end())
+    in.fail("resize record leaves an appended face without indices");
+  if (r.vertex_count < old_vertices) {
+    // Faces the record keeps as they are must not use a vertex that goes away.
+    std::vector<bool> listed(std::min<std::uint64_t>(r.face_count, old_faces), false);
+    for (const std::uint32_t f : r.faces)
+      if (f < listed.size()) listed[f] = true;
+    for (std::size_t f = 0; f < listed.size(); ++f)
+      if (!listed[f])
+        for (const std::uint32_t v : mesh.triangles[f])
+          if (v >= r.vertex_count) in.fail("resize record drops vertex " + std::to_string(v) + " still used");
+  }
+  return r;
+}
+
+void apply_resize(const Resize& r, Mesh& mesh) {
+  const auto vertices = static_cast<std::size_t>(r.vertex_count);
+  mesh.positions.resize(vertices, Vec3f::Zero());
+  if (mesh.has_normals()) mesh.normals.resize(vertices, Vec3f::Zero());
+  if (mesh.has_colors()) mesh.colors.resize(vertices, kDefaultColor);
+  if (mesh.has_materials()) mesh.materials.resize(vertices, kDefaultMaterial);
+  mesh.triangles.resize(static_cast<std::size_t>(r.face_count), Triangle{0, 0, 0});
+  apply_delta(r.vertices, mesh);
+  for (std::size_t i = 0; i < r.faces.size(); ++i) mesh.triangles[r.faces[i]] = r.triangles[i];
+}
+
 // Decodes an arrays record into a mesh built beside the current one, swapped in only when whole and valid.
 void apply_arrays(ByteReader& in, Mesh& mesh) {
   const auto full = in.get<std::uint8_t>("arrays kind");
@@ -219,6 +298,14 @@ JournalReplay walk(std::span<const char> bytes, const std::filesystem::path& nam
         }
         case kArrays:
           if (mesh) apply_arrays(in, *mesh);
+          ++r.change_records;
+          r.last_change_unix_ns = time_ns;
+          break;
+        case kResize:
+          if (mesh) {
+            const Resize resize = decode_resize(in, *mesh);
+            apply_resize(resize, *mesh);
+          }
           ++r.change_records;
           r.last_change_unix_ns = time_ns;
           break;
@@ -438,7 +525,7 @@ void JournalWriter::sync_arrays(const Mesh& mesh) {
 
 void JournalWriter::append(const Mesh& mesh, const paint::ChangeSet& changes) {
   if (changes.topology) {
-    write_arrays(mesh, true, mesh_arrays::all);
+    append_resize(mesh, changes);
     return;
   }
   sync_arrays(mesh);
@@ -463,6 +550,56 @@ void JournalWriter::append(const Mesh& mesh, const paint::ChangeSet& changes) {
   if (arrays & mesh_arrays::materials)
     for (std::uint32_t v : changes.vertices) w.put<Material>(mesh.materials[v]);
   write_record(kDelta, body);
+}
+
+void JournalWriter::append_resize(const Mesh& mesh, const paint::ChangeSet& changes) {
+  // A resize record needs the same arrays as before and every appended vertex and face in the change set;
+  // anything else (an array appeared or went away, a change set that does not list them) is journaled as
+  // the whole mesh.
+  const std::uint8_t arrays = present_arrays(mesh) & kDeltaArrays;
+  bool complete = (present_arrays(mesh) == arrays_) && mesh.vertex_count() < std::numeric_limits<std::uint32_t>::max();
+  if (complete) {
+    std::size_t appended_vertices = 0, appended_faces = 0;
+    for (const std::uint32_t v : changes.vertices) {
+      if (v >= mesh.vertex_count()) complete = false;
+      if (v >= vertex_count_) ++appended_vertices;
+    }
+    for (const std::uint32_t f : changes.triangles) {
+      if (f >= mesh.face_count()) complete = false;
+      if (f >= face_count_) ++appended_faces;
+    }
+    // Entries are unique (ChangeSet), so counting them is enough.
+    if (mesh.vertex_count() > vertex_count_ && appended_vertices != mesh.vertex_count() - vertex_count_)
+      complete = false;
+    if (mesh.face_count() > face_count_ && appended_faces != mesh.face_count() - face_count_) complete = false;
+  }
+  if (!complete) {
+    write_arrays(mesh, true, mesh_arrays::all);
+    return;
+  }
+  std::string body;
+  const std::size_t n = changes.vertices.size(), m = changes.triangles.size();
+  body.reserve(25 + n * 36 + m * 16);
+  ByteWriter w(body);
+  w.put<std::uint64_t>(mesh.vertex_count());
+  w.put<std::uint64_t>(mesh.face_count());
+  w.put<std::uint8_t>(arrays);
+  w.put<std::uint32_t>(static_cast<std::uint32_t>(n));
+  w.put_array(changes.vertices);
+  if (arrays & mesh_arrays::positions)
+    for (std::uint32_t v : changes.vertices) w.put_bytes(mesh.positions[v].data(), 12);
+  if (arrays & mesh_arrays::normals)
+    for (std::uint32_t v : changes.vertices) w.put_bytes(mesh.normals[v].data(), 12);
+  if (arrays & mesh_arrays::colors)
+    for (std::uint32_t v : changes.vertices) w.put<Rgba8>(mesh.colors[v]);
+  if (arrays & mesh_arrays::materials)
+    for (std::uint32_t v : changes.vertices) w.put<Material>(mesh.materials[v]);
+  w.put<std::uint32_t>(static_cast<std::uint32_t>(m));
+  w.put_array(changes.triangles);
+  for (std::uint32_t f : changes.triangles) w.put<Triangle>(mesh.triangles[f]);
+  write_record(kResize, body);
+  vertex_count_ = mesh.vertex_count();
+  face_count_ = mesh.face_count();
 }
 
 void JournalWriter::snapshot(const Mesh& mesh) { write_arrays(mesh, true, mesh_arrays::all); }

@@ -22,6 +22,11 @@
 //     type 3, group end: a stroke, undo, redo or edit is complete
 //     type 4, settings: the project's brushes, registration and tracker settings as JSON (project.h),
 //                     written when they change, so that a recovered session also resumes with them
+//     type 5, resize: u64 vertex count, u64 face count (the new counts), u8 arrays (all the mesh's
+//                     attribute arrays), u32 n, u32 vertex[n], n values of each array in bit order, u32 m,
+//                     u32 face[m], m triangles (3 x u32): a change of counts (displacement splits, their
+//                     undo) that lists every appended vertex and face; the rest of the mesh is kept, and
+//                     when counts shrink the tail is cut off
 // A record that is cut short (a torn write), fails its checksum or does not fit the mesh ends the journal:
 // it and everything after it are dropped and reported, never fatal.
 //
@@ -123,6 +128,7 @@ class JournalWriter {
   void start_flusher();
   void write_record(std::uint8_t type, const std::string& payload_after_time);
   void write_arrays(const Mesh& mesh, bool full, std::uint8_t arrays);
+  void append_resize(const Mesh& mesh, const paint::ChangeSet& changes);
   void throw_if_failed();
   void flusher_loop();
 

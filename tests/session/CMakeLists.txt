@@ -1,6 +1,7 @@
 scanpaint_add_test(session
   SOURCES
     crc32_test.cpp
+    journal_resize_test.cpp
     journal_test.cpp
     memory_budget_test.cpp
     project_test.cpp
