@@ -16,5 +16,5 @@ scanpaint_add_library(app
     registration_wizard.cpp
     tracker_session.cpp
     window.cpp
-  DEPS scanpaint::render scanpaint::paint scanpaint::registration scanpaint::tracking scanpaint::spatial
+  DEPS scanpaint::render scanpaint::paint scanpaint::registration scanpaint::tracking scanpaint::spatial scanpaint::session
   PRIVATE_DEPS scanpaint::io PkgConfig::GLFW3 PkgConfig::IMGUI ${CMAKE_DL_LIBS})

@@ -80,7 +80,8 @@ void DemoSession::register_samples() {
   const Aabb box = bounds(painter_.mesh());
   double worst = 0;
   for (int i = 0; i < 8; ++i) {
-    const Vec3d corner((i & 1 ? box.max : box.min).x(), (i & 2 ? box.max : box.min).y(), (i & 4 ? box.max : box.min).z());
+    const Vec3d corner((i & 1 ? box.max : box.min).x(), (i & 2 ? box.max : box.min).y(),
+                       (i & 4 ? box.max : box.min).z());
     worst = std::max(worst, (estimate.apply(truth.inverse().apply(corner)) - corner).norm());
   }
   report_.registration_error = worst;
@@ -136,7 +137,8 @@ std::vector<DemoSession::Stroke> DemoSession::plan_strokes() const {
         const Triangle& t = mesh.triangles[hit->face];
         Vec3f n = face_normal_weighted(mesh, t).normalized();
         if (n.z() < 0) n = -n;
-        const float standoff = strokes[k].brush.shape.kind == paint::BrushShapeKind::cone ? 0.5f * strokes[k].brush.shape.height : 0.0f;
+        const float standoff =
+            strokes[k].brush.shape.kind == paint::BrushShapeKind::cone ? 0.5f * strokes[k].brush.shape.height : 0.0f;
         run.push_back((hit->point + standoff * n).cast<double>());
       }
       if (!hit || i == columns) {
@@ -197,7 +199,8 @@ void DemoSession::mouse_stroke_step() {
     painter_.camera().azimuth_deg = 90;
     painter_.camera().elevation_deg = 10;
     painter_.end_stroke();
-    paint::Brush b = solid_brush(paint::BrushShapeKind::sphere, bounds(painter_.mesh()).diagonal() / 40, {20, 20, 20, 255});
+    paint::Brush b =
+        solid_brush(paint::BrushShapeKind::sphere, bounds(painter_.mesh()).diagonal() / 40, {20, 20, 20, 255});
     painter_.set_brush(b);
     report_.strokes.push_back("mouse sphere");
   }
@@ -227,7 +230,9 @@ bool DemoSession::step() {
   }
   ++report_.frames;
   switch (phase_) {
-    case Phase::start: start_scan(); break;
+    case Phase::start:
+      start_scan();
+      break;
     case Phase::scanning:
       if (tracker_.status() == tracking::SourceStatus::failed) return fail(tracker_.status_line()), false;
       if (tracker_.virtual_script_finished()) {
@@ -240,7 +245,9 @@ bool DemoSession::step() {
         fail("the scan did not finish in 2 minutes");
       }
       break;
-    case Phase::registering: register_samples(); break;
+    case Phase::registering:
+      register_samples();
+      break;
     case Phase::painting:
       if (tracker_.status() == tracking::SourceStatus::failed) return fail(tracker_.status_line()), false;
       if (tracker_.virtual_script_finished() && !was_pressed_) {
@@ -250,9 +257,12 @@ bool DemoSession::step() {
         fail("the strokes did not finish in 3 minutes");
       }
       break;
-    case Phase::mouse: mouse_stroke_step(); break;
+    case Phase::mouse:
+      mouse_stroke_step();
+      break;
     case Phase::finished:
-    case Phase::failed: return false;
+    case Phase::failed:
+      return false;
   }
   if (phase_ == Phase::finished || phase_ == Phase::failed) {
     report_.samples_painted = painter_.total_samples_painted();
@@ -287,6 +297,10 @@ void print_report(const DemoReport& report, std::ostream& out) {
   for (const auto& f : report.files) out << "wrote " << f.string() << "\n";
 }
 
+std::filesystem::path demo_project_path(const DemoOptions& options) {
+  return options.output_dir / (options.mesh.stem().string() + "-demo.scanpaint");
+}
+
 DemoReport run_headless_demo(const DemoOptions& options, std::ostream& out) {
   std::unique_ptr<render::HeadlessContext> context;
   std::unique_ptr<render::Renderer> renderer;
@@ -301,7 +315,10 @@ DemoReport run_headless_demo(const DemoOptions& options, std::ostream& out) {
   }
   Painter painter(*renderer);
   painter.set_viewport(options.width, options.height);
-  if (!painter.open(options.mesh)) throw IoError(options.mesh, painter.messages().last_error()->text);
+  // A fresh project each run, in the output directory (made once the mesh has been read).
+  const std::filesystem::path project = demo_project_path(options);
+  if (!painter.create_project(options.mesh, project))
+    throw IoError(options.mesh, painter.messages().last_error()->text);
   TrackerSession tracker;
   DemoSession demo(painter, tracker, options);
   out << "demo: " << options.mesh.string() << ", " << painter.mesh().vertex_count() << " vertices\n";
@@ -323,9 +340,11 @@ DemoReport run_headless_demo(const DemoOptions& options, std::ostream& out) {
   const std::string stem = options.mesh.stem().string() + "-painted";
   for (const char* ext : {".ply", ".glb"}) {
     const auto path = options.output_dir / (stem + ext);
-    if (!painter.save_as(path)) throw IoError(path, painter.messages().last_error()->text);
+    if (!painter.export_mesh(path)) throw IoError(path, painter.messages().last_error()->text);
     report.files.push_back(path);
   }
+  if (!painter.save()) throw IoError(project, painter.messages().last_error()->text);
+  report.files.push_back(project);
   if (context) {
     render::SnapshotOptions snapshot;
     snapshot.width = options.width;

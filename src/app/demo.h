@@ -34,7 +34,7 @@ struct DemoReport {
   double registration_error_relative = 0;
   std::vector<std::string> strokes;  //!< brush names, in the order painted
   std::size_t samples_painted = 0;
-  std::size_t vertices_painted = 0;  //!< vertices whose colour or coefficients differ from the start
+  std::size_t vertices_painted = 0;        //!< vertices whose colour or coefficients differ from the start
   std::uint64_t partial_upload_bytes = 0;  //!< bytes of the frames that uploaded changed ranges only
   std::size_t frames = 0;
   std::vector<std::filesystem::path> files;
@@ -87,10 +87,13 @@ class DemoSession {
   std::chrono::steady_clock::time_point phase_started_;
 };
 
+//! Where the demo keeps its project: <output>/<stem>-demo.scanpaint, made afresh each run.
+std::filesystem::path demo_project_path(const DemoOptions& options);
+
 //! Runs the whole demo with no window: a headless GL context when one can be made (else no renders),
-//! then writes <output>/<stem>-painted.ply, .glb and PNG renders from four sides (-az000.png .. -az270.png). Prints what it did to
-//! `out`. Throws IoError or InvalidInput when the mesh cannot be read, the output cannot be written or the
-//! session fails.
+//! then writes <output>/<stem>-painted.ply, .glb, the project (demo_project_path) and PNG renders from four sides
+//! (-az000.png .. -az270.png). Prints what it did to `out`. Throws IoError or InvalidInput when the mesh cannot be
+//! read, the output cannot be written or the session fails.
 DemoReport run_headless_demo(const DemoOptions& options, std::ostream& out);
 
 //! Prints the report's summary lines.

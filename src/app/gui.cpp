@@ -59,6 +59,7 @@ void Gui::draw(Painter& painter, TrackerSession& tracker) {
     painter.open_dialog_requested = false;
     open_mesh_dialog(painter);
   }
+  sync_tracker_settings(painter);
   draw_menu(painter);
   draw_brush_panel(painter);
   draw_tracker_panel(painter, tracker);
@@ -66,15 +67,47 @@ void Gui::draw(Painter& painter, TrackerSession& tracker) {
   draw_stats(painter, tracker);
   draw_messages(painter);
   draw_file_dialog(painter);
+  draw_recovery(painter);
+}
+
+void Gui::sync_tracker_settings(const Painter& painter) {
+  // A newly opened project brings its tracker settings to the panel.
+  if (painter.document_generation() == tracker_settings_generation_) return;
+  tracker_settings_generation_ = painter.document_generation();
+  if (const session::TrackerSettings* project = painter.project_tracker(); project && project->source != "none")
+    tracker_settings = from_project_settings(*project);
+}
+
+void Gui::draw_recovery(Painter& painter) {
+  const auto& offer = painter.recovery_offer();
+  if (!offer || painter.recovery_choice) return;
+  if (!ImGui::IsPopupOpen("Recover unsaved painting?")) ImGui::OpenPopup("Recover unsaved painting?");
+  if (!ImGui::BeginPopupModal("Recover unsaved painting?", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) return;
+  ImGui::Text("%s", offer->project.string().c_str());
+  ImGui::PushTextWrapPos(520);
+  ImGui::TextWrapped("The last session on this project ended without saving: %s.", offer->summary.c_str());
+  ImGui::TextWrapped(
+      "Replay applies them, giving exactly the paint that was on screen. Set aside keeps the saved "
+      "project and moves the journal beside it (it is not deleted).");
+  ImGui::PopTextWrapPos();
+  const std::string replay = "Replay " + std::to_string(offer->journal.change_records) + " changes";
+  if (ImGui::IsWindowAppearing()) ImGui::SetKeyboardFocusHere();
+  if (ImGui::Button(replay.c_str())) painter.recovery_choice = session::Recovery::replay;
+  ImGui::SetItemDefaultFocus();
+  ImGui::SameLine();
+  if (ImGui::Button("Set aside")) painter.recovery_choice = session::Recovery::discard;
+  if (painter.recovery_choice) ImGui::CloseCurrentPopup();
+  ImGui::EndPopup();
 }
 
 void Gui::draw_menu(Painter& painter) {
   if (!ImGui::BeginMainMenuBar()) return;
   if (ImGui::BeginMenu("File")) {
-    if (ImGui::MenuItem("Open...", "Ctrl+O")) open_mesh_dialog(painter);
-    if (ImGui::MenuItem("Save", "Ctrl+S", false, painter.has_mesh())) painter.save();
-    if (ImGui::MenuItem("Save as...", nullptr, false, painter.has_mesh()))
-      open_dialog(DialogPurpose::save_mesh, painter.path().parent_path(), painter.default_save_path().filename().string());
+    if (ImGui::MenuItem("Open mesh or project...", "Ctrl+O")) open_mesh_dialog(painter);
+    if (ImGui::MenuItem("Save project", "Ctrl+S", false, painter.has_mesh())) painter.save();
+    if (ImGui::MenuItem("Export mesh (PLY, GLB)...", nullptr, false, painter.has_mesh()))
+      open_dialog(DialogPurpose::export_mesh, painter.path().parent_path(),
+                  painter.default_export_path().filename().string());
     ImGui::Separator();
     if (ImGui::MenuItem("Quit")) quit_requested = true;
     ImGui::EndMenu();
@@ -92,7 +125,7 @@ void Gui::draw_menu(Painter& painter) {
     ImGui::EndMenu();
   }
   ImGui::TextDisabled("%s%s", painter.has_mesh() ? painter.path().filename().string().c_str() : "no mesh",
-                      painter.modified() ? " (modified)" : "");
+                      painter.modified() ? " (unsaved changes, journaled)" : "");
   ImGui::EndMainMenuBar();
 }
 
@@ -116,7 +149,9 @@ void Gui::draw_brush_panel(Painter& painter) {
   changed |= ImGui::Combo("shape", &shape, "sphere\0cylinder\0cone\0");
   b.shape.kind = static_cast<paint::BrushShapeKind>(shape);
   switch (b.shape.kind) {
-    case paint::BrushShapeKind::sphere: changed |= size_slider("radius", &b.shape.radius, diagonal); break;
+    case paint::BrushShapeKind::sphere:
+      changed |= size_slider("radius", &b.shape.radius, diagonal);
+      break;
     case paint::BrushShapeKind::cylinder:
       changed |= size_slider("radius", &b.shape.radius, diagonal);
       changed |= size_slider("length", &b.shape.length, diagonal);
@@ -137,7 +172,8 @@ void Gui::draw_brush_panel(Painter& painter) {
     }
   }
   bool dropper = painter.tool() == Tool::eyedropper;
-  if (ImGui::Checkbox("eyedropper (or Alt + click)", &dropper)) painter.set_tool(dropper ? Tool::eyedropper : Tool::paint);
+  if (ImGui::Checkbox("eyedropper (or Alt + click)", &dropper))
+    painter.set_tool(dropper ? Tool::eyedropper : Tool::paint);
 
   int filter = static_cast<int>(b.filter.kind);
   changed |= ImGui::Combo("filter", &filter, "over\0blend\0distance\0");
@@ -181,10 +217,12 @@ void Gui::draw_brush_panel(Painter& painter) {
   }
   if (ImGui::Button("load BRUSH.json")) open_dialog(DialogPurpose::brush_load, painter.path().parent_path());
   ImGui::SameLine();
-  if (ImGui::Button("save BRUSH.json")) open_dialog(DialogPurpose::brush_save, painter.path().parent_path(), "BRUSH.json");
+  if (ImGui::Button("save BRUSH.json"))
+    open_dialog(DialogPurpose::brush_save, painter.path().parent_path(), "BRUSH.json");
 
   ImGui::Separator();
-  ImGui::SliderFloat("display scale", &painter.camera().display_scale, 0.05f, 4.0f, "%.2f", ImGuiSliderFlags_Logarithmic);
+  ImGui::SliderFloat("display scale", &painter.camera().display_scale, 0.05f, 4.0f, "%.2f",
+                     ImGuiSliderFlags_Logarithmic);
   ImGui::Text("mean edge on screen: %.2f px", painter.mean_edge_pixels());
   ImGui::Checkbox("wireframe", &painter.wireframe);
   ImGui::End();
@@ -233,6 +271,11 @@ void Gui::draw_tracker_panel(Painter& painter, TrackerSession& tracker) {
       try {
         tracker.start(s, painter.has_mesh() ? &painter.mesh() : nullptr);
         painter.tracker_units = tracker.units();
+        if (const session::TrackerSettings* project = painter.project_tracker()) {
+          session::TrackerSettings kept = to_project_settings(s, *project);
+          kept.units = tracker.units();
+          painter.set_project_tracker(kept);
+        }
         painter.messages().info("tracker: " + tracker.status_line());
       } catch (const std::exception& e) {
         painter.messages().error(std::string("tracker: ") + e.what());
@@ -309,7 +352,8 @@ void Gui::draw_registration_panel(Painter& painter, TrackerSession& tracker) {
   ImGui::SameLine();
   if (ImGui::Button("Horn")) painter.wizard_horn();
   bool moving = painter.tool() == Tool::move_samples;
-  if (ImGui::Checkbox("drag samples (Shift: turn)", &moving)) painter.set_tool(moving ? Tool::move_samples : Tool::paint);
+  if (ImGui::Checkbox("drag samples (Shift: turn)", &moving))
+    painter.set_tool(moving ? Tool::move_samples : Tool::paint);
   if (ImGui::Button("ICP")) painter.wizard_icp();
   ImGui::SameLine();
   if (ImGui::Button("Auto (no pairs)")) {
@@ -361,8 +405,9 @@ void Gui::draw_messages(Painter& painter) {
     ImGui::SetNextWindowPos(ImVec2(viewport->WorkPos.x + viewport->WorkSize.x * 0.5f, viewport->WorkPos.y + 10),
                             ImGuiCond_Always, ImVec2(0.5f, 0));
     ImGui::SetNextWindowBgAlpha(0.85f);
-    if (ImGui::Begin("error", nullptr, ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize |
-                                           ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing)) {
+    if (ImGui::Begin("error", nullptr,
+                     ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize |
+                         ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing)) {
       ImGui::PushTextWrapPos(600);
       ImGui::TextColored(kErrorColor, "%s", error->text.c_str());
       ImGui::PopTextWrapPos();
@@ -404,7 +449,8 @@ void Gui::draw_file_dialog(Painter& painter) {
   ImGui::BeginChild("entries", ImVec2(0, -60), true);
   std::vector<std::filesystem::directory_entry> entries;
   std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator(dialog_dir_, std::filesystem::directory_options::skip_permission_denied, ec))
+  for (const auto& e :
+       std::filesystem::directory_iterator(dialog_dir_, std::filesystem::directory_options::skip_permission_denied, ec))
     entries.push_back(e);
   std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) {
     if (a.is_directory() != b.is_directory()) return a.is_directory();
@@ -434,12 +480,24 @@ void Gui::draw_file_dialog(Painter& painter) {
     const std::filesystem::path chosen = dialog_dir_ / dialog_name_;
     try {
       switch (dialog_purpose_) {
-        case DialogPurpose::open_mesh: painter.pending_open = chosen; break;
-        case DialogPurpose::save_mesh: painter.save_as(chosen); break;
-        case DialogPurpose::open_registration: painter.wizard_load(chosen); break;
-        case DialogPurpose::save_registration: painter.wizard_save(chosen); break;
-        case DialogPurpose::replay: tracker_settings.replay_path = chosen.string(); break;
-        case DialogPurpose::record: record_path_ = chosen.string(); break;
+        case DialogPurpose::open_mesh:
+          painter.pending_open = chosen;
+          break;
+        case DialogPurpose::export_mesh:
+          painter.export_mesh(chosen);
+          break;
+        case DialogPurpose::open_registration:
+          painter.wizard_load(chosen);
+          break;
+        case DialogPurpose::save_registration:
+          painter.wizard_save(chosen);
+          break;
+        case DialogPurpose::replay:
+          tracker_settings.replay_path = chosen.string();
+          break;
+        case DialogPurpose::record:
+          record_path_ = chosen.string();
+          break;
         case DialogPurpose::brush_load:
           if (!painter.has_mesh()) throw InvalidInput("open a mesh before loading a brush sized for it");
           painter.set_brush(paint::read_brush_file(chosen, bounds(painter.mesh()).diagonal()));

@@ -24,13 +24,24 @@ class Gui {
   TrackerSettings tracker_settings;
 
  private:
-  enum class DialogPurpose { open_mesh, save_mesh, open_registration, save_registration, replay, record, brush_load, brush_save };
+  enum class DialogPurpose {
+    open_mesh,
+    export_mesh,
+    open_registration,
+    save_registration,
+    replay,
+    record,
+    brush_load,
+    brush_save
+  };
   void draw_menu(Painter& painter);
   void draw_brush_panel(Painter& painter);
   void draw_tracker_panel(Painter& painter, TrackerSession& tracker);
   void draw_registration_panel(Painter& painter, TrackerSession& tracker);
   void draw_stats(const Painter& painter, const TrackerSession& tracker);
   void draw_messages(Painter& painter);
+  void draw_recovery(Painter& painter);
+  void sync_tracker_settings(const Painter& painter);
   void draw_file_dialog(Painter& painter);
   void open_dialog(DialogPurpose purpose, const std::filesystem::path& start, const std::string& name = {});
 
@@ -44,6 +55,7 @@ class Gui {
   float object_size_in_ = 0;
   std::vector<BrushPreset> presets_;
   float presets_diagonal_ = 0;
+  std::uint64_t tracker_settings_generation_ = 0;
 };
 
 }  // namespace scanpaint::app

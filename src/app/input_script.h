@@ -12,7 +12,7 @@
 //   scroll STEPS
 //   screenshot PATH              the 3D view (without the panels) as PNG
 //   screenshot-ui PATH           the whole window as PNG
-//   save PATH                    the mesh, as PLY or GLB
+//   save PATH                    exports the painted mesh, as PLY or GLB
 //   quit
 
 #include <filesystem>

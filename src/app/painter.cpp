@@ -1,23 +1,34 @@
 #include "app/painter.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <numbers>
 
 #include "core/errors.h"
 #include "io/mesh_io.h"
 #include "render/overlay_shapes.h"
 #include "render/snapshot.h"
+#include "session/hash.h"
 
 namespace scanpaint::app {
 
 const char* to_string(Tool tool) {
   switch (tool) {
-    case Tool::paint: return "paint";
-    case Tool::eyedropper: return "eyedropper";
-    case Tool::pick_pair: return "pick pair";
-    case Tool::move_samples: return "move samples";
+    case Tool::paint:
+      return "paint";
+    case Tool::eyedropper:
+      return "eyedropper";
+    case Tool::pick_pair:
+      return "pick pair";
+    case Tool::move_samples:
+      return "move samples";
   }
   return "?";
 }
@@ -49,11 +60,14 @@ constexpr std::uint32_t kPaintAttributes = render::attribute::kColors | render::
 
 Painter::Painter(render::Renderer& renderer) : renderer_(renderer) {}
 
-Painter::~Painter() {
-  // The canvas, picker and wizard refer to the mesh: they go first.
-  canvas_.reset();
+Painter::~Painter() { close_document(); }
+
+void Painter::close_document() {
+  // The picker and wizard refer to the session's mesh: they go first.
   picker_.reset();
   wizard_.reset();
+  session_.reset();
+  mesh_ = nullptr;
 }
 
 template <typename F>
@@ -67,45 +81,184 @@ bool Painter::guarded(const char* what, F&& action) {
   }
 }
 
+namespace {
+
+bool is_project_file(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == ".scanpaint";
+}
+
+// A mesh the canvas can paint, checked before any project file is written for it.
+void check_paintable(const Mesh& mesh, const std::filesystem::path& name) {
+  mesh.validate();
+  if (mesh.face_count() == 0) throw InvalidInput(name.string() + " has no triangles to paint");
+}
+
+std::string clock_time(std::int64_t unix_ns) {
+  if (unix_ns <= 0) return "?";
+  const std::time_t t = static_cast<std::time_t>(unix_ns / 1000000000);
+  std::tm tm{};
+  localtime_r(&t, &tm);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%d %H:%M:%S", &tm);
+  return text;
+}
+
+}  // namespace
+
+std::filesystem::path Painter::state_dir() {
+  if (const char* xdg = std::getenv("XDG_STATE_HOME"); xdg && *xdg)
+    return std::filesystem::path(xdg) / "scanpaint" / "projects";
+  const char* home = std::getenv("HOME");
+  if (!home || !*home) throw IoError("~/.local/state", "no HOME or XDG_STATE_HOME to keep the project in");
+  return std::filesystem::path(home) / ".local" / "state" / "scanpaint" / "projects";
+}
+
+std::filesystem::path Painter::project_path_for(const std::filesystem::path& mesh_path) {
+  std::filesystem::path dir = mesh_path.parent_path();
+  if (dir.empty()) dir = ".";
+  std::filesystem::path beside = dir / mesh_path.filename();
+  beside.replace_extension(".scanpaint");
+  if (access(dir.c_str(), W_OK) == 0) return beside;
+  // Not ours to write (a system directory, a read-only mount): a per-user place, named after the mesh and
+  // its full path so that two meshes of the same name do not share a project.
+  std::error_code error;
+  const std::string full = std::filesystem::absolute(mesh_path, error).lexically_normal().string();
+  char hash[17];
+  std::snprintf(hash, sizeof hash, "%016llx",
+                static_cast<unsigned long long>(session::hash64(full.data(), full.size())));
+  return state_dir() / (mesh_path.stem().string() + "-" + std::string(hash, 8) + ".scanpaint");
+}
+
 bool Painter::open(const std::filesystem::path& path, const Progress* progress) {
-  std::unique_ptr<Mesh> mesh;
-  ReadOptions options;
-  options.progress = progress;
-  if (!guarded("open", [&] { mesh = std::make_unique<Mesh>(read_mesh(path, options)); })) return false;
-  return adopt(std::move(mesh), path, progress);
+  if (is_project_file(path)) return open_project(path, progress);
+  std::filesystem::path project;
+  if (!guarded("open", [&] { project = project_path_for(path); })) return false;
+  std::error_code error;
+  if (std::filesystem::exists(project, error)) {
+    messages_.info("a project for " + path.filename().string() + " already exists: opening " + project.string() +
+                   " rather than replacing it (File > Export writes the painted mesh)");
+    return open_project(project, progress);
+  }
+  return create_project(path, project, progress);
+}
+
+bool Painter::open_project(const std::filesystem::path& project, const Progress* progress) {
+  std::optional<session::JournalReplay> journal;
+  try {
+    journal = session::inspect_journal(project);
+  } catch (const IoError&) {
+    // Not a journal: opening sets it aside and says so.
+  }
+  if (journal && (journal->change_records > 0 || journal->settings_records > 0)) {
+    std::string summary =
+        std::to_string(journal->groups) + " strokes or edits (" + std::to_string(journal->change_records) + " changes";
+    if (journal->settings_records > 0) summary += ", and brush, registration or tracker settings";
+    summary += ")";
+    if (journal->last_change_unix_ns > 0) summary += " painted until " + clock_time(journal->last_change_unix_ns);
+    summary += " were not saved";
+    if (!journal->clean())
+      summary +=
+          "; the journal's last " + std::to_string(journal->dropped_bytes) + " bytes are damaged and will be dropped";
+    messages_.warning(project.filename().string() + ": " + summary + ": replay them or set them aside");
+    offer_ = RecoveryOffer{project, std::move(*journal), std::move(summary)};
+    return true;
+  }
+  return open_session(project, session::Recovery::replay, progress);
+}
+
+bool Painter::recover(session::Recovery choice, const Progress* progress) {
+  if (!offer_) return false;
+  const std::filesystem::path project = offer_->project;
+  offer_.reset();
+  return open_session(project, choice, progress);
+}
+
+bool Painter::open_session(const std::filesystem::path& project, session::Recovery recovery, const Progress* progress) {
+  std::unique_ptr<session::Session> session;
+  session::SessionOptions options = session_options;
+  options.recovery = recovery;
+  options.canvas.progress = progress;
+  if (!guarded("open", [&] {
+        session = std::make_unique<session::Session>(project, options);
+        check_paintable(session->mesh(), project);
+      }))
+    return false;
+  return adopt(std::move(session), progress);
+}
+
+bool Painter::create_project(const std::filesystem::path& mesh_path, const std::filesystem::path& project,
+                             const Progress* progress) {
+  session::Project p;
+  if (!guarded("open", [&] {
+        p = session::new_project(mesh_path);
+        check_paintable(p.mesh, mesh_path);
+      }))
+    return false;
+  return create_session(std::move(p), project, progress);
 }
 
 bool Painter::set_mesh(Mesh mesh, const std::filesystem::path& name, const Progress* progress) {
-  return adopt(std::make_unique<Mesh>(std::move(mesh)), name, progress);
+  session::Project p;
+  std::filesystem::path project;
+  if (!guarded("open", [&] {
+        check_paintable(mesh, name);
+        project = project_path_for(name);
+        std::error_code error;
+        for (int i = 2; std::filesystem::exists(project, error); ++i) {
+          project.replace_filename(name.stem().string() + "-" + std::to_string(i) + ".scanpaint");
+          if (i > 1000) throw IoError(project, "no free project name");
+        }
+        p = session::new_project(std::move(mesh), name);
+      }))
+    return false;
+  return create_session(std::move(p), project, progress);
 }
 
-bool Painter::adopt(std::unique_ptr<Mesh> mesh, const std::filesystem::path& path, const Progress* progress) {
+bool Painter::create_session(session::Project project, const std::filesystem::path& path, const Progress* progress) {
+  // A new project starts with the painter's brush, sized for the mesh, saved in it.
   paint::Brush brush = brush_;
-  size_brush_for(brush, bounds(*mesh).diagonal());
-  std::unique_ptr<paint::Canvas> canvas;
+  size_brush_for(brush, bounds(project.mesh).diagonal());
+  project.brushes = {brush};
+  project.active_brush = 0;
+  std::unique_ptr<session::Session> session;
+  session::SessionOptions options = session_options;
+  options.canvas.progress = progress;
+  if (!guarded("open", [&] {
+        if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+        session = session::Session::create(std::move(project), path, options);
+      }))
+    return false;
+  messages_.info("new project " + path.string());
+  return adopt(std::move(session), progress);
+}
+
+bool Painter::adopt(std::unique_ptr<session::Session> session, const Progress* progress) {
   std::unique_ptr<SurfaceQuery> picker;
-  const bool ok = guarded("open", [&] {
-    mesh->validate();
-    if (mesh->face_count() == 0) throw InvalidInput(path.string() + " has no triangles to paint");
-    paint::CanvasOptions canvas_options;
-    canvas_options.progress = progress;
-    canvas = std::make_unique<paint::Canvas>(*mesh, brush, canvas_options);  // gives colours and normals
-    report(progress, "picking index", 0.0);
-    picker = std::make_unique<SurfaceQuery>(*mesh);
-    report(progress, "picking index", 1.0);
-  });
-  if (!ok) return false;
-  canvas_.reset();
-  picker_.reset();
-  wizard_.reset();
-  mesh_ = std::move(mesh);
-  canvas_ = std::move(canvas);
+  if (!guarded("open", [&] {
+        report(progress, "picking index", 0.0);
+        picker = std::make_unique<SurfaceQuery>(session->mesh());
+        report(progress, "picking index", 1.0);
+      }))
+    return false;
+  close_document();
+  offer_.reset();
+  session_ = std::move(session);
+  mesh_ = &session_->mesh();
   picker_ = std::move(picker);
   wizard_ = std::make_unique<RegistrationWizard>(*mesh_);
-  brush_ = brush;
-  path_ = path;
-  modified_ = false;
+  brush_ = session_->canvas().brush();
+  path_ = session_->path();
+  ++generation_;
+  const session::RecoveryReport& recovery = session_->recovery();
+  modified_ = recovery.replayed;
   mesh_units = mesh_->units;
+  if (const auto& r = session_->project().registration) {
+    wizard_->set_record(*r);
+    tracker_units = r->tracker_units;
+    if (r->mesh_units != LengthUnit::unknown) mesh_units = r->mesh_units;
+  }
   mean_edge_ = mean_edge_length(*mesh_);
   mouse_painting_ = false;
   tracker_stroke_ = false;
@@ -114,41 +267,86 @@ bool Painter::adopt(std::unique_ptr<Mesh> mesh, const std::filesystem::path& pat
   total_samples_ = 0;
   sync_.mark_all();
   frame_mesh();
-  messages_.info("opened " + path.string() + ": " + std::to_string(mesh_->vertex_count()) + " vertices, " +
+  messages_.info("opened " + path_.string() + ": " + std::to_string(mesh_->vertex_count()) + " vertices, " +
                  std::to_string(mesh_->face_count()) + " triangles");
+  if (recovery.journal_found) {
+    if (recovery.replayed) {
+      messages_.info(recovery.message + " (Ctrl+S keeps them in the project)");
+    } else {
+      messages_.warning(recovery.message);
+    }
+  }
+  if (!session::source_unchanged(session_->project()) && session_->project().mesh_source_hash != 0)
+    messages_.info("the project's mesh source " + session_->project().mesh_source.string() +
+                   " has changed or moved since the project was made; the project keeps its own copy");
   return true;
 }
 
-std::filesystem::path Painter::default_save_path() const {
-  const std::string ext = path_.extension().string();
-  std::string lower(ext.size(), ' ');
-  std::transform(ext.begin(), ext.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (lower == ".ply" || lower == ".glb") return path_;
+std::filesystem::path Painter::default_export_path() const {
   std::filesystem::path out = path_;
   out.replace_extension(".ply");
   return out;
 }
 
-bool Painter::save_as(const std::filesystem::path& path) {
-  if (!mesh_) {
-    messages_.error("save: no mesh is open");
+bool Painter::save() {
+  if (!session_) {
+    messages_.error("save: no project is open");
     return false;
   }
   if (!guarded("save", [&] {
-        const MeshFormat format = format_from_extension(path);
-        if (format != MeshFormat::ply && format != MeshFormat::glb)
-          throw InvalidInput(path.string() + ": the painter saves .ply or .glb (they keep colours and coefficients)");
-        if (canvas_) canvas_->end_stroke();
-        write_mesh(*mesh_, path);
+        try {
+          session_->save();
+        } catch (const IoError& e) {
+          throw IoError(path_, std::string(e.what()) +
+                                   " (nothing is lost: the journal beside the project still holds every change)");
+        }
       }))
     return false;
-  path_ = path;
+  mouse_painting_ = false;
+  tracker_stroke_ = false;
   modified_ = false;
-  messages_.info("saved " + path.string());
+  messages_.info("saved " + path_.string());
   return true;
 }
 
-bool Painter::save() { return save_as(default_save_path()); }
+bool Painter::export_mesh(const std::filesystem::path& path) {
+  if (!session_) {
+    messages_.error("export: no mesh is open");
+    return false;
+  }
+  if (!guarded("export", [&] {
+        const MeshFormat format = format_from_extension(path);
+        if (format != MeshFormat::ply && format != MeshFormat::glb)
+          throw InvalidInput(path.string() + ": the painter exports .ply or .glb (they keep colours and coefficients)");
+        end_stroke();
+        write_mesh(*mesh_, path);
+      }))
+    return false;
+  messages_.info("exported " + path.string());
+  return true;
+}
+
+bool Painter::discard_changes() {
+  if (!session_) return false;
+  const std::filesystem::path journal = session::journal_path(path_);
+  close_document();
+  path_.clear();
+  modified_ = false;
+  std::error_code error;
+  if (!std::filesystem::exists(journal, error)) return true;
+  const auto seconds =
+      std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  std::filesystem::path target = journal;
+  target += ".set-aside-" + std::to_string(seconds);
+  std::filesystem::rename(journal, target, error);
+  if (error) {
+    messages_.error("discard: cannot set the journal aside (" + error.message() +
+                    "); its changes will be offered again");
+    return false;
+  }
+  messages_.info("discarded the unsaved changes; the journal was moved to " + target.string());
+  return true;
+}
 
 bool Painter::drop_files(std::span<const std::filesystem::path> paths, const Progress* progress) {
   if (paths.empty()) return false;
@@ -156,10 +354,54 @@ bool Painter::drop_files(std::span<const std::filesystem::path> paths, const Pro
   return open(paths.front(), progress);
 }
 
+const session::TrackerSettings* Painter::project_tracker() const {
+  return session_ ? &session_->project().tracker : nullptr;
+}
+
+bool Painter::set_project_tracker(const session::TrackerSettings& settings) {
+  if (!session_) return false;
+  session::Project& project = session_->project();
+  const session::TrackerSettings before = project.tracker;
+  project.tracker = settings;
+  if (!guarded("tracker settings", [&] { session::encode_settings(project); })) {
+    project.tracker = before;  // refused, so that saving the project still works
+    return false;
+  }
+  settings_changed();
+  return true;
+}
+
+void Painter::settings_changed() {
+  if (!session_) return;
+  modified_ = true;
+  guarded("journal", [&] { session_->settings_changed(); });
+}
+
+void Painter::registration_changed() {
+  if (!session_ || !wizard_ || !wizard_->has_alignment()) return;
+  RegistrationRecord record = wizard_->record().value_or(RegistrationRecord{});
+  if (!wizard_->record()) {
+    record.mesh_from_tracker = wizard_->mesh_from_tracker();
+    record.method = "hand";
+  }
+  record.tracker_units = tracker_units;
+  record.mesh_units = mesh_units;
+  session_->project().registration = std::move(record);
+  settings_changed();
+}
+
 bool Painter::set_brush(const paint::Brush& brush) {
   return guarded("brush", [&] {
-    if (canvas_) {
-      canvas_->set_brush(brush);
+    if (session_) {
+      try {
+        session_->set_brush(brush);  // journals the brush with the project's settings
+      } catch (const IoError&) {
+        // The canvas took the brush; only its journal record failed.
+        brush_ = brush;
+        modified_ = true;
+        throw;
+      }
+      modified_ = true;
     } else {
       paint::validate_brush(brush);
     }
@@ -235,35 +477,55 @@ void Painter::apply_changes(const paint::ChangeSet& changes, std::uint32_t attri
   sync_.mark_vertices(changes.vertices, attributes);
 }
 
+template <typename F>
+bool Painter::mesh_change(const char* what, F&& call) {
+  try {
+    apply_changes(call(), kPaintAttributes);
+    return true;
+  } catch (const IoError& e) {
+    // The session applied the change but could not journal it: show it (all of the mesh, since what it
+    // touched is not known here) and say that it is not yet protected.
+    modified_ = true;
+    sync_.mark_all();
+    if (picker_) picker_->refit();
+    messages_.error(std::string(what) + ": " + e.what() +
+                    " (the change is applied but not protected by the journal; save the project)");
+    return false;
+  } catch (const std::exception& e) {
+    messages_.error(std::string(what) + ": " + e.what());
+    return false;
+  }
+}
+
 bool Painter::paint_pose(const paint::BrushPose& pose) {
-  if (!canvas_) {
+  if (!session_) {
     messages_.error("paint: open a mesh first");
     return false;
   }
-  return guarded("paint", [&] {
-    const paint::ChangeSet& changes = canvas_->paint(pose);
-    apply_changes(changes, kPaintAttributes);
-    ++samples_since_frame_;
-    ++total_samples_;
-  });
+  const bool ok = mesh_change("paint", [&]() -> const paint::ChangeSet& { return session_->paint(pose); });
+  ++samples_since_frame_;
+  ++total_samples_;
+  return ok;
 }
 
 void Painter::end_stroke() {
   mouse_painting_ = false;
   tracker_stroke_ = false;
-  if (canvas_) canvas_->end_stroke();
+  if (session_) guarded("journal", [&] { session_->end_stroke(); });
 }
 
 bool Painter::undo() {
-  if (!canvas_ || !canvas_->can_undo()) return false;
+  if (!can_undo()) return false;
   mouse_painting_ = false;
-  return guarded("undo", [&] { apply_changes(canvas_->undo(), kPaintAttributes); });
+  tracker_stroke_ = false;
+  return mesh_change("undo", [&]() -> const paint::ChangeSet& { return session_->undo(); });
 }
 
 bool Painter::redo() {
-  if (!canvas_ || !canvas_->can_redo()) return false;
+  if (!can_redo()) return false;
   mouse_painting_ = false;
-  return guarded("redo", [&] { apply_changes(canvas_->redo(), kPaintAttributes); });
+  tracker_stroke_ = false;
+  return mesh_change("redo", [&]() -> const paint::ChangeSet& { return session_->redo(); });
 }
 
 void Painter::set_viewport(int width_px, int height_px) {
@@ -287,13 +549,16 @@ void Painter::press_tool(float x, float y, int modifiers) {
   switch (tool_) {
     case Tool::paint:
       if (const auto pose = mouse_pose(x, y)) {
-        canvas_->begin_stroke();
+        end_stroke();  // the sample below starts a new one
         mouse_painting_ = paint_pose(*pose);
       }
       break;
-    case Tool::pick_pair: pick_pair_at(x, y); break;
+    case Tool::pick_pair:
+      pick_pair_at(x, y);
+      break;
     case Tool::move_samples:
-    case Tool::eyedropper: break;
+    case Tool::eyedropper:
+      break;
   }
 }
 
@@ -308,10 +573,16 @@ void Painter::mouse_button(MouseButton button, bool pressed, float x_px, float y
         press_tool(x_px, y_px, modifiers);
       } else if (mouse_painting_) {
         end_stroke();
+      } else if (tool_ == Tool::move_samples && wizard_ && wizard_->has_alignment()) {
+        registration_changed();  // the hand refinement of this drag
       }
       break;
-    case MouseButton::right: right_down_ = pressed; break;
-    case MouseButton::middle: middle_down_ = pressed; break;
+    case MouseButton::right:
+      right_down_ = pressed;
+      break;
+    case MouseButton::middle:
+      middle_down_ = pressed;
+      break;
   }
 }
 
@@ -378,10 +649,17 @@ void Painter::key(Key key, int modifiers) {
     case Key::f:
       if (!control) frame_mesh();
       break;
-    case Key::left_bracket: scale_brush(1.0f / 1.25f); break;
-    case Key::right_bracket: scale_brush(1.25f); break;
-    case Key::escape: set_tool(Tool::paint); break;
-    case Key::other: break;
+    case Key::left_bracket:
+      scale_brush(1.0f / 1.25f);
+      break;
+    case Key::right_bracket:
+      scale_brush(1.25f);
+      break;
+    case Key::escape:
+      set_tool(Tool::paint);
+      break;
+    case Key::other:
+      break;
   }
 }
 
@@ -414,7 +692,7 @@ void Painter::tracker_samples(std::span<const tracking::PoseSample> samples) {
     stylus_pose_ = paint::BrushPose{tip, orientation};
     if (tracker_painting && step == WizardStep::done) {
       if (pressed) {
-        if (!tracker_stroke_) canvas_->begin_stroke();
+        if (!tracker_stroke_) end_stroke();  // a new stroke starts with this sample
         tracker_stroke_ = paint_pose(*stylus_pose_);
       } else if (released && tracker_stroke_) {
         end_stroke();
@@ -434,11 +712,22 @@ bool Painter::pick_pair_at(float x_px, float y_px) {
   return true;
 }
 
-bool Painter::wizard_rough() { return wizard_ && guarded("rough alignment", [&] { wizard_->rough_align(); }); }
-bool Painter::wizard_horn() { return wizard_ && guarded("Horn alignment", [&] { wizard_->horn_align(); }); }
+bool Painter::wizard_rough() {
+  return wizard_ && guarded("rough alignment", [&] {
+           wizard_->rough_align();
+           registration_changed();
+         });
+}
+bool Painter::wizard_horn() {
+  return wizard_ && guarded("Horn alignment", [&] {
+           wizard_->horn_align();
+           registration_changed();
+         });
+}
 bool Painter::wizard_icp() {
   return wizard_ && guarded("ICP", [&] {
            wizard_->run_icp();
+           registration_changed();
            messages_.info("ICP: rms " + std::to_string(wizard_->record()->rms) + " " +
                           std::string(to_string(tracker_units)) + ", inliers " +
                           std::to_string(wizard_->record()->inlier_fraction));
@@ -455,6 +744,7 @@ bool Painter::wizard_auto(std::optional<double> mesh_units_per_tracker_unit) {
            if (!scale)
              throw InvalidInput("the mesh's units are unknown: set them, or give the object's size, or pick pairs");
            wizard_->run_auto(*scale);
+           registration_changed();
            const RegistrationRecord& r = *wizard_->record();
            messages_.info("automatic alignment: rms " + std::to_string(r.rms) + ", confidence " +
                           std::to_string(r.confidence.value_or(0)));
@@ -472,6 +762,9 @@ bool Painter::wizard_save(const std::filesystem::path& path) {
 bool Painter::wizard_load(const std::filesystem::path& path) {
   return wizard_ && guarded("load registration", [&] {
            wizard_->load(path);
+           tracker_units = wizard_->record()->tracker_units;
+           if (wizard_->record()->mesh_units != LengthUnit::unknown) mesh_units = wizard_->record()->mesh_units;
+           registration_changed();
            messages_.info("loaded registration " + path.string());
          });
 }
@@ -503,7 +796,8 @@ void Painter::build_overlay() {
     if (const auto& m = wizard_->pending_mesh_point())
       render::add_cross(overlay_, m->cast<float>(), diagonal / 30, {255, 230, 0, 255});
   }
-  if (stylus_pose_) render::add_stylus(overlay_, stylus_pose_->tip, stylus_pose_->direction(), diagonal / 4, {230, 230, 230, 255});
+  if (stylus_pose_)
+    render::add_stylus(overlay_, stylus_pose_->tip, stylus_pose_->direction(), diagonal / 4, {230, 230, 230, 255});
   const std::optional<paint::BrushPose>& pose = stylus_pose_ ? stylus_pose_ : hover_pose_;
   if (show_brush && pose && tool_ == Tool::paint) {
     Rgba8 c = brush_color().value_or(Rgba8{255, 255, 0, 255});
@@ -511,7 +805,9 @@ void Painter::build_overlay() {
     const Vec3f d = pose->direction();
     const paint::BrushShape& s = brush_.shape;
     switch (s.kind) {
-      case paint::BrushShapeKind::sphere: render::add_wire_sphere(overlay_, pose->tip, s.radius, c); break;
+      case paint::BrushShapeKind::sphere:
+        render::add_wire_sphere(overlay_, pose->tip, s.radius, c);
+        break;
       case paint::BrushShapeKind::cylinder:
         render::add_wire_cylinder(overlay_, pose->tip - 0.5f * s.length * d, d, s.radius, s.length, c);
         break;

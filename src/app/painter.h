@@ -1,8 +1,8 @@
 #pragma once
-// The painter's application logic, with no window: the document (mesh, file, modified flag), the paint
-// canvas and its undo, the brush, the camera, the mouse tools, the registration wizard, and what each frame
-// draws and uploads. The GLFW window (window.h) and the tests drive it through the same calls; it talks to
-// the GPU only through render::Renderer, so the tests run it on a NullRenderer.
+// The painter's application logic, with no window: the document (a project, session/: the mesh, its paint
+// canvas and undo, a journal of every change, recovery after a crash), the brush, the camera, the mouse
+// tools, the registration wizard, and what each frame draws and uploads. The GLFW window (window.h) and the tests drive
+// it through the same calls; it talks to the GPU only through render::Renderer, so the tests run it on a NullRenderer.
 //
 // Errors never escape: a file that will not open, a brush that is out of range, a registration that cannot
 // be solved become a message in messages() and the call returns false.
@@ -24,6 +24,7 @@
 #include "render/camera.h"
 #include "render/mesh_sync.h"
 #include "render/renderer.h"
+#include "session/session.h"
 #include "spatial/surface_query.h"
 #include "tracking/pose.h"
 
@@ -39,8 +40,8 @@ enum class Tool {
 const char* to_string(Tool tool);
 
 struct FrameStats {
-  double frame_ms = 0;            //!< as measured by the caller (window loop)
-  render::FrameUpload upload;     //!< this frame's mesh upload
+  double frame_ms = 0;              //!< as measured by the caller (window loop)
+  render::FrameUpload upload;       //!< this frame's mesh upload
   std::size_t samples_painted = 0;  //!< paint samples applied since the previous frame
   std::uint64_t overlay_bytes = 0;
 };
@@ -52,6 +53,15 @@ struct TrackerStats {
   double latency_ms = 0;
 };
 
+//! A journal of unsaved changes found on opening a project: the last session there ended without saving (a
+//! crash, a kill, a power loss). The document stays as it was until recover() decides.
+struct RecoveryOffer {
+  std::filesystem::path project;
+  session::JournalReplay journal;  //!< what the journal holds (scanned, not applied)
+  //! For the dialog: "12 strokes (3400 changes) painted until 2024-05-01 14:03:12 were not saved".
+  std::string summary;
+};
+
 class Painter {
  public:
   explicit Painter(render::Renderer& renderer);
@@ -59,24 +69,63 @@ class Painter {
   Painter(const Painter&) = delete;
   Painter& operator=(const Painter&) = delete;
 
-  // The document.
-  //! Reads the mesh; on failure keeps the current one and reports the error. `progress` (may be null) hears
-  //! about the reading and the index builds.
+  // The document is a project (NAME.scanpaint); every change is journaled beside it as it is made.
+  //! A .scanpaint file opens as a project (offering recovery first when its journal holds unsaved changes:
+  //! see recovery_offer). A mesh file opens as the project project_path_for(mesh) names: created there
+  //! from the mesh, or, when one is there already, that project is opened instead (and a message says so).
+  //! On failure keeps the current document and reports the error. `progress` (may be null) hears about
+  //! the index builds.
   bool open(const std::filesystem::path& path, const Progress* progress = nullptr);
-  //! Takes a mesh made in memory; `name` is the path it saves to by default.
+  //! Makes a fresh project at `project` from the mesh file (replacing any project and journal there, making
+  //! the directory if needed) and opens it.
+  bool create_project(const std::filesystem::path& mesh_path, const std::filesystem::path& project,
+                      const Progress* progress = nullptr);
+  //! Takes a mesh made in memory, `name` standing for its file: a new project is made at
+  //! project_path_for(name), or at a numbered name beside it when that is taken.
   bool set_mesh(Mesh mesh, const std::filesystem::path& name, const Progress* progress = nullptr);
-  //! Writes PLY or GLB (by extension, atomically); anything else is refused with a message.
-  bool save_as(const std::filesystem::path& path);
-  //! Saves to the document's path when it is PLY or GLB, otherwise beside it as <stem>.ply.
+  //! Ctrl+S: saves the project atomically and starts a fresh journal. On failure (no permission, disk full)
+  //! the previous project file is intact, the journal still holds every change, and a message says so.
   bool save();
-  bool has_mesh() const { return mesh_ != nullptr; }
+  //! Writes the painted mesh as PLY or GLB (by extension, atomically); anything else is refused.
+  bool export_mesh(const std::filesystem::path& path);
+  //! <project stem>.ply beside the project.
+  std::filesystem::path default_export_path() const;
+  bool has_mesh() const { return session_ != nullptr; }
   const Mesh& mesh() const { return *mesh_; }
+  //! The project file.
   const std::filesystem::path& path() const { return path_; }
+  //! Changes (paint or settings) since the last save; they are in the journal.
   bool modified() const { return modified_; }
-  //! The path save() would write.
-  std::filesystem::path default_save_path() const;
+  const session::Session* session() const { return session_.get(); }
   //! Opens the first file dropped on the window.
   bool drop_files(std::span<const std::filesystem::path> paths, const Progress* progress = nullptr);
+  //! Closes the document without saving and sets its journal aside (renamed beside the project, never
+  //! deleted), so that the next opening does not offer its changes.
+  bool discard_changes();
+  //! Journal and canvas settings for the sessions this painter opens (tests turn fdatasync off).
+  session::SessionOptions session_options;
+  //! Counts the documents opened, so that panels notice a new one.
+  std::uint64_t document_generation() const { return generation_; }
+
+  //! Where a mesh file's project lives: <dir>/<stem>.scanpaint beside the mesh when that directory is
+  //! writable, else <state_dir()>/<stem>-<hash of the mesh's absolute path>.scanpaint.
+  static std::filesystem::path project_path_for(const std::filesystem::path& mesh_path);
+  //! $XDG_STATE_HOME/scanpaint/projects, else ~/.local/state/scanpaint/projects.
+  static std::filesystem::path state_dir();
+
+  // Recovery.
+  //! Set while a journal's unsaved changes wait for a decision.
+  const std::optional<RecoveryOffer>& recovery_offer() const { return offer_; }
+  //! Opens the offered project: replay applies the journal (exactly the paint that was on screen, then the
+  //! brushes, registration and tracker settings it recorded); discard sets the journal aside.
+  bool recover(session::Recovery choice, const Progress* progress = nullptr);
+  //! Set by the recovery dialog; the window calls recover() with it between frames.
+  std::optional<session::Recovery> recovery_choice;
+
+  // Tracker settings, kept in the project.
+  const session::TrackerSettings* project_tracker() const;
+  //! Journals the tracker panel's settings into the project.
+  bool set_project_tracker(const session::TrackerSettings& settings);
 
   // The brush.
   const paint::Brush& brush() const { return brush_; }
@@ -96,9 +145,9 @@ class Painter {
   void end_stroke();
   bool undo();
   bool redo();
-  bool can_undo() const { return canvas_ && canvas_->can_undo(); }
-  bool can_redo() const { return canvas_ && canvas_->can_redo(); }
-  std::size_t undo_depth() const { return canvas_ ? canvas_->history().undo_depth() : 0; }
+  bool can_undo() const { return session_ && session_->canvas().can_undo(); }
+  bool can_redo() const { return session_ && session_->canvas().can_redo(); }
+  std::size_t undo_depth() const { return session_ ? session_->canvas().history().undo_depth() : 0; }
   //! The brush pose the mouse would paint with at pixel (x, y): the tip where the ray meets the mesh
   //! (backed off along the ray for a cone, whose apex is the tip), pointing along the ray.
   std::optional<paint::BrushPose> mouse_pose(float x_px, float y_px) const;
@@ -129,7 +178,8 @@ class Painter {
   const RegistrationWizard* wizard() const { return wizard_.get(); }
   //! The step-2 pick: the mesh point under pixel (x, y) becomes the mesh side of a pair.
   bool pick_pair_at(float x_px, float y_px);
-  //! Wizard actions that may fail (reported): rough, horn, icp, auto, save, load.
+  //! Wizard actions that may fail (reported): rough, horn, icp, auto, save, load. Each alignment they make
+  //! becomes the project's registration (journaled).
   bool wizard_rough();
   bool wizard_horn();
   bool wizard_icp();
@@ -169,8 +219,18 @@ class Painter {
   std::uint64_t total_samples_painted() const { return total_samples_; }
 
  private:
-  bool adopt(std::unique_ptr<Mesh> mesh, const std::filesystem::path& path, const Progress* progress);
+  bool open_project(const std::filesystem::path& project, const Progress* progress);
+  bool open_session(const std::filesystem::path& project, session::Recovery recovery, const Progress* progress);
+  bool create_session(session::Project project, const std::filesystem::path& path, const Progress* progress);
+  bool adopt(std::unique_ptr<session::Session> session, const Progress* progress);
+  void close_document();
   void apply_changes(const paint::ChangeSet& changes, std::uint32_t attributes);
+  //! Runs a session call that changes the mesh, then uploads what it changed. A journal failure leaves the
+  //! change applied (and on screen) and is reported.
+  template <typename F>
+  bool mesh_change(const char* what, F&& call);
+  void settings_changed();
+  void registration_changed();
   std::optional<RayHit> hit_at(float x_px, float y_px) const;
   void build_overlay();
   void press_tool(float x, float y, int modifiers);
@@ -179,12 +239,14 @@ class Painter {
 
   render::Renderer& renderer_;
   render::MeshSync sync_;
-  std::unique_ptr<Mesh> mesh_;
-  std::unique_ptr<paint::Canvas> canvas_;
+  std::unique_ptr<session::Session> session_;
+  const Mesh* mesh_ = nullptr;  // the session's
   std::unique_ptr<SurfaceQuery> picker_;
   std::unique_ptr<RegistrationWizard> wizard_;
   std::filesystem::path path_;
   bool modified_ = false;
+  std::uint64_t generation_ = 0;
+  std::optional<RecoveryOffer> offer_;
   float mean_edge_ = 0;
 
   paint::Brush brush_;

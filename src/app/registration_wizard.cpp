@@ -12,12 +12,18 @@ namespace scanpaint::app {
 
 const char* to_string(WizardStep step) {
   switch (step) {
-    case WizardStep::collect: return "1. collect samples";
-    case WizardStep::pairs: return "2. correspondence pairs";
-    case WizardStep::rough: return "3. rough alignment";
-    case WizardStep::refine: return "4. hand refinement";
-    case WizardStep::icp: return "5. ICP";
-    case WizardStep::done: return "registered";
+    case WizardStep::collect:
+      return "1. collect samples";
+    case WizardStep::pairs:
+      return "2. correspondence pairs";
+    case WizardStep::rough:
+      return "3. rough alignment";
+    case WizardStep::refine:
+      return "4. hand refinement";
+    case WizardStep::icp:
+      return "5. ICP";
+    case WizardStep::done:
+      return "registered";
   }
   return "?";
 }
@@ -93,8 +99,8 @@ void split_pairs(const std::vector<CorrespondencePair>& pairs, std::vector<Vec3d
 void RegistrationWizard::rough_align() {
   std::vector<Vec3d> tracker, mesh;
   split_pairs(pairs_, tracker, mesh);
-  mesh_from_tracker_ = rough_alignment(tracker, mesh, {}, has_alignment_ ? mesh_from_tracker_.rotation
-                                                                         : Eigen::Quaterniond::Identity());
+  mesh_from_tracker_ =
+      rough_alignment(tracker, mesh, {}, has_alignment_ ? mesh_from_tracker_.rotation : Eigen::Quaterniond::Identity());
   has_alignment_ = true;
   residuals_.clear();
   step_ = WizardStep::refine;
@@ -158,7 +164,8 @@ void RegistrationWizard::after_refinement(const IcpResult& result, const std::st
 }
 
 void RegistrationWizard::run_icp() {
-  if (samples_.size() < 3) throw InvalidInput("ICP needs at least 3 samples, there are " + std::to_string(samples_.size()));
+  if (samples_.size() < 3)
+    throw InvalidInput("ICP needs at least 3 samples, there are " + std::to_string(samples_.size()));
   const auto t0 = std::chrono::steady_clock::now();
   const Similarity start = has_alignment_ ? mesh_from_tracker_ : Similarity{};
   const IcpResult result = registrar().icp(samples_, start, {}, &residuals_);
@@ -207,7 +214,8 @@ std::vector<Rgba8> RegistrationWizard::sample_colors() const {
   return colors;
 }
 
-void RegistrationWizard::save(const std::filesystem::path& path, LengthUnit tracker_units, LengthUnit mesh_units) const {
+void RegistrationWizard::save(const std::filesystem::path& path, LengthUnit tracker_units,
+                              LengthUnit mesh_units) const {
   RegistrationRecord record = record_.value_or(RegistrationRecord{});
   if (!record_) {
     record.mesh_from_tracker = mesh_from_tracker_;
@@ -219,8 +227,9 @@ void RegistrationWizard::save(const std::filesystem::path& path, LengthUnit trac
   write_registration(record, path);
 }
 
-void RegistrationWizard::load(const std::filesystem::path& path) {
-  RegistrationRecord record = read_registration(path);
+void RegistrationWizard::load(const std::filesystem::path& path) { set_record(read_registration(path)); }
+
+void RegistrationWizard::set_record(RegistrationRecord record) {
   mesh_from_tracker_ = record.mesh_from_tracker;
   has_alignment_ = true;
   residuals_.clear();

@@ -87,6 +87,8 @@ class RegistrationWizard {
   //! Throws IoError naming the path.
   void save(const std::filesystem::path& path, LengthUnit tracker_units, LengthUnit mesh_units) const;
   void load(const std::filesystem::path& path);
+  //! Takes a registration as load() does (a project's, a recovered one).
+  void set_record(RegistrationRecord record);
 
  private:
   const Registrar& registrar();

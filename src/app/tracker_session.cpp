@@ -1,5 +1,6 @@
 #include "app/tracker_session.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <string>
 #include <system_error>
@@ -13,12 +14,84 @@ namespace scanpaint::app {
 
 const char* to_string(TrackerKind kind) {
   switch (kind) {
-    case TrackerKind::fastrak: return "Fastrak (serial)";
-    case TrackerKind::virtual_fastrak: return "virtual Fastrak";
-    case TrackerKind::opentrack: return "OpenTrack UDP";
-    case TrackerKind::replay: return "POSES.csv replay";
+    case TrackerKind::fastrak:
+      return "Fastrak (serial)";
+    case TrackerKind::virtual_fastrak:
+      return "virtual Fastrak";
+    case TrackerKind::opentrack:
+      return "OpenTrack UDP";
+    case TrackerKind::replay:
+      return "POSES.csv replay";
   }
   return "?";
+}
+
+session::TrackerSettings to_project_settings(const TrackerSettings& s, const session::TrackerSettings& base) {
+  session::TrackerSettings p = base;
+  switch (s.kind) {
+    case TrackerKind::fastrak:
+      p.source = "fastrak";
+      p.device = s.serial_port;
+      break;
+    case TrackerKind::virtual_fastrak:
+      p.source = "virtual_fastrak";
+      p.device.clear();
+      break;
+    case TrackerKind::opentrack:
+      p.source = "opentrack";
+      p.device = s.opentrack_address + ":" + std::to_string(s.opentrack_port);
+      break;
+    case TrackerKind::replay:
+      p.source = "replay";
+      p.device = s.replay_path;
+      break;
+  }
+  p.baud = s.baud;
+  p.replay_speed = s.replay_speed;
+  p.replay_loop = s.replay_loop;
+  p.virtual_fastrak.hand = s.script.kind == tracking::HandScript::Kind::idle ? "idle" : "scan";
+  p.virtual_fastrak.scan_count = static_cast<std::uint32_t>(std::min<std::size_t>(s.script.scan_count, 10000000));
+  p.virtual_fastrak.inches_per_mesh_unit = s.inches_per_mesh_unit;
+  p.virtual_fastrak.rate_hz = s.rate_hz;
+  p.virtual_fastrak.noise_in = s.noise_in;
+  p.virtual_fastrak.seed = s.seed;
+  return p;
+}
+
+TrackerSettings from_project_settings(const session::TrackerSettings& p) {
+  TrackerSettings s;
+  if (p.source == "none") return s;
+  if (p.source == "fastrak") {
+    s.kind = TrackerKind::fastrak;
+    if (!p.device.empty()) s.serial_port = p.device;
+  } else if (p.source == "virtual_fastrak") {
+    s.kind = TrackerKind::virtual_fastrak;
+  } else if (p.source == "opentrack") {
+    s.kind = TrackerKind::opentrack;
+    // "address:port"; a device without a port keeps the default port.
+    const auto colon = p.device.rfind(':');
+    if (colon == std::string::npos) {
+      if (!p.device.empty()) s.opentrack_address = p.device;
+    } else {
+      s.opentrack_address = p.device.substr(0, colon);
+      const int port = std::atoi(p.device.c_str() + colon + 1);
+      if (port > 0 && port < 65536) s.opentrack_port = port;
+    }
+  } else if (p.source == "replay") {
+    s.kind = TrackerKind::replay;
+    s.replay_path = p.device;
+  }
+  s.baud = p.baud;
+  s.replay_speed = p.replay_speed;
+  s.replay_loop = p.replay_loop;
+  s.script.kind =
+      p.virtual_fastrak.hand == "idle" ? tracking::HandScript::Kind::idle : tracking::HandScript::Kind::scan;
+  s.script.scan_count = p.virtual_fastrak.scan_count;
+  s.inches_per_mesh_unit = p.virtual_fastrak.inches_per_mesh_unit;
+  s.rate_hz = p.virtual_fastrak.rate_hz;
+  s.noise_in = p.virtual_fastrak.noise_in;
+  s.seed = p.virtual_fastrak.seed;
+  return s;
 }
 
 namespace {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/mesh.h"
+#include "session/project.h"
 #include "tracking/pose_log.h"
 #include "tracking/pose_source.h"
 #include "tracking/virtual_fastrak.h"
@@ -47,6 +48,12 @@ struct TrackerSettings {
     return s;
   }
 };
+
+//! The panel's settings as a project keeps them: the device of the chosen source (the others' are not
+//! kept); the stylus station, units, tip offset and filter come from `base` (the project's).
+session::TrackerSettings to_project_settings(const TrackerSettings& settings, const session::TrackerSettings& base);
+//! A project's tracker settings for the panel (the panel's defaults for source "none").
+TrackerSettings from_project_settings(const session::TrackerSettings& project);
 
 class TrackerSession {
  public:

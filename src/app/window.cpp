@@ -1,9 +1,9 @@
 #include "app/window.h"
 
 #include <GLFW/glfw3.h>
-#include <imgui.h>
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl3.h>
+#include <imgui.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -36,16 +36,26 @@ int modifiers_from_glfw(int mods) {
 
 Key key_from_glfw(int key) {
   switch (key) {
-    case GLFW_KEY_Z: return Key::z;
-    case GLFW_KEY_Y: return Key::y;
-    case GLFW_KEY_S: return Key::s;
-    case GLFW_KEY_O: return Key::o;
-    case GLFW_KEY_W: return Key::w;
-    case GLFW_KEY_F: return Key::f;
-    case GLFW_KEY_LEFT_BRACKET: return Key::left_bracket;
-    case GLFW_KEY_RIGHT_BRACKET: return Key::right_bracket;
-    case GLFW_KEY_ESCAPE: return Key::escape;
-    default: return Key::other;
+    case GLFW_KEY_Z:
+      return Key::z;
+    case GLFW_KEY_Y:
+      return Key::y;
+    case GLFW_KEY_S:
+      return Key::s;
+    case GLFW_KEY_O:
+      return Key::o;
+    case GLFW_KEY_W:
+      return Key::w;
+    case GLFW_KEY_F:
+      return Key::f;
+    case GLFW_KEY_LEFT_BRACKET:
+      return Key::left_bracket;
+    case GLFW_KEY_RIGHT_BRACKET:
+      return Key::right_bracket;
+    case GLFW_KEY_ESCAPE:
+      return Key::escape;
+    default:
+      return Key::other;
   }
 }
 
@@ -121,15 +131,15 @@ void on_close(GLFWwindow* window) {
   }
 }
 
-// Unsaved paint: save, discard or stay.
+// Unsaved changes: save the project, discard them (the journal is set aside, not deleted) or stay.
 bool draw_close_confirmation(WindowState& s) {
   bool close = false;
   if (s.confirm_close) ImGui::OpenPopup("Unsaved paint");
   if (ImGui::BeginPopupModal("Unsaved paint", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
-    ImGui::Text("Save the painted mesh to %s?", s.painter->default_save_path().string().c_str());
+    ImGui::Text("Save the project %s?", s.painter->path().string().c_str());
     if (ImGui::Button("Save and quit")) close = s.painter->save();
     ImGui::SameLine();
-    if (ImGui::Button("Discard")) close = true;
+    if (ImGui::Button("Discard changes")) close = s.painter->discard_changes();
     ImGui::SameLine();
     if (ImGui::Button("Cancel") || close) {
       s.confirm_close = false;
@@ -248,7 +258,8 @@ int run_window(const WindowOptions& options) {
     ImGui_ImplOpenGL3_Init("#version 330 core");
 
     WindowProgress progress(window, renderer);
-    if (options.mesh) painter.pending_open = *options.mesh;
+    if (options.mesh && !options.fresh_project) painter.pending_open = *options.mesh;
+    bool create_fresh = options.mesh && options.fresh_project;
     auto last = std::chrono::steady_clock::now();
     int wait_frames = 0;
     bool running = true;
@@ -261,11 +272,23 @@ int run_window(const WindowOptions& options) {
         continue;
       }
       painter.set_viewport(fb_w, fb_h);
+      if (create_fresh) {
+        create_fresh = false;
+        progress.start();
+        if (!painter.create_project(*options.mesh, *options.fresh_project, &progress) && options.input_script)
+          exit_code = 1;
+      }
       if (painter.pending_open) {
         const std::filesystem::path path = *painter.pending_open;
         painter.pending_open.reset();
         progress.start();
         if (!painter.open(path, &progress) && options.input_script) exit_code = 1;
+      }
+      if (painter.recovery_choice) {  // the recovery dialog decided
+        const session::Recovery choice = *painter.recovery_choice;
+        painter.recovery_choice.reset();
+        progress.start();
+        painter.recover(choice, &progress);
       }
       // The per-frame hook (the demo) takes the tracker's samples itself.
       bool closing = false;
@@ -274,7 +297,8 @@ int run_window(const WindowOptions& options) {
       } else {
         painter.tracker_samples(tracker.poll());
       }
-      painter.set_tracker_stats({tracker.status_line(), tracker.rate_hz(), tracker.sample_age_ms(), tracker.latency_ms()});
+      painter.set_tracker_stats(
+          {tracker.status_line(), tracker.rate_hz(), tracker.sample_age_ms(), tracker.latency_ms()});
 
       // One scripted event per frame, fed to the painter as the callbacks would (without asking the panels).
       std::optional<std::filesystem::path> screenshot, screenshot_ui;
@@ -285,18 +309,36 @@ int run_window(const WindowOptions& options) {
         script.pop_front();
         using Kind = ScriptCommand::Kind;
         switch (c.kind) {
-          case Kind::wait: wait_frames = c.frames; break;
-          case Kind::move: painter.mouse_move(c.x, c.y); break;
-          case Kind::press: painter.mouse_button(c.button, true, c.x, c.y, c.modifiers); break;
-          case Kind::release: painter.mouse_button(c.button, false, c.x, c.y, c.modifiers); break;
-          case Kind::key: painter.key(c.key, c.modifiers); break;
-          case Kind::scroll: painter.scroll(c.steps); break;
-          case Kind::screenshot: screenshot = c.path; break;
-          case Kind::screenshot_ui: screenshot_ui = c.path; break;
-          case Kind::save:
-            if (!painter.save_as(c.path)) exit_code = 1;
+          case Kind::wait:
+            wait_frames = c.frames;
             break;
-          case Kind::quit: running = false; break;
+          case Kind::move:
+            painter.mouse_move(c.x, c.y);
+            break;
+          case Kind::press:
+            painter.mouse_button(c.button, true, c.x, c.y, c.modifiers);
+            break;
+          case Kind::release:
+            painter.mouse_button(c.button, false, c.x, c.y, c.modifiers);
+            break;
+          case Kind::key:
+            painter.key(c.key, c.modifiers);
+            break;
+          case Kind::scroll:
+            painter.scroll(c.steps);
+            break;
+          case Kind::screenshot:
+            screenshot = c.path;
+            break;
+          case Kind::screenshot_ui:
+            screenshot_ui = c.path;
+            break;
+          case Kind::save:
+            if (!painter.export_mesh(c.path)) exit_code = 1;
+            break;
+          case Kind::quit:
+            running = false;
+            break;
         }
       }
 

@@ -17,7 +17,10 @@ namespace scanpaint::app {
 struct WindowOptions {
   int width = 1280;
   int height = 800;
+  //! A mesh or project to open (Painter::open: a mesh opens as its project).
   std::optional<std::filesystem::path> mesh;
+  //! With `mesh`: make a fresh project here from it instead (replacing one there), as the demo does.
+  std::optional<std::filesystem::path> fresh_project;
   //! Events to replay (input_script.h), one per frame, after the mesh is shown.
   std::optional<std::filesystem::path> input_script;
   //! Draw the panels (off: only the 3D view).
@@ -36,7 +39,8 @@ struct WindowOptions {
 //! connect to it.
 bool display_available();
 
-//! Opens the window and runs until it is closed (asking before discarding unsaved paint). Returns 0, or 1
+//! Opens the window and runs until it is closed (asking before discarding unsaved changes; a crash loses
+//! nothing, the journal keeps them). Returns 0, or 1
 //! when the input script failed. Throws render::GlError when no window with an OpenGL 3.3 core context can
 //! be made, IoError for an unreadable input script.
 int run_window(const WindowOptions& options);

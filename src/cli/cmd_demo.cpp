@@ -36,6 +36,7 @@ void add_demo_command(CLI::App& app) {
     }
     app::WindowOptions window;
     window.mesh = options->demo.mesh;
+    window.fresh_project = app::demo_project_path(options->demo);
     window.title = "scanpaint demo: " + options->demo.mesh.filename().string();
     if (!options->screenshot.empty()) window.screenshot_on_exit = options->screenshot;
     bool failed = false;

@@ -7,6 +7,7 @@
 #include <imgui_internal.h>
 
 #include "render/null_renderer.h"
+#include "support/temp_dir.h"
 #include "support/test_meshes.h"
 
 namespace scanpaint::app {
@@ -30,6 +31,7 @@ class GuiTest : public ::testing::Test {
     gui_.draw(painter_, tracker_);
     ImGui::Render();
   }
+  test::TempDir dir_;
   render::NullRenderer renderer_;
   Painter painter_{renderer_};
   TrackerSession tracker_;
@@ -39,7 +41,7 @@ class GuiTest : public ::testing::Test {
 TEST_F(GuiTest, PanelsDrawWithAndWithoutAMesh) {
   frame();
   ASSERT_NE(ImGui::FindWindowByName("Brush"), nullptr);
-  ASSERT_TRUE(painter_.set_mesh(test::icosphere(2), "ball.ply"));
+  ASSERT_TRUE(painter_.set_mesh(test::icosphere(2), dir_ / "ball.ply"));
   frame();
   frame();
   for (const char* name : {"Brush", "Tracker", "Registration", "stats", "Messages"})
@@ -58,7 +60,7 @@ TEST_F(GuiTest, ErrorsShowAsABanner) {
 }
 
 TEST_F(GuiTest, ControlOOpensTheFileDialog) {
-  ASSERT_TRUE(painter_.set_mesh(test::icosphere(1), "ball.ply"));
+  ASSERT_TRUE(painter_.set_mesh(test::icosphere(1), dir_ / "ball.ply"));
   painter_.key(Key::o, modifier::kControl);
   EXPECT_TRUE(painter_.open_dialog_requested);
   frame();
@@ -67,6 +69,22 @@ TEST_F(GuiTest, ControlOOpensTheFileDialog) {
   ImGuiWindow* dialog = ImGui::FindWindowByName("Choose a file");
   ASSERT_NE(dialog, nullptr);
   EXPECT_TRUE(dialog->Active);
+}
+
+TEST_F(GuiTest, UnsavedChangesFoundOnOpeningAskForADecision) {
+  {
+    Painter crashed(renderer_);
+    ASSERT_TRUE(crashed.set_mesh(test::icosphere(2), dir_ / "ball.ply"));
+    ASSERT_TRUE(crashed.paint_pose(paint::BrushPose::pointing({0, 0, 1.02f}, {0, 0, -1})));
+  }  // gone without saving
+  ASSERT_TRUE(painter_.open(dir_ / "ball.scanpaint"));
+  ASSERT_TRUE(painter_.recovery_offer());
+  frame();
+  frame();
+  ImGuiWindow* dialog = ImGui::FindWindowByName("Recover unsaved painting?");
+  ASSERT_NE(dialog, nullptr);
+  EXPECT_TRUE(dialog->Active);
+  EXPECT_FALSE(painter_.recovery_choice) << "nothing is decided until a button is pressed";
 }
 
 }  // namespace

@@ -22,6 +22,7 @@ Mesh facing_grid() { return test::grid_plane(60, 60, 2.0f / 60, Vec3f(-1, -1, 0)
 class PainterTest : public ::testing::Test {
  protected:
   void SetUp() override {
+    painter_.session_options.journal.sync = false;
     painter_.set_viewport(kSize, kSize);
     ASSERT_TRUE(painter_.set_mesh(facing_grid(), dir_ / "grid.ply"));
     painter_.camera().elevation_deg = 0;
@@ -132,30 +133,29 @@ TEST_F(PainterTest, StrokeLeavingTheMeshEndsThere) {
   EXPECT_EQ(painter_.undo_depth(), 2u);
 }
 
-TEST_F(PainterTest, SaveAsPlyAndGlbKeepsTheColours) {
+TEST_F(PainterTest, ExportAsPlyAndGlbKeepsTheColours) {
   drag(130, 150, 170, 150, 4);
   for (const char* name : {"out.ply", "out.glb"}) {
-    ASSERT_TRUE(painter_.save_as(dir_ / name)) << name;
-    EXPECT_FALSE(painter_.modified());
+    ASSERT_TRUE(painter_.export_mesh(dir_ / name)) << name;
     const Mesh back = read_mesh(dir_ / name);
     EXPECT_EQ(back.colors, painter_.mesh().colors) << name;
   }
-  EXPECT_FALSE(painter_.save_as(dir_ / "out.obj"));
+  EXPECT_TRUE(painter_.modified()) << "an export is not a save of the project";
+  EXPECT_FALSE(painter_.export_mesh(dir_ / "out.obj"));
   EXPECT_FALSE(std::filesystem::exists(dir_ / "out.obj"));
   ASSERT_NE(painter_.messages().last_error(), nullptr);
   EXPECT_NE(painter_.messages().last_error()->text.find(".ply or .glb"), std::string::npos);
-  EXPECT_FALSE(painter_.save_as(dir_ / "missing" / "x.ply"));
-  // Ctrl+S writes the document's path.
-  drag(130, 160, 170, 160, 4);
-  painter_.key(Key::s, modifier::kControl);
-  EXPECT_EQ(read_mesh(painter_.path()).colors, painter_.mesh().colors);
+  EXPECT_FALSE(painter_.export_mesh(dir_ / "missing" / "x.ply"));
+  EXPECT_EQ(painter_.default_export_path(), dir_ / "grid.ply");
 }
 
-TEST_F(PainterTest, SaveOfAnObjGoesBesideItAsPly) {
+TEST_F(PainterTest, AnObjOpensAsAProjectBesideIt) {
   write_mesh(facing_grid(), dir_ / "scan.obj");
   ASSERT_TRUE(painter_.open(dir_ / "scan.obj"));
-  EXPECT_EQ(painter_.default_save_path(), dir_ / "scan.ply");
-  ASSERT_TRUE(painter_.save());
+  EXPECT_EQ(painter_.path(), dir_ / "scan.scanpaint");
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "scan.scanpaint"));
+  EXPECT_EQ(painter_.default_export_path(), dir_ / "scan.ply");
+  ASSERT_TRUE(painter_.export_mesh(painter_.default_export_path()));
   EXPECT_TRUE(std::filesystem::exists(dir_ / "scan.ply"));
 }
 
@@ -255,7 +255,8 @@ TEST_F(PainterTest, DisplayScaleShrinksTrianglesOnScreen) {
   EXPECT_FLOAT_EQ(renderer_.frames().back().model(0, 0), 0.25f);
 }
 
-tracking::PoseSample sample_at(const Vec3d& p, bool pressed, const Eigen::Quaterniond& q = Eigen::Quaterniond::Identity()) {
+tracking::PoseSample sample_at(const Vec3d& p, bool pressed,
+                               const Eigen::Quaterniond& q = Eigen::Quaterniond::Identity()) {
   tracking::PoseSample s;
   s.position = p;
   s.orientation = q;

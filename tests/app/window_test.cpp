@@ -39,10 +39,11 @@ TEST(PainterWindow, MouseStrokePaintsWhereItWentAndNowhereElse) {
            << "wait 2\nscreenshot " << (dir / "after.png").string() << "\n"
            << "save " << (dir / "painted.ply").string() << "\nquit\n";
   }
-  const std::string command = "xvfb-run -a -s '-screen 0 1024x768x24' " + std::string(SCANPAINT_CLI_PATH) +
-                              " paint " + test::glmark2_bunny_path().string() +
-                              " --width 800 --height 600 --no-ui --no-vsync --play " + (dir / "stroke.txt").string() +
-                              " >" + (dir / "log.txt").string() + " 2>&1";
+  // A copy, so that the project the painter makes for it goes beside it here.
+  std::filesystem::copy_file(test::glmark2_bunny_path(), dir / "bunny.obj");
+  const std::string command = "xvfb-run -a -s '-screen 0 1024x768x24' " + std::string(SCANPAINT_CLI_PATH) + " paint " +
+                              (dir / "bunny.obj").string() + " --width 800 --height 600 --no-ui --no-vsync --play " +
+                              (dir / "stroke.txt").string() + " >" + (dir / "log.txt").string() + " 2>&1";
   const int status = std::system(command.c_str());
   std::ifstream log_file(dir / "log.txt");
   const std::string log((std::istreambuf_iterator<char>(log_file)), std::istreambuf_iterator<char>());
@@ -81,18 +82,19 @@ TEST(PainterWindow, MouseStrokePaintsWhereItWentAndNowhereElse) {
   }
   EXPECT_GT(on_mesh, 30);
   EXPECT_EQ(painted, on_mesh);
-  // The saved mesh carries the paint.
+  // The exported mesh carries the paint; the project and its journal were made beside the mesh.
   EXPECT_TRUE(std::filesystem::exists(dir / "painted.ply"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "bunny.scanpaint"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "bunny.scanpaint.journal"));
 }
-
 
 // The demo in a window: the virtual Fastrak's strokes (a tracker, not the mouse) paint the bunny on screen.
 TEST(PainterWindow, DemoPaintsWithTheVirtualTrackerInTheWindow) {
   if (!have_xvfb_run()) GTEST_SKIP() << "xvfb-run is not installed (package xvfb)";
   test::TempDir dir;
   const std::string command = "xvfb-run -a -s '-screen 0 1024x768x24' " + std::string(SCANPAINT_CLI_PATH) +
-                              " demo --quick --exit-when-done --screenshot " + (dir / "demo.png").string() + " >" +
-                              (dir / "log.txt").string() + " 2>&1";
+                              " demo --quick --exit-when-done -o " + (dir / "out").string() + " --screenshot " +
+                              (dir / "demo.png").string() + " >" + (dir / "log.txt").string() + " 2>&1";
   const int status = std::system(command.c_str());
   std::ifstream log_file(dir / "log.txt");
   const std::string log((std::istreambuf_iterator<char>(log_file)), std::istreambuf_iterator<char>());
