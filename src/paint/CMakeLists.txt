@@ -4,7 +4,9 @@ scanpaint_add_library(paint
     brush_volume.cpp
     canvas.cpp
     filter.cpp
+    image_texture.cpp
+    solid_texture.cpp
     sweep.cpp
     undo.cpp
-  DEPS scanpaint::core scanpaint::spatial
+  DEPS scanpaint::core scanpaint::io scanpaint::spatial
   PRIVATE_DEPS nlohmann_json::nlohmann_json TBB::tbb)

@@ -4,11 +4,17 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <initializer_list>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 
 #include "core/errors.h"
+#include "io/image_file.h"
+#include "io/volume_file.h"
+#include "paint/image_texture.h"
+#include "paint/solid_texture.h"
 
 namespace scanpaint::paint {
 namespace {
@@ -61,6 +67,232 @@ const char* name_of(Enum e, const std::pair<const char*, Enum> (&options)[N]) {
   return "?";
 }
 
+Rgba8 rgba(const json& value, const std::filesystem::path& name, const std::string& key) {
+  if (!value.is_array() || (value.size() != 3 && value.size() != 4))
+    bad_key(name, key, "must be [r, g, b] or [r, g, b, a], got " + value.dump());
+  std::uint8_t c[4] = {0, 0, 0, 255};
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    const json& component = value[i];
+    if (!component.is_number_integer() || component.get<std::int64_t>() < 0 || component.get<std::int64_t>() > 255)
+      bad_key(name, key, "components must be integers 0-255, got " + component.dump());
+    c[i] = static_cast<std::uint8_t>(component.get<std::int64_t>());
+  }
+  return {c[0], c[1], c[2], c[3]};
+}
+
+template <int N>
+Eigen::Matrix<float, N, 1> vector_of(const json& value, const std::filesystem::path& name, const std::string& key) {
+  if (!value.is_array() || value.size() != N)
+    bad_key(name, key, "must be an array of " + std::to_string(N) + " numbers, got " + value.dump());
+  Eigen::Matrix<float, N, 1> v;
+  for (int i = 0; i < N; ++i) v[i] = number(value[static_cast<std::size_t>(i)], name, key);
+  return v;
+}
+
+constexpr std::pair<const char*, SolidPattern> kPatterns[] = {{"checker", SolidPattern::checker},
+                                                              {"noise", SolidPattern::value_noise},
+                                                              {"perlin", SolidPattern::perlin},
+                                                              {"marble", SolidPattern::marble}};
+constexpr std::pair<const char*, TextureWrap> kWraps[] = {{"clamp", TextureWrap::clamp}, {"tile", TextureWrap::tile}};
+constexpr std::pair<const char*, int> kTextureKinds[] = {{"checker", 0}, {"noise", 0},  {"perlin", 0},
+                                                         {"marble", 0},  {"volume", 1}, {"image", 2}};
+
+// Refuses keys of `object` (at key path `key`, e.g. "texture.plane") that are not in `known`.
+void check_keys(const json& object, const std::filesystem::path& name, const std::string& key,
+                std::initializer_list<const char*> known) {
+  if (!object.is_object()) bad_key(name, key, "must be an object, got " + object.dump());
+  for (const auto& [k, v] : object.items()) {
+    bool ok = false;
+    std::string list;
+    for (const char* known_key : known) {
+      ok = ok || k == known_key;
+      list += (list.empty() ? "" : ", ") + std::string(known_key);
+    }
+    if (!ok) bad_key(name, key + "." + k, "unknown key here (known: " + list + ")");
+  }
+}
+
+const json& required(const json& object, const char* k, const std::filesystem::path& name, const std::string& key) {
+  const auto it = object.find(k);
+  if (it == object.end()) bad_key(name, key + "." + k, "is required here");
+  return *it;
+}
+
+std::filesystem::path texture_path(const json& object, const std::filesystem::path& name, const std::string& key) {
+  const json& value = required(object, "path", name, key);
+  if (!value.is_string() || value.get_ref<const std::string&>().empty())
+    bad_key(name, key + ".path", "must be a non-empty string, got " + value.dump());
+  std::filesystem::path path = value.get<std::string>();
+  // Relative to the brush file's directory, not the working directory.
+  if (path.is_relative()) path = name.parent_path() / path;
+  return path;
+}
+
+Eigen::Quaternionf plane_rotation(const json& plane, const std::filesystem::path& name, const std::string& key) {
+  const bool has_rotation = plane.contains("rotation"), has_normal = plane.contains("normal");
+  if (has_rotation && (has_normal || plane.contains("up")))
+    bad_key(name, key + ".rotation", "give either rotation or normal (and up), not both");
+  if (has_rotation) {
+    const Eigen::Vector4f q = vector_of<4>(plane["rotation"], name, key + ".rotation");
+    if (!(q.norm() > 1e-6f)) bad_key(name, key + ".rotation", "must be a non-zero quaternion [w, x, y, z]");
+    return Eigen::Quaternionf(q[0], q[1], q[2], q[3]);  // kept as given: written back bit for bit
+  }
+  if (!has_normal) {
+    if (plane.contains("up")) bad_key(name, key + ".up", "needs a normal");
+    return Eigen::Quaternionf::Identity();
+  }
+  const Vec3f normal = vector_of<3>(plane["normal"], name, key + ".normal");
+  if (!(normal.norm() > 1e-6f)) bad_key(name, key + ".normal", "must be a non-zero vector");
+  const Vec3f z = normal.normalized();
+  if (!plane.contains("up")) return Eigen::Quaternionf::FromTwoVectors(Vec3f::UnitZ(), z);
+  const Vec3f up = vector_of<3>(plane["up"], name, key + ".up");
+  const Vec3f y_raw = up - z * z.dot(up);
+  if (!(y_raw.norm() > 1e-6f * std::max(1.0f, up.norm())))
+    bad_key(name, key + ".up", "must not be parallel to the normal, got " + plane["up"].dump());
+  Eigen::Matrix3f frame;
+  frame.col(1) = y_raw.normalized();
+  frame.col(2) = z;
+  frame.col(0) = frame.col(1).cross(z);
+  return Eigen::Quaternionf(frame);
+}
+
+std::shared_ptr<const ColorSource> parse_texture(const json& t, const std::filesystem::path& name) {
+  const std::string key = "texture";
+  if (!t.is_object()) bad_key(name, key, "must be an object with a \"kind\", got " + t.dump());
+  const int family = choice(required(t, "kind", name, key), name, key + ".kind", kTextureKinds);
+  const std::string kind = t["kind"].get<std::string>();
+  if (family == 0) {
+    check_keys(t, name, key, {"kind", "scale", "offset", "colors", "seed"});
+    SolidTextureOptions o;
+    o.pattern = choice(t["kind"], name, key + ".kind", kPatterns);
+    o.scale = positive(required(t, "scale", name, key), name, key + ".scale");
+    if (t.contains("offset")) o.offset = vector_of<3>(t["offset"], name, key + ".offset");
+    if (t.contains("colors")) {
+      const json& colors = t["colors"];
+      if (!colors.is_array() || colors.size() != 2)
+        bad_key(name, key + ".colors", "must be two colours [[r, g, b, a], [r, g, b, a]], got " + colors.dump());
+      for (std::size_t i = 0; i < 2; ++i) o.colors[i] = rgba(colors[i], name, key + ".colors");
+    }
+    if (t.contains("seed")) {
+      const json& seed = t["seed"];
+      if (!seed.is_number_integer() || seed.get<std::int64_t>() < 0 || seed.get<std::int64_t>() > 0xffffffffll)
+        bad_key(name, key + ".seed", "must be an integer 0 to 4294967295, got " + seed.dump());
+      o.seed = static_cast<std::uint32_t>(seed.get<std::int64_t>());
+    }
+    return std::make_shared<SolidTexture>(o);
+  }
+  if (family == 1) {
+    check_keys(t, name, key, {"kind", "path", "scale", "offset", "wrap"});
+    VolumeTextureOptions o;
+    o.path = texture_path(t, name, key);
+    o.scale = positive(required(t, "scale", name, key), name, key + ".scale");
+    if (t.contains("offset")) o.offset = vector_of<3>(t["offset"], name, key + ".offset");
+    if (t.contains("wrap")) o.wrap = choice(t["wrap"], name, key + ".wrap", kWraps);
+    std::shared_ptr<const RgbaVolume> volume;
+    try {
+      volume = std::make_shared<const RgbaVolume>(read_volume_file(o.path));
+    } catch (const IoError& e) {
+      bad_key(name, key + ".path", e.what());
+    }
+    return std::make_shared<VolumeTexture>(std::move(volume), o);
+  }
+  check_keys(t, name, key, {"kind", "path", "plane", "wrap"});
+  ImageTextureOptions o;
+  o.path = texture_path(t, name, key);
+  if (t.contains("wrap")) o.wrap = choice(t["wrap"], name, key + ".wrap", kWraps);
+  const std::string plane_key = key + ".plane";
+  const json& plane = required(t, "plane", name, key);
+  check_keys(plane, name, plane_key, {"origin", "rotation", "normal", "up", "width", "height"});
+  if (plane.contains("origin")) o.plane.origin = vector_of<3>(plane["origin"], name, plane_key + ".origin");
+  o.plane.rotation = plane_rotation(plane, name, plane_key);
+  o.plane.width = positive(required(plane, "width", name, plane_key), name, plane_key + ".width");
+  o.plane.height = positive(required(plane, "height", name, plane_key), name, plane_key + ".height");
+  std::shared_ptr<const ImageRgba8> image;
+  try {
+    image = std::make_shared<const ImageRgba8>(read_image_file(o.path));
+  } catch (const IoError& e) {
+    bad_key(name, key + ".path", e.what());
+  }
+  return std::make_shared<ImageTexture>(std::move(image), o);
+}
+
+constexpr const char* kChannelNames[] = {"color", "specular", "shininess"};
+
+Channels parse_channels(const json& value, const std::filesystem::path& name) {
+  const std::string key = "channel";
+  const std::string expected = "must be \"color\", \"specular\", \"shininess\" or a non-empty array of them";
+  if (!value.is_string() && !(value.is_array() && !value.empty()))
+    bad_key(name, key, expected + ", got " + value.dump());
+  Channels channels{false, false, false};
+  const auto add = [&](const json& item) {
+    bool* slots[] = {&channels.color, &channels.specular, &channels.shininess};
+    if (item.is_string())
+      for (int i = 0; i < 3; ++i)
+        if (item.get_ref<const std::string&>() == kChannelNames[i]) {
+          if (*slots[i]) bad_key(name, key, "names " + item.dump() + " twice");
+          *slots[i] = true;
+          return;
+        }
+    bad_key(name, key, expected + ", got " + item.dump());
+  };
+  if (value.is_string()) {
+    add(value);
+  } else {
+    for (const json& item : value) add(item);
+  }
+  return channels;
+}
+
+template <class Json>
+Json vector_json(const auto& v) {
+  Json a = Json::array();
+  for (int i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+
+std::string written_path(const std::filesystem::path& path, const std::filesystem::path& base_dir) {
+  if (path.empty()) throw InvalidInput("brush_to_json: the brush's texture has no file path");
+  if (!base_dir.empty()) {
+    const std::filesystem::path relative = path.lexically_relative(base_dir);
+    if (!relative.empty()) return relative.string();
+  }
+  return path.string();
+}
+
+nlohmann::ordered_json texture_json(const ColorSource& source, const std::filesystem::path& base_dir) {
+  using ojson = nlohmann::ordered_json;
+  ojson j;
+  if (const auto* solid = dynamic_cast<const SolidTexture*>(&source)) {
+    const SolidTextureOptions& o = solid->options();
+    j["kind"] = name_of(o.pattern, kPatterns);
+    j["scale"] = o.scale;
+    j["offset"] = vector_json<ojson>(o.offset);
+    const auto color = [](Rgba8 c) { return ojson::array({c.r, c.g, c.b, c.a}); };
+    j["colors"] = ojson::array({color(o.colors[0]), color(o.colors[1])});
+    j["seed"] = o.seed;
+  } else if (const auto* volume = dynamic_cast<const VolumeTexture*>(&source)) {
+    const VolumeTextureOptions& o = volume->options();
+    j["kind"] = "volume";
+    j["path"] = written_path(o.path, base_dir);
+    j["scale"] = o.scale;
+    j["offset"] = vector_json<ojson>(o.offset);
+    j["wrap"] = name_of(o.wrap, kWraps);
+  } else if (const auto* image = dynamic_cast<const ImageTexture*>(&source)) {
+    const ImageTextureOptions& o = image->options();
+    const Eigen::Quaternionf& q = o.plane.rotation;
+    j["kind"] = "image";
+    j["path"] = written_path(o.path, base_dir);
+    j["plane"] = {{"origin", vector_json<ojson>(o.plane.origin)},
+                  {"rotation", ojson::array({q.w(), q.x(), q.y(), q.z()})},
+                  {"width", o.plane.width},
+                  {"height", o.plane.height}};
+    j["wrap"] = name_of(o.wrap, kWraps);
+  } else {
+    throw InvalidInput("brush_to_json: this colour source has no BRUSH.json form");
+  }
+  return j;
+}
+
 std::uint64_t line_of(std::string_view text, std::size_t byte) {
   byte = std::min(byte, text.size());
   std::uint64_t line = 1;
@@ -88,6 +320,8 @@ Brush parse_brush_json(std::string_view text, const std::filesystem::path& name,
   Brush brush;
   std::optional<float> radius, length, height;
   Rgba8 color{255, 0, 0, 255};
+  bool has_color = false;
+  std::shared_ptr<const ColorSource> texture;
   brush.filter.alpha = 0.5f;
   for (const auto& [key, value] : root.items()) {
     if (key == "shape") {
@@ -104,16 +338,12 @@ Brush parse_brush_json(std::string_view text, const std::filesystem::path& name,
         bad_key(name, key, "must be between 0 and 90 degrees (exclusive), got " + value.dump());
       brush.shape.angle_deg = a;
     } else if (key == "color") {
-      if (!value.is_array() || (value.size() != 3 && value.size() != 4))
-        bad_key(name, key, "must be [r, g, b] or [r, g, b, a], got " + value.dump());
-      std::uint8_t c[4] = {0, 0, 0, 255};
-      for (std::size_t i = 0; i < value.size(); ++i) {
-        const json& component = value[i];
-        if (!component.is_number_integer() || component.get<std::int64_t>() < 0 || component.get<std::int64_t>() > 255)
-          bad_key(name, key, "components must be integers 0-255, got " + component.dump());
-        c[i] = static_cast<std::uint8_t>(component.get<std::int64_t>());
-      }
-      color = {c[0], c[1], c[2], c[3]};
+      color = rgba(value, name, key);
+      has_color = true;
+    } else if (key == "texture") {
+      texture = parse_texture(value, name);
+    } else if (key == "channel") {
+      brush.channels = parse_channels(value, name);
     } else if (key == "filter") {
       brush.filter.kind = choice(value, name, key, kFilters);
     } else if (key == "alpha") {
@@ -131,8 +361,8 @@ Brush parse_brush_json(std::string_view text, const std::filesystem::path& name,
       brush.glue = value.get<bool>();
     } else {
       bad_key(name, key,
-              "unknown key (known: shape, radius, length, angle_deg, height, color, filter, alpha, "
-              "falloff, fill, occlusion, glue)");
+              "unknown key (known: shape, radius, length, angle_deg, height, color, texture, channel, filter, "
+              "alpha, falloff, fill, occlusion, glue)");
     }
   }
   const bool needs_default = !radius || (!length && brush.shape.kind == BrushShapeKind::cylinder) ||
@@ -143,7 +373,8 @@ Brush parse_brush_json(std::string_view text, const std::filesystem::path& name,
   brush.shape.radius = radius ? *radius : reference_length / 50.0f;
   brush.shape.length = length ? *length : 2.0f * brush.shape.radius;
   brush.shape.height = height ? *height : 3.0f * brush.shape.radius;
-  brush.source = std::make_shared<SolidColor>(color);
+  if (texture && has_color) bad_key(name, "color", "give either color or texture, not both");
+  brush.source = texture ? texture : std::make_shared<SolidColor>(color);
   return brush;
 }
 
@@ -156,18 +387,26 @@ Brush read_brush_file(const std::filesystem::path& path, float reference_length)
   return parse_brush_json(buffer.str(), path, reference_length);
 }
 
-std::string brush_to_json(const Brush& brush) {
-  const auto* solid = dynamic_cast<const SolidColor*>(brush.source.get());
-  if (!solid) throw InvalidInput("brush_to_json: only a solid colour source has a BRUSH.json form");
-  if (!(brush.channels == Channels{})) throw InvalidInput("brush_to_json: BRUSH.json paints the colour channel only");
-  const Rgba8 c = solid->color();
+std::string brush_to_json(const Brush& brush, const std::filesystem::path& base_dir) {
+  if (!brush.source) throw InvalidInput("brush_to_json: the brush has no colour source");
+  if (!brush.channels.any()) throw InvalidInput("brush_to_json: the brush paints no channel");
   nlohmann::ordered_json j;
   j["shape"] = name_of(brush.shape.kind, kShapes);
   j["radius"] = brush.shape.radius;
   j["length"] = brush.shape.length;
   j["angle_deg"] = brush.shape.angle_deg;
   j["height"] = brush.shape.height;
-  j["color"] = {c.r, c.g, c.b, c.a};
+  if (const auto* solid = dynamic_cast<const SolidColor*>(brush.source.get())) {
+    const Rgba8 c = solid->color();
+    j["color"] = {c.r, c.g, c.b, c.a};
+  } else {
+    j["texture"] = texture_json(*brush.source, base_dir);
+  }
+  const bool flags[] = {brush.channels.color, brush.channels.specular, brush.channels.shininess};
+  nlohmann::ordered_json channels = nlohmann::ordered_json::array();
+  for (int i = 0; i < 3; ++i)
+    if (flags[i]) channels.push_back(kChannelNames[i]);
+  j["channel"] = channels.size() == 1 ? channels[0] : channels;
   j["filter"] = name_of(brush.filter.kind, kFilters);
   j["alpha"] = brush.filter.alpha;
   j["falloff"] = name_of(brush.filter.falloff, kFalloffs);

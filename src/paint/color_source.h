@@ -1,7 +1,7 @@
 #pragma once
 // Where paint comes from: one interface that gives the paint for a vertex at a position. The solid colour is
-// here; textures (paper §4.3: solid textures indexed by position, 2D textures projected from a plane) are
-// further sources behind the same interface.
+// here; textures (paper §4.3) are further sources behind the same interface: solid textures indexed by
+// position (solid_texture.h) and 2D images projected from a plane (image_texture.h).
 
 #include <cstdint>
 
@@ -15,7 +15,14 @@ class ColorSource {
   //! The paint for `vertex` at `position` (mesh coordinates). Its alpha is the paint's opacity, which scales
   //! the filter's alpha. Called concurrently from several threads: implementations must be thread-safe.
   virtual Rgba8 color_at(std::uint32_t vertex, const Vec3f& position) const = 0;
+  //! The length of the smallest feature this source can show, mesh units; 0 = no detail (a solid colour).
+  //! A mesh whose edges are longer than this cannot show all of the source (refinement under the brush).
+  virtual float detail_length() const { return 0; }
 };
+
+//! What a texture shows outside its image or volume. clamp: nothing (alpha 0, so no paint is laid there);
+//! tile: the image or volume repeats.
+enum class TextureWrap { clamp, tile };
 
 class SolidColor final : public ColorSource {
  public:

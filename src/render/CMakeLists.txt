@@ -2,7 +2,10 @@
 # EGL (Mesa); PNG through stb.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET GLOBAL epoxy)
-pkg_check_modules(STB REQUIRED IMPORTED_TARGET GLOBAL stb)
+# io/ found stb already (it decodes images); render encodes PNG with it.
+if(NOT TARGET PkgConfig::STB)
+  pkg_check_modules(STB REQUIRED IMPORTED_TARGET GLOBAL stb)
+endif()
 
 scanpaint_add_library(render
   SOURCES

@@ -1,15 +1,13 @@
 #include "render/image.h"
 
-#include <stb_image.h>
 #include <stb_image_write.h>
 
-#include <cstring>
-#include <fstream>
-#include <iterator>
 #include <string>
+#include <utility>
 
 #include "core/errors.h"
 #include "io/byte_sink.h"
+#include "io/image_file.h"
 
 namespace scanpaint::render {
 
@@ -29,15 +27,15 @@ void append_to_vector(void* context, void* data, int size) {
 }  // namespace
 
 std::vector<char> encode_png(const RgbaImage& image) {
-  if (image.empty() || image.width <= 0 || image.height <= 0)
-    throw InvalidInput("cannot encode an empty image as PNG");
+  if (image.empty() || image.width <= 0 || image.height <= 0) throw InvalidInput("cannot encode an empty image as PNG");
   SCANPAINT_CHECK(image.pixels.size() == static_cast<std::size_t>(image.width) * image.height,
                   "image pixel count does not match its size");
   std::vector<char> bytes;
   const int ok = stbi_write_png_to_func(append_to_vector, &bytes, image.width, image.height, 4, image.pixels.data(),
                                         image.width * 4);
-  if (!ok) throw InvalidInput("PNG encoding failed for a " + std::to_string(image.width) + "x" +
-                              std::to_string(image.height) + " image");
+  if (!ok)
+    throw InvalidInput("PNG encoding failed for a " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+                       " image");
   return bytes;
 }
 
@@ -49,16 +47,11 @@ void write_png(const RgbaImage& image, const std::filesystem::path& path) {
 }
 
 RgbaImage read_image(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path, "cannot open image");
-  const std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  int w = 0, h = 0, channels = 0;
-  stbi_uc* data = stbi_load_from_memory(reinterpret_cast<const stbi_uc*>(bytes.data()), static_cast<int>(bytes.size()),
-                                        &w, &h, &channels, 4);
-  if (!data) throw IoError(path, std::string("cannot decode image: ") + stbi_failure_reason());
-  RgbaImage image(w, h);
-  std::memcpy(image.pixels.data(), data, image.pixels.size() * 4);
-  stbi_image_free(data);
+  ImageRgba8 decoded = read_image_file(path);
+  RgbaImage image;
+  image.width = decoded.width;
+  image.height = decoded.height;
+  image.pixels = std::move(decoded.pixels);
   return image;
 }
 
