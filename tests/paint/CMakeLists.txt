@@ -3,6 +3,7 @@ set(paint_test_sources
   brush_volume_test.cpp
   canvas_test.cpp
   filter_test.cpp
+  solid_texture_test.cpp
   sweep_test.cpp
   undo_test.cpp)
 # The replay command's test runs the scanpaint executable when it is part of the build.
