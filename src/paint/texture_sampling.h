@@ -34,9 +34,12 @@ inline std::int64_t split_coordinate(float x, float& fraction) {
   constexpr float limit = 4.0e18f;
   if (!(x >= -limit)) x = -limit;  // NaN too
   if (x > limit) x = limit;
-  const float f = std::floor(x);
+  float f = std::floor(x);
   fraction = x - f;
-  if (!(fraction >= 0.0f && fraction < 1.0f)) fraction = 0.0f;
+  if (fraction >= 1.0f) {  // x just below an integer: x - floor(x) rounded up to 1
+    f += 1.0f;
+    fraction = 0.0f;
+  }
   return static_cast<std::int64_t>(f);
 }
 

@@ -3,6 +3,7 @@ set(paint_test_sources
   brush_volume_test.cpp
   canvas_test.cpp
   filter_test.cpp
+  image_texture_test.cpp
   solid_texture_test.cpp
   sweep_test.cpp
   undo_test.cpp)
@@ -12,7 +13,7 @@ if(TARGET scanpaint)
 endif()
 scanpaint_add_test(paint
   SOURCES ${paint_test_sources}
-  DEPS scanpaint::paint scanpaint::io TBB::tbb)
+  DEPS scanpaint::paint scanpaint::io TBB::tbb PkgConfig::STB)
 if(TARGET scanpaint)
   add_dependencies(test_paint scanpaint)
 endif()
