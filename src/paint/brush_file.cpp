@@ -123,8 +123,14 @@ std::filesystem::path texture_path(const json& object, const std::filesystem::pa
   if (!value.is_string() || value.get_ref<const std::string&>().empty())
     bad_key(name, key + ".path", "must be a non-empty string, got " + value.dump());
   std::filesystem::path path = value.get<std::string>();
-  // Relative to the brush file's directory, not the working directory.
+  // Relative to the brush file's directory, not the working directory; held absolute, so that the brush can
+  // be written anywhere and still name the same file.
   if (path.is_relative()) path = name.parent_path() / path;
+  std::error_code error;
+  path = std::filesystem::absolute(path, error).lexically_normal();
+  // Devices and pipes could block or never end: only regular files are textures.
+  if (error || !std::filesystem::is_regular_file(path, error))
+    bad_key(name, key + ".path", "\"" + path.string() + "\" is not a readable regular file");
   return path;
 }
 
@@ -134,7 +140,8 @@ Eigen::Quaternionf plane_rotation(const json& plane, const std::filesystem::path
     bad_key(name, key + ".rotation", "give either rotation or normal (and up), not both");
   if (has_rotation) {
     const Eigen::Vector4f q = vector_of<4>(plane["rotation"], name, key + ".rotation");
-    if (!(q.norm() > 1e-6f)) bad_key(name, key + ".rotation", "must be a non-zero quaternion [w, x, y, z]");
+    if (!(q.norm() > 1e-6f && std::isfinite(q.norm())))
+      bad_key(name, key + ".rotation", "must be a non-zero quaternion [w, x, y, z]");
     return Eigen::Quaternionf(q[0], q[1], q[2], q[3]);  // kept as given: written back bit for bit
   }
   if (!has_normal) {
@@ -142,12 +149,13 @@ Eigen::Quaternionf plane_rotation(const json& plane, const std::filesystem::path
     return Eigen::Quaternionf::Identity();
   }
   const Vec3f normal = vector_of<3>(plane["normal"], name, key + ".normal");
-  if (!(normal.norm() > 1e-6f)) bad_key(name, key + ".normal", "must be a non-zero vector");
+  if (!(normal.norm() > 1e-6f && std::isfinite(normal.norm())))
+    bad_key(name, key + ".normal", "must be a non-zero vector of finite length");
   const Vec3f z = normal.normalized();
   if (!plane.contains("up")) return Eigen::Quaternionf::FromTwoVectors(Vec3f::UnitZ(), z);
   const Vec3f up = vector_of<3>(plane["up"], name, key + ".up");
   const Vec3f y_raw = up - z * z.dot(up);
-  if (!(y_raw.norm() > 1e-6f * std::max(1.0f, up.norm())))
+  if (!(y_raw.norm() > 1e-6f * up.norm() && std::isfinite(up.norm())))
     bad_key(name, key + ".up", "must not be parallel to the normal, got " + plane["up"].dump());
   Eigen::Matrix3f frame;
   frame.col(1) = y_raw.normalized();
@@ -253,7 +261,9 @@ Json vector_json(const auto& v) {
 std::string written_path(const std::filesystem::path& path, const std::filesystem::path& base_dir) {
   if (path.empty()) throw InvalidInput("brush_to_json: the brush's texture has no file path");
   if (!base_dir.empty()) {
-    const std::filesystem::path relative = path.lexically_relative(base_dir);
+    std::error_code error;
+    const std::filesystem::path relative =
+        std::filesystem::absolute(path, error).lexically_relative(std::filesystem::absolute(base_dir, error));
     if (!relative.empty()) return relative.string();
   }
   return path.string();

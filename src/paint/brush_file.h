@@ -44,8 +44,9 @@
 //              default the identity (the xy-plane, image up along +y)
 //              "width": 0.1, "height": 0.1},   required, > 0: the image's size on the plane, mesh units
 //    "wrap": "clamp" | "tile"}       default "clamp": outside the image nothing is painted (alpha 0)
-// Relative paths are relative to the directory of the BRUSH.json file. The image's alpha, like a
-// colour's, scales the filter's alpha. color and texture are exclusive.
+// Relative paths are relative to the directory of the BRUSH.json file; the parsed brush holds them absolute.
+// Only regular files are read. The image's alpha, like a colour's, scales the filter's alpha. color and
+// texture are exclusive.
 
 #include <filesystem>
 #include <string>
@@ -63,8 +64,9 @@ namespace scanpaint::paint {
 Brush parse_brush_json(std::string_view text, const std::filesystem::path& name, float reference_length);
 //! Reads and parses the file; throws as parse_brush_json, and IoError when it cannot be read.
 Brush read_brush_file(const std::filesystem::path& path, float reference_length);
-//! The JSON text of a brush, every key written (texture paths relative to `base_dir` when given, else as the
-//! texture holds them); parse_brush_json reads it back to the same brush. Throws InvalidInput when its colour
+//! The JSON text of a brush, every key written (texture paths relative to `base_dir` when given, the
+//! directory the text will be saved in; else as the texture holds them, absolute when parsed); parse_brush_json
+//! reads it back to the same brush. Throws InvalidInput when its colour
 //! source is not a SolidColor, SolidTexture, VolumeTexture or ImageTexture, when a texture has no file path,
 //! or when it paints no channel.
 std::string brush_to_json(const Brush& brush, const std::filesystem::path& base_dir = {});

@@ -18,7 +18,7 @@ ImageTexture::ImageTexture(std::shared_ptr<const ImageRgba8> image, const ImageT
   const TexturePlane& plane = options_.plane;
   if (!plane.origin.allFinite()) throw InvalidInput("image texture: plane origin must be finite");
   const float norm = plane.rotation.norm();
-  if (!plane.rotation.coeffs().allFinite() || !(norm > 1e-6f))
+  if (!(norm > 1e-6f && std::isfinite(norm)))
     throw InvalidInput("image texture: plane rotation must be a non-zero finite quaternion");
   for (const float size : {plane.width, plane.height})
     if (!(size > 0.0f) || !std::isfinite(size))
