@@ -2,6 +2,7 @@ set(paint_test_sources
   brush_file_test.cpp
   brush_volume_test.cpp
   canvas_test.cpp
+  color_source_test.cpp
   filter_test.cpp
   image_texture_test.cpp
   solid_texture_test.cpp
