@@ -1,8 +1,9 @@
 // The paint engine per sample, on the glmark2 bunny subdivided to 1.1M (level 2) and 17.8M (level 4)
 // triangles: a slow sphere stroke painting about 2,000 vertices per sample, the same with `visible`
-// occlusion and with flood fill, fast strokes, cylinder and cone sweeps, and the undo memory per painted
-// vertex. Each iteration is one sample of a stroke that wanders over the surface; per-sample times are
-// reported as counters (median_ms, p99_ms) besides Google Benchmark's mean.
+// occlusion and with flood fill, fast strokes, cylinder and cone sweeps, textured brushes (also on the
+// unsubdivided bunny, level 0), and the undo memory per painted vertex. Each iteration is one sample of a stroke that
+// wanders over the surface; per-sample times are reported as counters (median_ms, p99_ms) besides Google Benchmark's
+// mean.
 
 #include <benchmark/benchmark.h>
 
@@ -17,6 +18,8 @@
 #include "core/voxel_hash.h"
 #include "io/mesh_io.h"
 #include "paint/canvas.h"
+#include "paint/image_texture.h"
+#include "paint/solid_texture.h"
 
 namespace scanpaint::paint {
 namespace {
@@ -181,6 +184,60 @@ void BM_ConeStroke(benchmark::State& state) {
   run_stroke(state, s, b, 1);
 }
 BENCHMARK(BM_ConeStroke)->Arg(2)->Arg(4)->Unit(benchmark::kMicrosecond)->Iterations(2000);
+
+// The slow sphere stroke with a textured brush: solid colour (the baseline), checkerboard, marble, and a
+// 512 x 512 image projected from a tiled plane. The texture is evaluated for each vertex the sample paints.
+std::shared_ptr<const ColorSource> bench_texture(int kind, const Scene& s) {
+  const Aabb box = bounds(s.mesh);
+  if (kind == 1 || kind == 2) {
+    SolidTextureOptions o;
+    o.pattern = kind == 1 ? SolidPattern::checker : SolidPattern::marble;
+    o.scale = kind == 1 ? 0.25f * s.radius : 0.5f * s.radius;
+    o.offset = box.min;
+    o.colors = {Rgba8{20, 40, 200, 255}, Rgba8{230, 180, 30, 255}};
+    return std::make_shared<SolidTexture>(o);
+  }
+  if (kind == 3) {
+    auto image = std::make_shared<ImageRgba8>();
+    image->width = image->height = 512;
+    for (int y = 0; y < 512; ++y)
+      for (int x = 0; x < 512; ++x)
+        image->pixels.push_back({static_cast<std::uint8_t>(x / 2), static_cast<std::uint8_t>(y / 2),
+                                 static_cast<std::uint8_t>((x ^ y) & 255), 255});
+    ImageTextureOptions o;
+    o.plane.origin = 0.5f * (box.min + box.max);
+    o.plane.rotation = Eigen::Quaternionf(Eigen::AngleAxisf(0.4f, Vec3f(1, 1, 0).normalized()));
+    o.plane.width = o.plane.height = 0.5f * box.diagonal();
+    o.wrap = TextureWrap::tile;
+    return std::make_shared<ImageTexture>(image, o);
+  }
+  return std::make_shared<SolidColor>(Rgba8{255, 0, 0, 255});
+}
+
+void BM_TexturedStroke(benchmark::State& state) {
+  const Scene& s = scene(static_cast<int>(state.range(0)));
+  Brush b = sphere(s.radius, Fill::volume, Occlusion::facing);
+  b.source = bench_texture(static_cast<int>(state.range(1)), s);
+  run_stroke(state, s, b, 1);
+}
+BENCHMARK(BM_TexturedStroke)
+    ->ArgNames({"levels", "texture"})
+    ->ArgsProduct({{0, 2}, {0, 1, 2, 3}})
+    ->Unit(benchmark::kMicrosecond)
+    ->Iterations(3000);
+
+// The texture alone: color_at over the vertices of one brush-sized patch, per vertex.
+void BM_TextureColorAt(benchmark::State& state) {
+  const Scene& s = scene(0);
+  const std::shared_ptr<const ColorSource> texture = bench_texture(static_cast<int>(state.range(0)), s);
+  const std::vector<Vec3f>& positions = s.mesh.positions;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(texture->color_at(static_cast<std::uint32_t>(i), positions[i]));
+    i = i + 1 == positions.size() ? 0 : i + 1;
+  }
+}
+BENCHMARK(BM_TextureColorAt)->ArgName("texture")->DenseRange(0, 3)->Unit(benchmark::kNanosecond);
 
 // Not a timing: undo bytes per painted vertex after strokes of the slow sphere path.
 void BM_UndoMemoryPerPaintedVertex(benchmark::State& state) {

@@ -303,13 +303,16 @@ void Canvas::weigh_paint() {
   for (const std::uint32_t slot : selected_) {
     const InsideVertex& c = inside_[slot];
     const std::uint32_t v = c.vertex;
-    const Rgba8 paint = source.color_at(v, positions[v]);
     float alpha = filter_alpha(filter, c.tip_distance, reach);
+    // A vertex already holding this much alpha from the stroke would not change: skip it (and its ray). The
+    // paint's own alpha only lowers the filter's, so the test comes before the (maybe costly) texture look-up.
+    const std::uint32_t record = stroke_slot_[v];
+    const bool in_stroke = record < stroke_.size() && stroke_[record].vertex == v;
+    if (in_stroke && !(alpha > stroke_[record].alpha)) continue;
+    const Rgba8 paint = source.color_at(v, positions[v]);
     if (paint.a != 255) alpha *= static_cast<float>(paint.a) / 255.0f;
     if (!(alpha > 0.0f)) continue;
-    // A vertex already holding this much alpha from the stroke would not change: skip it (and its ray).
-    const std::uint32_t record = stroke_slot_[v];
-    if (record < stroke_.size() && stroke_[record].vertex == v && !(alpha > stroke_[record].alpha)) continue;
+    if (in_stroke && !(alpha > stroke_[record].alpha)) continue;
     pending_.push_back({slot, alpha, paint});
   }
 }
