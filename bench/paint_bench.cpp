@@ -186,7 +186,8 @@ void BM_ConeStroke(benchmark::State& state) {
 BENCHMARK(BM_ConeStroke)->Arg(2)->Arg(4)->Unit(benchmark::kMicrosecond)->Iterations(2000);
 
 // The slow sphere stroke with a textured brush: solid colour (the baseline), checkerboard, marble, and a
-// 512 x 512 image projected from a tiled plane. The texture is evaluated for each vertex the sample paints.
+// 512 x 512 image projected from a tiled plane. The texture is evaluated for each vertex whose alpha the
+// sample raises (the vertices new to the stroke, with the over filter).
 std::shared_ptr<const ColorSource> bench_texture(int kind, const Scene& s) {
   const Aabb box = bounds(s.mesh);
   if (kind == 1 || kind == 2) {
@@ -214,8 +215,26 @@ std::shared_ptr<const ColorSource> bench_texture(int kind, const Scene& s) {
   return std::make_shared<SolidColor>(Rgba8{255, 0, 0, 255});
 }
 
+// The same brush in mesh units on both meshes: that of the 1.1M scene (about 2,000 vertices there, 125 on the
+// unsubdivided bunny), walking the coarse bunny in the same steps.
+const Scene& textured_scene(int levels) {
+  if (levels == 2) return scene(2);
+  static std::map<int, std::unique_ptr<Scene>> cache;
+  auto& slot = cache[levels];
+  if (!slot) {
+    const Scene& base = scene(levels);
+    slot = std::make_unique<Scene>();
+    slot->mesh = base.mesh;
+    slot->radius = scene(2).radius;
+    const VoxelHash hash(slot->mesh.positions, VoxelHash::suggest_voxel_size(slot->mesh));
+    const auto centre = static_cast<std::uint32_t>(slot->mesh.vertex_count() / 3);
+    slot->path = surface_walk(slot->mesh, hash, centre, 0.25f * slot->radius, 0.3f * slot->radius, 4000);
+  }
+  return *slot;
+}
+
 void BM_TexturedStroke(benchmark::State& state) {
-  const Scene& s = scene(static_cast<int>(state.range(0)));
+  const Scene& s = textured_scene(static_cast<int>(state.range(0)));
   Brush b = sphere(s.radius, Fill::volume, Occlusion::facing);
   b.source = bench_texture(static_cast<int>(state.range(1)), s);
   run_stroke(state, s, b, 1);
