@@ -307,12 +307,12 @@ void Canvas::weigh_paint() {
     // A vertex already holding this much alpha from the stroke would not change: skip it (and its ray). The
     // paint's own alpha only lowers the filter's, so the test comes before the (maybe costly) texture look-up.
     const std::uint32_t record = stroke_slot_[v];
-    const bool in_stroke = record < stroke_.size() && stroke_[record].vertex == v;
-    if (in_stroke && !(alpha > stroke_[record].alpha)) continue;
+    const bool covered = record < stroke_.size() && stroke_[record].vertex == v;
+    if (covered && !(alpha > stroke_[record].alpha)) continue;
     const Rgba8 paint = source.color_at(v, positions[v]);
     if (paint.a != 255) alpha *= static_cast<float>(paint.a) / 255.0f;
     if (!(alpha > 0.0f)) continue;
-    if (in_stroke && !(alpha > stroke_[record].alpha)) continue;
+    if (covered && !(alpha > stroke_[record].alpha)) continue;
     pending_.push_back({slot, alpha, paint});
   }
 }
