@@ -2,9 +2,12 @@ set(paint_test_sources
   brush_file_test.cpp
   brush_volume_test.cpp
   canvas_test.cpp
+  color_source_test.cpp
   displace_test.cpp
-  refine_test.cpp
   filter_test.cpp
+  refine_test.cpp
+  image_texture_test.cpp
+  solid_texture_test.cpp
   sweep_test.cpp
   undo_test.cpp)
 # The replay command's test runs the scanpaint executable when it is part of the build.
@@ -13,7 +16,7 @@ if(TARGET scanpaint)
 endif()
 scanpaint_add_test(paint
   SOURCES ${paint_test_sources}
-  DEPS scanpaint::paint scanpaint::io TBB::tbb)
+  DEPS scanpaint::paint scanpaint::io TBB::tbb PkgConfig::STB)
 if(TARGET scanpaint)
   add_dependencies(test_paint scanpaint)
 endif()
