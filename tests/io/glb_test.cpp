@@ -322,7 +322,8 @@ TEST(GlbErrors, NotAGlbFile) {
 
 TEST(GlbErrors, TruncatedFile) {
   std::vector<char> bytes = write(test::tetrahedron());
-  bytes.resize(bytes.size() - 4);
+  ASSERT_GT(bytes.size(), 4u);
+  bytes.erase(bytes.end() - 4, bytes.end());  // not resize(): GCC 12 -O1 with ASan misreads its fill bound
   EXPECT_IO_ERROR(parse(bytes, "cut.glb"), "cut.glb: byte 8", "truncated GLB");
 }
 

@@ -108,7 +108,7 @@ TEST(JournalResize, ATornResizeRecordIsDroppedAndTheRestRecovers) {
   const auto path = journal_path(project);
   std::string bytes = test::read_bytes(path);
   ASSERT_GT(bytes.size(), 40u);
-  bytes.resize(bytes.size() - 7);
+  bytes.erase(bytes.size() - 7);
   test::write_bytes(path, bytes);
   Session recovered(project, fast());
   EXPECT_TRUE(recovered.recovery().replayed);
