@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <thread>
 
 #include "cli/commands.h"
@@ -152,13 +153,23 @@ void replay_project(const Options& o) {
   options.canvas.undo_budget_bytes = 0;  // a replay never undoes
   options.canvas.progress = &progress;
   options.recovery = o.discard ? session::Recovery::discard : session::Recovery::replay;
+  // Every input is read before anything is written, so that bad input leaves no project behind.
+  std::vector<tracking::PoseSample> samples;
+  std::optional<RegistrationRecord> registration;
+  if (!o.recover_only) {
+    samples = tracking::read_pose_log(o.poses);
+    if (!o.registration.empty()) registration = read_registration(o.registration);
+  }
   std::error_code error;
   std::unique_ptr<session::Session> s;
+  std::optional<paint::Brush> brush;
   if (!std::filesystem::exists(o.project, error)) {
     if (o.recover_only) throw IoError(o.project, "no such project to recover");
     if (o.mesh.empty())
       throw InvalidInput("replay: --project " + o.project + " does not exist: give --mesh to make it");
-    s = session::Session::create(o.mesh, o.project, options);
+    session::Project project = session::new_project(o.mesh);
+    brush = paint::read_brush_file(o.brush, bounds(project.mesh).diagonal());
+    s = session::Session::create(std::move(project), o.project, options);
     say << "new project " << o.project << " from " << o.mesh << "\n";
   } else {
     s = std::make_unique<session::Session>(o.project, options);
@@ -170,17 +181,16 @@ void replay_project(const Options& o) {
     }
     if (!o.mesh.empty() && !o.recover_only)
       say << "painting the project's own mesh (--mesh only makes a new project)\n";
+    if (!o.recover_only) brush = paint::read_brush_file(o.brush, bounds(s->mesh()).diagonal());
   }
   if (!o.recover_only) {
-    const std::vector<tracking::PoseSample> samples = tracking::read_pose_log(o.poses);
     Similarity mesh_from_tracker;
-    if (!o.registration.empty()) {
-      RegistrationRecord record = read_registration(o.registration);
-      mesh_from_tracker = record.mesh_from_tracker;
-      s->project().registration = std::move(record);
+    if (registration) {
+      mesh_from_tracker = registration->mesh_from_tracker;
+      s->project().registration = std::move(registration);
       s->settings_changed();
     }
-    s->set_brush(paint::read_brush_file(o.brush, bounds(s->mesh()).diagonal()));
+    s->set_brush(*brush);
     const ReplayStats r = paint_log(
         o, samples, mesh_from_tracker, s->mesh().vertex_count(),
         [&](const paint::BrushPose& pose) -> const paint::ChangeSet& { return s->paint(pose); },

@@ -115,3 +115,55 @@ TEST(TrackerSession, ReplaysAPoseLog) {
 
 }  // namespace
 }  // namespace scanpaint::app
+
+namespace scanpaint::app {
+namespace {
+
+TEST(TrackerSettingsInProject, EachSourceRoundTripsThroughTheProjectsSettings) {
+  session::TrackerSettings base;
+  base.stylus_station = 2;
+  base.tip_offset = Eigen::Vector3d(1, 2, 3);
+  TrackerSettings s;
+  s.kind = TrackerKind::opentrack;
+  s.opentrack_address = "10.1.2.3";
+  s.opentrack_port = 5000;
+  s.replay_speed = 2;
+  s.script.kind = tracking::HandScript::Kind::idle;
+  s.script.scan_count = 77;
+  s.inches_per_mesh_unit = 0.5;
+  s.seed = 9;
+  const session::TrackerSettings p = to_project_settings(s, base);
+  EXPECT_EQ(p.source, "opentrack");
+  EXPECT_EQ(p.device, "10.1.2.3:5000");
+  EXPECT_EQ(p.stylus_station, 2) << "what the panel does not set comes from the project";
+  EXPECT_TRUE(p.tip_offset);
+  const TrackerSettings back = from_project_settings(p);
+  EXPECT_EQ(back.kind, TrackerKind::opentrack);
+  EXPECT_EQ(back.opentrack_address, "10.1.2.3");
+  EXPECT_EQ(back.opentrack_port, 5000);
+  EXPECT_EQ(back.replay_speed, 2);
+  EXPECT_EQ(back.script.kind, tracking::HandScript::Kind::idle);
+  EXPECT_EQ(back.script.scan_count, 77u);
+  EXPECT_EQ(back.inches_per_mesh_unit, 0.5);
+  EXPECT_EQ(back.seed, 9u);
+
+  for (const TrackerKind kind : {TrackerKind::fastrak, TrackerKind::virtual_fastrak, TrackerKind::replay}) {
+    TrackerSettings t;
+    t.kind = kind;
+    t.serial_port = "/dev/ttyS3";
+    t.replay_path = "/data/POSES.csv";
+    const TrackerSettings u = from_project_settings(to_project_settings(t, base));
+    EXPECT_EQ(u.kind, kind);
+    if (kind == TrackerKind::fastrak) {
+      EXPECT_EQ(u.serial_port, "/dev/ttyS3");
+    }
+    if (kind == TrackerKind::replay) {
+      EXPECT_EQ(u.replay_path, "/data/POSES.csv");
+    }
+  }
+  // A project with no tracker gives the panel's defaults.
+  EXPECT_EQ(from_project_settings(session::TrackerSettings{}).kind, TrackerSettings{}.kind);
+}
+
+}  // namespace
+}  // namespace scanpaint::app

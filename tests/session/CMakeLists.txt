@@ -12,7 +12,7 @@ scanpaint_add_test(session
 add_executable(session_kill_driver kill_driver.cpp)
 target_link_libraries(session_kill_driver PRIVATE scanpaint::session scanpaint_test_support)
 scanpaint_target_defaults(session_kill_driver)
-add_executable(test_session_kill kill_test.cpp)
+add_executable(test_session_kill kill_test.cpp replay_project_test.cpp)
 target_link_libraries(test_session_kill PRIVATE scanpaint::session scanpaint::io scanpaint_test_support GTest::gtest
                                                 GTest::gtest_main)
 target_compile_definitions(test_session_kill PRIVATE SCANPAINT_KILL_DRIVER_PATH="$<TARGET_FILE:session_kill_driver>")

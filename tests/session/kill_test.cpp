@@ -94,12 +94,23 @@ Killed run_and_kill(const std::vector<std::string>& argv, std::optional<int> (*r
   return k;
 }
 
-// The latest of `states` identical to `mesh` (a run of samples that changed nothing gives equal states), or
-// -1 when the uninterrupted run never had it.
-int latest_match(const Mesh& mesh, const std::vector<Mesh>& states) {
-  for (int i = static_cast<int>(states.size()) - 1; i >= 0; --i)
-    if (identical(mesh, states[static_cast<std::size_t>(i)])) return i;
-  return -1;
+// A state of the uninterrupted run and the last sample completed in it.
+struct State {
+  int sample;
+  Mesh mesh;
+};
+
+// The last sample completed in a state of `states` identical to `mesh`, or -2 when the uninterrupted run
+// never had it. Several states can be equal (samples that changed nothing, an undo back to an earlier
+// state): the one nearest `reported` from above (no loss) when there is one, else the latest.
+int match_state(const Mesh& mesh, const std::vector<State>& states, int reported) {
+  int above = -2, below = -2;
+  for (const State& state : states) {
+    if (!identical(mesh, state.mesh)) continue;
+    if (state.sample >= reported && above == -2) above = state.sample;
+    if (state.sample < reported) below = state.sample;
+  }
+  return above != -2 ? above : below;
 }
 
 // What the kills of one test measured.
@@ -138,13 +149,14 @@ TEST_P(KillDriver, RecoveryAfterSigkillMatchesTheUninterruptedRun) {
   Session::create(dir / "ball.ply", dir / "reference.scanpaint", fast);
   std::filesystem::copy_file(dir / "reference.scanpaint", dir / "killed.scanpaint");
 
-  // The uninterrupted run, with the state after every sample.
-  std::vector<Mesh> states;
+  // The uninterrupted run, with the state after every sample, and after the undos and brush changes that
+  // come between samples (a kill may land after them, before the next sample's paint).
+  std::vector<State> states;
   {
     Session reference(dir / "reference.scanpaint", fast);
     for (int i = 0; i < kSamples; ++i) {
-      test::script_step(reference, i);
-      states.push_back(reference.mesh());
+      test::script_step(reference, i, [&] { states.push_back({i - 1, reference.mesh()}); });
+      states.push_back({i, reference.mesh()});
     }
   }
 
@@ -167,8 +179,8 @@ TEST_P(KillDriver, RecoveryAfterSigkillMatchesTheUninterruptedRun) {
     ASSERT_TRUE(recovered.recovery().replayed) << recovered.recovery().message;
     if (!recovered.recovery().journal.clean()) ++tally.torn;
     // The recovered state is one of the uninterrupted run's: the last sample written before the kill.
-    const int match = latest_match(recovered.mesh(), states);
-    ASSERT_GE(match, 0) << "recovered a state the uninterrupted run never had (kill after sample " << kill_at << ")";
+    const int match = match_state(recovered.mesh(), states, k.last_reported);
+    ASSERT_GE(match, -1) << "recovered a state the uninterrupted run never had (kill after sample " << kill_at << ")";
     const int loss = std::max(0, k.last_reported - match);
     tally.worst_loss = std::max(tally.worst_loss, loss);
     tally.worst_ahead = std::max(tally.worst_ahead, match - k.last_reported);
@@ -222,14 +234,14 @@ std::vector<tracking::PoseSample> replay_log(double period_s, int burst, double 
 }
 
 // What `scanpaint replay --project` does with the log, in this process: the state after every row.
-std::vector<Mesh> reference_states(const std::filesystem::path& project, const std::filesystem::path& brush_file,
-                                   const std::filesystem::path& poses) {
+std::vector<State> reference_states(const std::filesystem::path& project, const std::filesystem::path& brush_file,
+                                    const std::filesystem::path& poses) {
   SessionOptions options;
   options.journal.sync = false;
   options.canvas.undo_budget_bytes = 0;
   Session s(project, options);
   s.set_brush(paint::read_brush_file(brush_file, bounds(s.mesh()).diagonal()));
-  std::vector<Mesh> states;
+  std::vector<State> states;
   bool in_stroke = false;
   const Similarity mesh_from_tracker;  // no --registration: as the command maps poses
   for (const tracking::PoseSample& sample : tracking::read_pose_log(poses)) {
@@ -244,7 +256,7 @@ std::vector<Mesh> reference_states(const std::filesystem::path& project, const s
       pose.orientation = (mesh_from_tracker.rotation * sample.orientation).normalized().cast<float>();
       s.paint(pose);
     }
-    states.push_back(s.mesh());
+    states.push_back({static_cast<int>(states.size()), s.mesh()});
   }
   return states;
 }
@@ -275,9 +287,10 @@ TEST_P(KillReplay, RecoveredProjectMatchesTheUninterruptedReplay) {
   fast.journal.sync = false;
   Session::create(dir / "ball.ply", dir / "base.scanpaint", fast);
   std::filesystem::copy_file(dir / "base.scanpaint", dir / "reference.scanpaint");
-  const std::vector<Mesh> states = reference_states(dir / "reference.scanpaint", dir / "brush.json", dir / "poses.csv");
+  const std::vector<State> states =
+      reference_states(dir / "reference.scanpaint", dir / "brush.json", dir / "poses.csv");
   ASSERT_EQ(static_cast<int>(states.size()), rows);
-  ASSERT_FALSE(identical(states.front(), states.back())) << "the log paints nothing";
+  ASSERT_FALSE(identical(states.front().mesh, states.back().mesh)) << "the log paints nothing";
 
   const std::string cli = scanpaint::test::cli_path();
   const auto replay_args = [&](const std::filesystem::path& project) {
@@ -294,7 +307,7 @@ TEST_P(KillReplay, RecoveredProjectMatchesTheUninterruptedReplay) {
     args.insert(args.end(), {"--mesh", (dir / "ball.ply").string()});
     const auto r = scanpaint::test::run(args);
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_TRUE(identical(load_project(dir / "full.scanpaint").mesh, states.back()));
+    EXPECT_TRUE(identical(load_project(dir / "full.scanpaint").mesh, states.back().mesh));
     const auto journal = inspect_journal(dir / "full.scanpaint");
     ASSERT_TRUE(journal);
     EXPECT_EQ(journal->change_records, 0u) << "the saved project's journal should be empty";
@@ -323,8 +336,8 @@ TEST_P(KillReplay, RecoveredProjectMatchesTheUninterruptedReplay) {
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_NE(r.out.find("recovered"), std::string::npos) << r.out;
     const Mesh recovered = load_project(dir / "killed.scanpaint").mesh;
-    const int match = latest_match(recovered, states);
-    ASSERT_GE(match, 0) << "recovered a state the uninterrupted replay never had (kill after row " << kill_at << ")";
+    const int match = match_state(recovered, states, k.last_reported);
+    ASSERT_GE(match, -1) << "recovered a state the uninterrupted replay never had (kill after row " << kill_at << ")";
     const int loss = std::max(0, k.last_reported - match);
     tally.worst_loss = std::max(tally.worst_loss, loss);
     tally.worst_ahead = std::max(tally.worst_ahead, match - k.last_reported);

@@ -5,6 +5,7 @@
 // stroke.
 
 #include <cmath>
+#include <functional>
 #include <memory>
 
 #include "paint/brush.h"
@@ -37,12 +38,18 @@ inline paint::BrushPose script_pose(int sample) {
 }
 
 //! Sample `i` of the script, applied to the session (brush changes and undos happen at stroke starts).
-inline void script_step(Session& session, int i) {
+//! `after_edit` (may be empty) is called after each change before the sample's paint (the undo, the brush
+//! change): states a kill may leave that are none of the per-sample ones.
+inline void script_step(Session& session, int i, const std::function<void()>& after_edit = {}) {
   if (i % kSamplesPerStroke == 0) {
     const int stroke = i / kSamplesPerStroke;
     session.end_stroke();
-    if (stroke > 0 && stroke % 4 == 0) session.undo();
+    if (stroke > 0 && stroke % 4 == 0) {
+      session.undo();
+      if (after_edit) after_edit();
+    }
     session.set_brush(script_brush(stroke));
+    if (after_edit) after_edit();
   }
   session.paint(script_pose(i));
 }
