@@ -9,6 +9,7 @@ pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET GLOBAL imgui)
 scanpaint_add_library(app
   SOURCES
     brush_presets.cpp
+    brush_settings.cpp
     demo.cpp
     gui.cpp
     input_script.cpp

@@ -38,6 +38,104 @@ bool size_slider(const char* label, float* value, float diagonal) {
 
 }  // namespace
 
+namespace {
+
+Rgba8 to_rgba8(const float rgba[4]) {
+  auto byte = [](float x) { return static_cast<std::uint8_t>(std::lround(std::clamp(x, 0.0f, 1.0f) * 255)); };
+  return Rgba8{byte(rgba[0]), byte(rgba[1]), byte(rgba[2]), byte(rgba[3])};
+}
+
+bool color_edit(const char* label, Rgba8& color) {
+  float rgba[4] = {color.r / 255.0f, color.g / 255.0f, color.b / 255.0f, color.a / 255.0f};
+  if (!ImGui::ColorEdit4(label, rgba)) return false;
+  color = to_rgba8(rgba);
+  return true;
+}
+
+bool vec3_input(const char* label, Vec3f& v) { return ImGui::InputFloat3(label, v.data(), "%.4g"); }
+
+bool wrap_combo(const char* label, paint::TextureWrap& wrap) {
+  int w = static_cast<int>(wrap);
+  if (!ImGui::Combo(label, &w, "clamp (nothing outside)\0tile\0")) return false;
+  wrap = static_cast<paint::TextureWrap>(w);
+  return true;
+}
+
+}  // namespace
+
+bool Gui::draw_source_controls(Painter& painter, BrushSettings& s, float diagonal) {
+  bool changed = false;
+  int source = static_cast<int>(s.source);
+  if (ImGui::Combo("colour source", &source, "solid colour\0solid texture\0volume texture file\0image texture\0")) {
+    s.source = static_cast<SourceKind>(source);
+    changed = true;
+  }
+  ImGui::PushID("source");
+  switch (s.source) {
+    case SourceKind::solid_color:
+      changed |= color_edit("colour", s.color);
+      break;
+    case SourceKind::solid_texture: {
+      paint::SolidTextureOptions& t = s.solid;
+      int pattern = static_cast<int>(t.pattern);
+      if (ImGui::Combo("pattern", &pattern, "checkerboard\0value noise\0perlin noise\0marble\0")) {
+        t.pattern = static_cast<paint::SolidPattern>(pattern);
+        changed = true;
+      }
+      changed |= size_slider("scale", &t.scale, diagonal);
+      changed |= vec3_input("offset", t.offset);
+      changed |= color_edit("colour 0", t.colors[0]);
+      changed |= color_edit("colour 1", t.colors[1]);
+      int seed = static_cast<int>(t.seed & 0x7fffffff);
+      if (t.pattern != paint::SolidPattern::checker && ImGui::InputInt("seed", &seed)) {
+        t.seed = static_cast<std::uint32_t>(std::max(seed, 0));
+        changed = true;
+      }
+      break;
+    }
+    case SourceKind::volume_texture: {
+      ImGui::TextWrapped("volume: %s", s.volume ? s.volume_options.path.filename().string().c_str() : "(none loaded)");
+      if (s.volume) ImGui::Text("%d x %d x %d voxels", s.volume->nx, s.volume->ny, s.volume->nz);
+      if (ImGui::Button("load volume file...")) open_dialog(DialogPurpose::volume_load, painter.path().parent_path());
+      changed |= size_slider("voxel size", &s.volume_options.scale, diagonal * 0.1f);
+      changed |= vec3_input("voxel (0,0,0) at", s.volume_options.offset);
+      changed |= wrap_combo("outside", s.volume_options.wrap);
+      break;
+    }
+    case SourceKind::image_texture: {
+      paint::TexturePlane& plane = s.image_options.plane;
+      ImGui::TextWrapped("image: %s", s.image ? s.image_options.path.filename().string().c_str() : "(none loaded)");
+      if (s.image) ImGui::Text("%d x %d pixels", s.image->width, s.image->height);
+      if (ImGui::Button("load image (PNG, JPEG)..."))
+        open_dialog(DialogPurpose::image_load, painter.path().parent_path());
+      changed |= vec3_input("plane centre", plane.origin);
+      const Eigen::Matrix3f r = plane.rotation.normalized().toRotationMatrix();
+      Vec3f normal = r.col(2), up = r.col(1);
+      const bool turned = vec3_input("plane normal", normal) | vec3_input("image up", up);
+      if (turned) {
+        try {
+          plane.rotation = plane_rotation(normal, up);
+          changed = true;
+        } catch (const InvalidInput& e) {
+          painter.messages().error(e.what());
+        }
+      }
+      changed |= size_slider("width", &plane.width, diagonal);
+      changed |= size_slider("height", &plane.height, diagonal);
+      changed |= wrap_combo("outside", s.image_options.wrap);
+      bool tool = painter.tool() == Tool::plane;
+      if (ImGui::Checkbox("plane tool", &tool)) painter.set_tool(tool ? Tool::plane : Tool::paint);
+      ImGui::TextDisabled("drag: move, Shift: turn, Ctrl or wheel: scale;\nP or Alt+click: place it under the cursor");
+      if (ImGui::Button("place at the view centre"))
+        painter.place_plane_at(0.5f * static_cast<float>(painter.viewport_width()),
+                               0.5f * static_cast<float>(painter.viewport_height()));
+      break;
+    }
+  }
+  ImGui::PopID();
+  return changed;
+}
+
 void Gui::open_dialog(DialogPurpose purpose, const std::filesystem::path& start, const std::string& name) {
   std::error_code ec;
   std::filesystem::path dir = start.empty() ? std::filesystem::current_path(ec) : start;
@@ -142,7 +240,8 @@ void Gui::draw_brush_panel(Painter& painter) {
     return;
   }
   const float diagonal = bounds(painter.mesh()).diagonal();
-  paint::Brush b = painter.brush();
+  BrushSettings s = painter.brush_settings();
+  paint::Brush& b = s.brush;
   bool changed = false;
 
   int shape = static_cast<int>(b.shape.kind);
@@ -163,14 +262,7 @@ void Gui::draw_brush_panel(Painter& painter) {
   }
   ImGui::TextDisabled("[ and ] change the size");
 
-  if (const auto color = painter.brush_color()) {
-    float rgba[4] = {color->r / 255.0f, color->g / 255.0f, color->b / 255.0f, color->a / 255.0f};
-    if (ImGui::ColorEdit4("colour", rgba)) {
-      auto byte = [](float x) { return static_cast<std::uint8_t>(std::lround(std::clamp(x, 0.0f, 1.0f) * 255)); };
-      b.source = std::make_shared<paint::SolidColor>(Rgba8{byte(rgba[0]), byte(rgba[1]), byte(rgba[2]), byte(rgba[3])});
-      changed = true;
-    }
-  }
+  changed |= draw_source_controls(painter, s, diagonal);
   bool dropper = painter.tool() == Tool::eyedropper;
   if (ImGui::Checkbox("eyedropper (or Alt + click)", &dropper))
     painter.set_tool(dropper ? Tool::eyedropper : Tool::paint);
@@ -198,7 +290,29 @@ void Gui::draw_brush_panel(Painter& painter) {
   changed |= ImGui::Checkbox("specular", &b.channels.specular);
   ImGui::SameLine();
   changed |= ImGui::Checkbox("shininess", &b.channels.shininess);
-  if (changed) painter.set_brush(b);
+  changed |= ImGui::Checkbox("refine under the brush (texture detail)", &b.refine);
+
+  bool displace = b.displace.has_value();
+  if (ImGui::Checkbox("displace (moves the surface, paints nothing)", &displace)) {
+    set_displacement(s, displace);
+    changed = true;
+  }
+  if (b.displace) {
+    paint::Displacement& d = *b.displace;
+    const float lo = diagonal * 1e-5f, hi = diagonal * 0.05f;
+    changed |= ImGui::SliderFloat("amount per sample", &d.amount, lo, hi, "%.3g", ImGuiSliderFlags_Logarithmic);
+    int pull = d.sign > 0 ? 0 : 1;
+    if (ImGui::Combo("direction", &pull, "pull (towards the stylus)\0push\0")) {
+      d.sign = pull == 0 ? 1 : -1;
+      changed = true;
+    }
+    changed |= ImGui::SliderFloat("max edge length", &d.max_edge_length, diagonal * 1e-4f, diagonal * 0.1f, "%.3g",
+                                  ImGuiSliderFlags_Logarithmic);
+    s.displace = d;
+  }
+  if (changed) painter.set_brush_settings(s);
+  if (!painter.brush_settings_error().empty())
+    ImGui::TextColored(kErrorColor, "%s", painter.brush_settings_error().c_str());
 
   ImGui::Separator();
   if (presets_diagonal_ != diagonal) {
@@ -501,6 +615,12 @@ void Gui::draw_file_dialog(Painter& painter) {
         case DialogPurpose::brush_load:
           if (!painter.has_mesh()) throw InvalidInput("open a mesh before loading a brush sized for it");
           painter.set_brush(paint::read_brush_file(chosen, bounds(painter.mesh()).diagonal()));
+          break;
+        case DialogPurpose::volume_load:
+          painter.load_texture(SourceKind::volume_texture, chosen);
+          break;
+        case DialogPurpose::image_load:
+          painter.load_texture(SourceKind::image_texture, chosen);
           break;
         case DialogPurpose::brush_save: {
           const std::string json = paint::brush_to_json(painter.brush());

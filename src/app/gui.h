@@ -32,10 +32,14 @@ class Gui {
     replay,
     record,
     brush_load,
-    brush_save
+    brush_save,
+    volume_load,
+    image_load
   };
   void draw_menu(Painter& painter);
   void draw_brush_panel(Painter& painter);
+  //! The colour source choice and its parameters; returns whether the user changed any.
+  bool draw_source_controls(Painter& painter, BrushSettings& settings, float diagonal);
   void draw_tracker_panel(Painter& painter, TrackerSession& tracker);
   void draw_registration_panel(Painter& painter, TrackerSession& tracker);
   void draw_stats(const Painter& painter, const TrackerSession& tracker);

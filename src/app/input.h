@@ -12,6 +12,6 @@ inline constexpr int kControl = 2;
 inline constexpr int kAlt = 4;
 }  // namespace modifier
 
-enum class Key { z, y, s, o, w, f, left_bracket, right_bracket, escape, other };
+enum class Key { z, y, s, o, w, f, p, left_bracket, right_bracket, escape, other };
 
 }  // namespace scanpaint::app

@@ -27,7 +27,8 @@ struct LineReader {
     const std::string& w = word(what);
     float value = 0;
     const auto [end, ec] = std::from_chars(w.data(), w.data() + w.size(), value);
-    if (ec != std::errc() || end != w.data() + w.size()) fail(std::string("'") + w + "' is not a number (" + what + ")");
+    if (ec != std::errc() || end != w.data() + w.size())
+      fail(std::string("'") + w + "' is not a number (" + what + ")");
     return value;
   }
   int integer(const char* what) {
@@ -74,6 +75,7 @@ Key parse_key(LineReader& r) {
   if (w == "o") return Key::o;
   if (w == "w") return Key::w;
   if (w == "f") return Key::f;
+  if (w == "p") return Key::p;
   if (w == "[") return Key::left_bracket;
   if (w == "]") return Key::right_bracket;
   if (w == "escape") return Key::escape;

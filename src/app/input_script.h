@@ -8,7 +8,7 @@
 //   press left|right|middle X Y [shift] [ctrl] [alt]
 //   release left|right|middle X Y
 //   drag X0 Y0 X1 Y1 STEPS       left press at (X0, Y0), STEPS moves to (X1, Y1), release
-//   key KEY [shift] [ctrl] [alt] KEY: z y s o w f [ ] escape
+//   key KEY [shift] [ctrl] [alt] KEY: z y s o w f p [ ] escape
 //   scroll STEPS
 //   screenshot PATH              the 3D view (without the panels) as PNG
 //   screenshot-ui PATH           the whole window as PNG

@@ -29,6 +29,8 @@ const char* to_string(Tool tool) {
       return "pick pair";
     case Tool::move_samples:
       return "move samples";
+    case Tool::plane:
+      return "image plane";
   }
   return "?";
 }
@@ -145,6 +147,12 @@ bool Painter::open(const std::filesystem::path& path, const Progress* progress) 
 }
 
 bool Painter::open_project(const std::filesystem::path& project, const Progress* progress) {
+  // Two sessions must never write one journal.
+  std::error_code same_error;
+  if (session_ && std::filesystem::equivalent(project, path_, same_error)) {
+    messages_.info(project.string() + " is open already");
+    return true;
+  }
   std::optional<session::JournalReplay> journal;
   try {
     journal = session::inspect_journal(project);
@@ -248,7 +256,7 @@ bool Painter::adopt(std::unique_ptr<session::Session> session, const Progress* p
   mesh_ = &session_->mesh();
   picker_ = std::move(picker);
   wizard_ = std::make_unique<RegistrationWizard>(*mesh_);
-  brush_ = session_->canvas().brush();
+  brush_changed(session_->canvas().brush());
   path_ = session_->path();
   ++generation_;
   const session::RecoveryReport& recovery = session_->recovery();
@@ -262,6 +270,7 @@ bool Painter::adopt(std::unique_ptr<session::Session> session, const Progress* p
   mean_edge_ = mean_edge_length(*mesh_);
   mouse_painting_ = false;
   tracker_stroke_ = false;
+  plane_dragged_ = false;
   hover_pose_.reset();
   stylus_pose_.reset();
   total_samples_ = 0;
@@ -397,7 +406,7 @@ bool Painter::set_brush(const paint::Brush& brush) {
         session_->set_brush(brush);  // journals the brush with the project's settings
       } catch (const IoError&) {
         // The canvas took the brush; only its journal record failed.
-        brush_ = brush;
+        brush_changed(brush);
         modified_ = true;
         throw;
       }
@@ -405,8 +414,112 @@ bool Painter::set_brush(const paint::Brush& brush) {
     } else {
       paint::validate_brush(brush);
     }
-    brush_ = brush;
+    brush_changed(brush);
   });
+}
+
+void Painter::brush_changed(const paint::Brush& brush) {
+  brush_ = brush;
+  settings_ = settings_from_brush(brush, settings_);
+  settings_error_.clear();
+  plane_dragged_ = false;
+}
+
+bool Painter::set_brush_settings(const BrushSettings& wanted) {
+  const BrushSettings settings = wanted;  // `wanted` may be settings_ itself, which set_brush replaces
+  paint::Brush brush;
+  try {
+    brush = build_brush(settings);
+  } catch (const std::exception& e) {
+    settings_ = settings;
+    // Reported once per distinct reason, not on every frame a slider is held out of range.
+    if (settings_error_ != e.what()) messages_.error(std::string("brush: ") + e.what());
+    settings_error_ = e.what();
+    return false;
+  }
+  if (!set_brush(brush)) return false;
+  settings_ = settings;  // keeps the parameters of the sources not in use
+  return true;
+}
+
+bool Painter::load_texture(SourceKind kind, const std::filesystem::path& path) {
+  BrushSettings s = settings_;
+  if (!guarded("load texture", [&] {
+        switch (kind) {
+          case SourceKind::volume_texture:
+            load_volume(s, path);
+            break;
+          case SourceKind::image_texture:
+            load_image(s, path);
+            break;
+          case SourceKind::solid_color:
+          case SourceKind::solid_texture:
+            throw InvalidInput(std::string("a ") + to_string(kind) + " has no file");
+        }
+      }))
+    return false;
+  if (!set_brush_settings(s)) return false;
+  messages_.info("texture " + path.string() + " loaded");
+  return true;
+}
+
+std::optional<paint::TexturePlane> Painter::image_plane() const {
+  if (settings_.source != SourceKind::image_texture || !settings_.image) return std::nullopt;
+  return settings_.image_options.plane;
+}
+
+bool Painter::place_plane_at(float x_px, float y_px) {
+  if (!image_plane()) {
+    messages_.warning("place the image plane: choose an image texture first");
+    return false;
+  }
+  const auto hit = hit_at(x_px, y_px);
+  if (!hit) {
+    messages_.warning("place the image plane: the cursor is not over the mesh");
+    return false;
+  }
+  // The plane's frame is the camera's: image right along the view's right, up along its up, normal towards
+  // the eye.
+  const Eigen::Matrix4f view = camera_.view();
+  Eigen::Matrix3f frame;
+  frame.col(0) = view.block<1, 3>(0, 0).transpose();
+  frame.col(1) = view.block<1, 3>(1, 0).transpose();
+  frame.col(2) = view.block<1, 3>(2, 0).transpose();
+  BrushSettings s = settings_;
+  s.image_options.plane.origin = hit->point;
+  s.image_options.plane.rotation = Eigen::Quaternionf(frame).normalized();
+  return set_brush_settings(s);
+}
+
+bool Painter::scale_plane(float factor) {
+  if (!image_plane()) return false;
+  BrushSettings s = settings_;
+  s.image_options.plane.width *= factor;
+  s.image_options.plane.height *= factor;
+  return set_brush_settings(s);
+}
+
+void Painter::drag_plane(float dx, float dy) {
+  if (!image_plane()) return;
+  paint::TexturePlane& plane = settings_.image_options.plane;
+  const Eigen::Matrix4f view = camera_.view();
+  const Vec3f right = view.block<1, 3>(0, 0).transpose();
+  const Vec3f up = view.block<1, 3>(1, 0).transpose();
+  if (drag_modifiers_ & modifier::kShift) {
+    // As the samples turn (move_samples): half a degree per pixel, about the view's up and right axes.
+    constexpr float kRadPerPx = 0.5f * std::numbers::pi_v<float> / 180.0f;
+    const Eigen::Quaternionf turn = Eigen::Quaternionf(Eigen::AngleAxisf(dx * kRadPerPx, up)) *
+                                    Eigen::Quaternionf(Eigen::AngleAxisf(dy * kRadPerPx, right));
+    plane.rotation = (turn * plane.rotation.normalized()).normalized();
+  } else if (drag_modifiers_ & modifier::kControl) {
+    // Up grows it: e per 100 pixels.
+    const float factor = std::exp(-dy / 100.0f);
+    plane.width *= factor;
+    plane.height *= factor;
+  } else {
+    plane.origin += (dx * right - dy * up) / camera_.pixels_per_unit_at_target(height_);
+  }
+  plane_dragged_ = true;
 }
 
 std::optional<Rgba8> Painter::brush_color() const {
@@ -535,11 +648,19 @@ void Painter::set_viewport(int width_px, int height_px) {
 
 void Painter::set_tool(Tool tool) {
   if (mouse_painting_) end_stroke();
+  if (plane_dragged_) {
+    set_brush_settings(settings_);
+    plane_dragged_ = false;
+  }
   tool_ = tool;
 }
 
 void Painter::press_tool(float x, float y, int modifiers) {
   if (!mesh_) return;
+  if (tool_ == Tool::plane) {
+    if (modifiers & modifier::kAlt) place_plane_at(x, y);
+    return;
+  }
   if (tool_ == Tool::eyedropper || (modifiers & modifier::kAlt)) {
     if (const auto c = color_under(x, y)) {
       set_brush_color(*c);
@@ -558,6 +679,7 @@ void Painter::press_tool(float x, float y, int modifiers) {
       break;
     case Tool::move_samples:
     case Tool::eyedropper:
+    case Tool::plane:
       break;
   }
 }
@@ -573,6 +695,9 @@ void Painter::mouse_button(MouseButton button, bool pressed, float x_px, float y
         press_tool(x_px, y_px, modifiers);
       } else if (mouse_painting_) {
         end_stroke();
+      } else if (plane_dragged_) {
+        set_brush_settings(settings_);  // the brush takes the plane where the drag left it
+        plane_dragged_ = false;
       } else if (tool_ == Tool::move_samples && wizard_ && wizard_->has_alignment()) {
         registration_changed();  // the hand refinement of this drag
       }
@@ -607,6 +732,8 @@ void Painter::mouse_move(float x_px, float y_px) {
       // Off the mesh: the stroke ends here rather than sweeping a line through the air to where it returns.
       end_stroke();
     }
+  } else if (tool_ == Tool::plane && !(drag_modifiers_ & modifier::kAlt)) {
+    drag_plane(dx, dy);
   } else if (tool_ == Tool::move_samples && wizard_) {
     const Eigen::Matrix4f view = camera_.view();
     const Vec3d right = view.block<1, 3>(0, 0).transpose().cast<double>();
@@ -625,7 +752,13 @@ void Painter::mouse_move(float x_px, float y_px) {
   }
 }
 
-void Painter::scroll(float steps) { camera_.zoom(steps); }
+void Painter::scroll(float steps) {
+  if (tool_ == Tool::plane && image_plane()) {
+    scale_plane(std::pow(1.1f, steps));
+  } else {
+    camera_.zoom(steps);
+  }
+}
 
 void Painter::key(Key key, int modifiers) {
   const bool control = modifiers & modifier::kControl;
@@ -648,6 +781,9 @@ void Painter::key(Key key, int modifiers) {
       break;
     case Key::f:
       if (!control) frame_mesh();
+      break;
+    case Key::p:
+      if (!control) place_plane_at(mouse_x_, mouse_y_);
       break;
     case Key::left_bracket:
       scale_brush(1.0f / 1.25f);
@@ -799,6 +935,19 @@ void Painter::build_overlay() {
   if (stylus_pose_)
     render::add_stylus(overlay_, stylus_pose_->tip, stylus_pose_->direction(), diagonal / 4, {230, 230, 230, 255});
   const std::optional<paint::BrushPose>& pose = stylus_pose_ ? stylus_pose_ : hover_pose_;
+  if (const auto plane = image_plane()) {
+    // The image's outline on its plane, a cross at its centre and a tick along its normal.
+    const Eigen::Matrix3f r = plane->rotation.normalized().toRotationMatrix();
+    const Vec3f hx = 0.5f * plane->width * r.col(0), hy = 0.5f * plane->height * r.col(1);
+    const Vec3f o = plane->origin;
+    const Rgba8 c{255, 120, 220, 255};
+    const Vec3f corners[4] = {o - hx - hy, o + hx - hy, o + hx + hy, o - hx + hy};
+    for (int i = 0; i < 4; ++i) render::add_line(overlay_, corners[i], corners[(i + 1) % 4], c);
+    const float arm = 0.1f * std::min(plane->width, plane->height);
+    render::add_line(overlay_, o - arm * r.col(0), o + arm * r.col(0), c);
+    render::add_line(overlay_, o - arm * r.col(1), o + arm * r.col(1), c);
+    render::add_line(overlay_, o, o + arm * r.col(2), c);
+  }
   if (show_brush && pose && tool_ == Tool::paint) {
     Rgba8 c = brush_color().value_or(Rgba8{255, 255, 0, 255});
     c.a = 255;

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "app/brush_settings.h"
 #include "app/input.h"
 #include "app/message_log.h"
 #include "app/registration_wizard.h"
@@ -36,6 +37,9 @@ enum class Tool {
   eyedropper,    //!< take the brush colour from the mesh under the cursor (also Alt + left)
   pick_pair,     //!< registration step 2: pick the mesh side of a pair
   move_samples,  //!< registration step 4: drag the samples (Shift: turn them)
+  //! The image texture's plane: drag moves it in the view plane, Shift+drag turns it, Ctrl+drag and the
+  //! wheel scale it, Alt+click (or P anywhere) puts it on the surface under the cursor facing the camera.
+  plane,
 };
 const char* to_string(Tool tool);
 
@@ -130,6 +134,24 @@ class Painter {
   // The brush.
   const paint::Brush& brush() const { return brush_; }
   bool set_brush(const paint::Brush& brush);
+  //! What the brush panel edits: the brush and the parameters of every colour source.
+  const BrushSettings& brush_settings() const { return settings_; }
+  //! Keeps the settings (so the panel shows them) and, when build_brush accepts them, makes their brush the
+  //! painter's. Otherwise the brush stays as it was, brush_settings_error() says why and a message reports it.
+  bool set_brush_settings(const BrushSettings& settings);
+  //! Why the settings give no brush (empty when they do).
+  const std::string& brush_settings_error() const { return settings_error_; }
+  //! Loads a volume (SourceKind::volume_texture) or image (image_texture) file into the settings and selects
+  //! it; a file that cannot be read is reported and changes nothing.
+  bool load_texture(SourceKind kind, const std::filesystem::path& path);
+  //! Puts the image texture's plane at the surface point under pixel (x, y), facing the camera, upright in
+  //! the view. Reports and returns false off the mesh or without an image texture.
+  bool place_plane_at(float x_px, float y_px);
+  //! Multiplies the image plane's width and height (the wheel with the plane tool: 1.1 per step).
+  bool scale_plane(float factor);
+  //! The image plane drawn in the view, when the settings hold an image texture.
+  std::optional<paint::TexturePlane> image_plane() const;
+
   //! The brush's solid colour (its source), or nullopt when the source is a texture.
   std::optional<Rgba8> brush_color() const;
   bool set_brush_color(Rgba8 color);
@@ -234,6 +256,9 @@ class Painter {
   std::optional<RayHit> hit_at(float x_px, float y_px) const;
   void build_overlay();
   void press_tool(float x, float y, int modifiers);
+  void drag_plane(float dx, float dy);
+  //! The brush and settings after a brush change that did not come from the settings.
+  void brush_changed(const paint::Brush& brush);
   template <typename F>
   bool guarded(const char* what, F&& action);
 
@@ -250,6 +275,10 @@ class Painter {
   float mean_edge_ = 0;
 
   paint::Brush brush_;
+  BrushSettings settings_;
+  std::string settings_error_;
+  //! A plane drag changes settings_ only; the brush takes it when the button is released.
+  bool plane_dragged_ = false;
   render::OrbitCamera camera_;
   int width_ = 1280, height_ = 800;
   Tool tool_ = Tool::paint;

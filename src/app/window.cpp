@@ -48,6 +48,8 @@ Key key_from_glfw(int key) {
       return Key::w;
     case GLFW_KEY_F:
       return Key::f;
+    case GLFW_KEY_P:
+      return Key::p;
     case GLFW_KEY_LEFT_BRACKET:
       return Key::left_bracket;
     case GLFW_KEY_RIGHT_BRACKET:
