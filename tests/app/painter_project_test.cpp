@@ -188,6 +188,23 @@ TEST(PainterProject, ControlSSavesTheProjectAndClearsTheJournal) {
   EXPECT_FALSE(scene.painter.modified());
 }
 
+TEST(PainterProject, OpeningTheOpenProjectAgainKeepsItsSession) {
+  test::TempDir dir;
+  write_mesh(facing_grid(), dir / "grid.ply");
+  Scene scene;
+  ASSERT_TRUE(scene.painter.open(dir / "grid.ply"));
+  scene.aim();
+  scene.red_brush(0.1f);
+  scene.drag(100, 150, 200, 170, 12);
+  const Mesh painted = scene.painter.mesh();
+  ASSERT_TRUE(scene.painter.open(dir / "grid.ply"));
+  ASSERT_TRUE(scene.painter.open(dir / "grid.scanpaint"));
+  EXPECT_TRUE(has_message(scene.painter, "open already"));
+  EXPECT_FALSE(scene.painter.recovery_offer()) << "its own journal is not a crashed session's";
+  EXPECT_TRUE(identical(scene.painter.mesh(), painted));
+  EXPECT_TRUE(scene.painter.modified());
+}
+
 TEST(PainterProject, RegistrationAndTrackerSettingsAreJournaledAndRecovered) {
   test::TempDir dir;
   write_mesh(facing_grid(), dir / "grid.ply");
