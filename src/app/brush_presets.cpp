@@ -4,6 +4,7 @@
 #include <string>
 
 #include "core/errors.h"
+#include "paint/solid_texture.h"
 
 namespace scanpaint::app {
 
@@ -54,6 +55,37 @@ std::vector<BrushPreset> builtin_presets(float diagonal) {
   gloss.channels.specular = true;
   gloss.source = solid({255, 255, 255, 255});
   presets.push_back({"gloss (specular)", gloss});
+
+  // Solid textures in cells a brush radius wide, so that a stroke shows several; colours unlike the white of
+  // an unpainted scan.
+  paint::Brush checker;
+  checker.shape.radius = 1.5f * r;
+  paint::SolidTextureOptions cells;
+  cells.pattern = paint::SolidPattern::checker;
+  cells.scale = r / 2;
+  cells.colors = {Rgba8{30, 30, 30, 255}, Rgba8{230, 190, 40, 255}};
+  checker.source = std::make_shared<paint::SolidTexture>(cells);
+  presets.push_back({"checkerboard", checker});
+
+  paint::Brush marble;
+  marble.shape.radius = 1.5f * r;
+  paint::SolidTextureOptions veins;
+  veins.pattern = paint::SolidPattern::marble;
+  veins.scale = r;
+  veins.colors = {Rgba8{90, 70, 60, 255}, Rgba8{235, 225, 205, 255}};
+  veins.seed = 7;
+  marble.source = std::make_shared<paint::SolidTexture>(veins);
+  presets.push_back({"marble", marble});
+
+  // The bumpy wolf's brush: each sample lifts the middle of the brush by a fiftieth of its radius, tapering
+  // to nothing at its edge, and splits what stretches past a quarter of the radius.
+  paint::Brush pull;
+  pull.shape.radius = r;
+  pull.filter.kind = paint::FilterKind::distance;
+  pull.filter.falloff = paint::Falloff::smooth;
+  pull.filter.alpha = 1.0f;
+  pull.displace = paint::Displacement{r / 50, 1, r / 4};
+  presets.push_back({"displace (pull)", pull});
 
   for (const BrushPreset& p : presets) paint::validate_brush(p.brush);
   return presets;

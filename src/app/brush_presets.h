@@ -14,8 +14,9 @@ struct BrushPreset {
 };
 
 //! The built-in presets for a mesh of this bounding-box diagonal: fine sphere, broad sphere, cylinder
-//! filler, airbrush cone (distance filter), soft blend, and a gloss brush that paints the specular
-//! coefficient. Throws InvalidInput unless the diagonal is positive and finite.
+//! filler, airbrush cone (distance filter), soft blend, a gloss brush that paints the specular
+//! coefficient, a checkerboard and a marble solid texture, and a displacement brush that pulls the surface. Throws
+//! InvalidInput unless the diagonal is positive and finite.
 std::vector<BrushPreset> builtin_presets(float diagonal);
 
 }  // namespace scanpaint::app

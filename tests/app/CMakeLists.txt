@@ -1,5 +1,6 @@
 scanpaint_add_test(app
   SOURCES
+    brush_settings_test.cpp
     demo_test.cpp
     gui_test.cpp
     input_script_test.cpp
