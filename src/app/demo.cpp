@@ -8,6 +8,7 @@
 
 #include "core/errors.h"
 #include "io/mesh_io.h"
+#include "paint/solid_texture.h"
 #include "render/gl_error.h"
 #include "render/gl_renderer.h"
 #include "render/headless_context.h"
@@ -19,6 +20,8 @@
 namespace scanpaint::app {
 
 namespace {
+
+constexpr std::array<Rgba8, 2> kDemoTextureColors{Rgba8{250, 120, 20, 255}, Rgba8{20, 190, 200, 255}};
 
 paint::Brush solid_brush(paint::BrushShapeKind kind, float r, Rgba8 color) {
   paint::Brush b;
@@ -48,6 +51,7 @@ void DemoSession::start_scan() {
   if (!painter_.has_mesh()) return fail("no mesh is open");
   start_colors_ = painter_.mesh().colors;
   start_materials_ = painter_.mesh().materials;
+  start_positions_ = painter_.mesh().positions;
   painter_.wizard()->reset();
   TrackerSettings settings;
   settings.kind = TrackerKind::virtual_fastrak;
@@ -118,6 +122,26 @@ std::vector<DemoSession::Stroke> DemoSession::plan_strokes() const {
   gloss.brush.channels.color = false;
   gloss.brush.channels.specular = true;
   gloss.brush.channels.shininess = true;
+  // A short pull: a bump a few samples high, its stretched edges split (longer than 1.5 mean edges).
+  double edge_sum = 0;
+  for (const Triangle& t : mesh.triangles) edge_sum += (mesh.positions[t[0]] - mesh.positions[t[1]]).norm();
+  const float mean_edge = mesh.face_count() ? static_cast<float>(edge_sum / static_cast<double>(mesh.face_count())) : r;
+  Stroke pull{"displacement (pull)", solid_brush(paint::BrushShapeKind::sphere, r, {}), {}};
+  pull.brush.filter.kind = paint::FilterKind::distance;
+  pull.brush.filter.falloff = paint::Falloff::smooth;
+  pull.brush.filter.alpha = 1.0f;
+  // About the brush radius high in all: the quick run's faster stroke has a third of the samples.
+  pull.brush.displace = paint::Displacement{options_.quick ? r / 3 : r / 9, 1, 1.5f * mean_edge};
+  strokes.push_back(pull);
+  // A checkerboard whose cells are smaller than the brush, so a stroke shows both colours.
+  Stroke checker{"checkerboard texture", solid_brush(paint::BrushShapeKind::sphere, 1.3f * r, {}), {}};
+  paint::SolidTextureOptions cells;
+  cells.pattern = paint::SolidPattern::checker;
+  cells.scale = 0.6f * r;
+  cells.colors = kDemoTextureColors;
+  checker.brush.source = std::make_shared<paint::SolidTexture>(cells);
+  strokes.push_back(checker);
+  // Last and highest: the specular coefficient shows little on the head and ears.
   strokes.push_back(gloss);
 
   // Each stroke runs across the front (+z side) at its own height: rays straight down -z find the surface,
@@ -126,8 +150,9 @@ std::vector<DemoSession::Stroke> DemoSession::plan_strokes() const {
   const SurfaceQuery surface(mesh);
   const Vec3f extent = box.extent();
   const int columns = 60;
+  const float spacing = 0.62f / static_cast<float>(std::max<std::size_t>(strokes.size() - 1, 1));
   for (std::size_t k = 0; k < strokes.size(); ++k) {
-    const float y = box.min.y() + extent.y() * (0.18f + 0.12f * static_cast<float>(k));
+    const float y = box.min.y() + extent.y() * (0.17f + spacing * static_cast<float>(k));
     std::vector<Eigen::Vector3d> run, best;
     for (int i = 0; i <= columns; ++i) {
       const float x = box.min.x() + extent.x() * (0.1f + 0.8f * static_cast<float>(i) / columns);
@@ -147,6 +172,10 @@ std::vector<DemoSession::Stroke> DemoSession::plan_strokes() const {
       }
     }
     strokes[k].points = best;
+    // The displacement only runs over the middle half: a few samples, a bump rather than a wall.
+    if (strokes[k].brush.displace && best.size() >= 8)
+      strokes[k].points.assign(best.begin() + static_cast<std::ptrdiff_t>(best.size() / 4),
+                               best.begin() + static_cast<std::ptrdiff_t>(3 * best.size() / 4));
   }
   std::erase_if(strokes, [](const Stroke& s) { return s.points.size() < 2; });
   return strokes;
@@ -268,6 +297,11 @@ bool DemoSession::step() {
     report_.samples_painted = painter_.total_samples_painted();
     const Mesh& mesh = painter_.mesh();
     report_.vertices_painted = 0;
+    report_.vertices_added = mesh.vertex_count() - std::min(mesh.vertex_count(), start_positions_.size());
+    report_.vertices_moved = 0;
+    for (std::size_t v = 0; v < std::min(mesh.vertex_count(), start_positions_.size()); ++v)
+      report_.vertices_moved += mesh.positions[v] != start_positions_[v];
+    report_.texture_colors = kDemoTextureColors;
     for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
       const bool color_changed = v < start_colors_.size() && mesh.colors[v] != start_colors_[v];
       // A mesh without coefficients starts from the defaults the renderer shows.
@@ -294,6 +328,9 @@ void print_report(const DemoReport& report, std::ostream& out) {
       << report.partial_upload_bytes << " bytes uploaded in partial frames ("
       << (report.samples_painted ? report.partial_upload_bytes / report.samples_painted : 0) << " per sample) over "
       << report.frames << " frames\n";
+  if (report.vertices_added || report.vertices_moved)
+    out << "the displacement moved " << report.vertices_moved << " vertices and added " << report.vertices_added
+        << " by splitting stretched edges\n";
   for (const auto& f : report.files) out << "wrote " << f.string() << "\n";
 }
 
@@ -301,17 +338,28 @@ std::filesystem::path demo_project_path(const DemoOptions& options) {
   return options.output_dir / (options.mesh.stem().string() + "-demo.scanpaint");
 }
 
-DemoReport run_headless_demo(const DemoOptions& options, std::ostream& out) {
-  std::unique_ptr<render::HeadlessContext> context;
-  std::unique_ptr<render::Renderer> renderer;
+HeadlessRenderer make_headless_renderer() {
+  HeadlessRenderer r;
   try {
-    context = std::make_unique<render::HeadlessContext>();
-    renderer = std::make_unique<render::GlRenderer>(render::GlRendererOptions{.offscreen = true});
-    out << "headless OpenGL: " << renderer->description() << " via " << context->description() << "\n";
+    r.context = std::make_unique<render::HeadlessContext>();
+    r.renderer = std::make_unique<render::GlRenderer>(render::GlRendererOptions{.offscreen = true});
   } catch (const render::GlError& e) {
-    out << "no headless OpenGL (" << e.what() << "): painting without renders\n";
-    context.reset();
-    renderer = std::make_unique<render::NullRenderer>();
+    r.unavailable = e.what();
+    r.renderer.reset();
+    r.context.reset();
+    r.renderer = std::make_unique<render::NullRenderer>();
+  }
+  return r;
+}
+
+DemoReport run_headless_demo(const DemoOptions& options, std::ostream& out) {
+  HeadlessRenderer headless = make_headless_renderer();
+  std::unique_ptr<render::HeadlessContext>& context = headless.context;
+  std::unique_ptr<render::Renderer>& renderer = headless.renderer;
+  if (context) {
+    out << "headless OpenGL: " << renderer->description() << " via " << context->description() << "\n";
+  } else {
+    out << "no headless OpenGL (" << headless.unavailable << "): painting without renders\n";
   }
   Painter painter(*renderer);
   painter.set_viewport(options.width, options.height);

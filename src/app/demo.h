@@ -1,17 +1,22 @@
 #pragma once
 // `scanpaint demo`: the painter on the glmark2 bunny driven by the virtual Fastrak. It collects samples by
 // running the virtual stylus over the object, registers automatically (no pairs), paints a stroke with each
-// brush (sphere, cylinder, airbrush cone, blend, distance, gloss) and one with the mouse, and then leaves
-// the stylus and the mouse to the user. The same DemoSession runs in the window (one step per frame) and
-// headless (run_headless_demo), where it writes the painted mesh and renders.
+// brush (sphere, cylinder, airbrush cone, blend, distance, gloss, a checkerboard solid texture, a short
+// displacement pull) and one with the mouse, and then leaves the stylus and the mouse to the user. The same DemoSession
+// runs in the window (one step per frame) and headless (run_headless_demo), where it writes the painted mesh and
+// renders.
 
+#include <array>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "app/painter.h"
 #include "app/tracker_session.h"
+#include "render/headless_context.h"
+#include "render/renderer.h"
 
 namespace scanpaint::app {
 
@@ -34,7 +39,11 @@ struct DemoReport {
   double registration_error_relative = 0;
   std::vector<std::string> strokes;  //!< brush names, in the order painted
   std::size_t samples_painted = 0;
-  std::size_t vertices_painted = 0;        //!< vertices whose colour or coefficients differ from the start
+  std::size_t vertices_painted = 0;  //!< vertices whose colour or coefficients differ from the start
+  std::size_t vertices_added = 0;    //!< by the displacement's edge splits (appended after the originals)
+  std::size_t vertices_moved = 0;    //!< original vertices the displacement moved
+  //! The checkerboard stroke's two colours.
+  std::array<Rgba8, 2> texture_colors{};
   std::uint64_t partial_upload_bytes = 0;  //!< bytes of the frames that uploaded changed ranges only
   std::size_t frames = 0;
   std::vector<std::filesystem::path> files;
@@ -79,6 +88,7 @@ class DemoSession {
   DemoReport report_;
   std::vector<Rgba8> start_colors_;
   std::vector<Material> start_materials_;
+  std::vector<Vec3f> start_positions_;
   std::vector<Stroke> strokes_;
   int stroke_index_ = -1;
   bool was_pressed_ = false;
@@ -86,6 +96,15 @@ class DemoSession {
   int mouse_step_ = 0;
   std::chrono::steady_clock::time_point phase_started_;
 };
+
+//! What the headless demo draws with: a GL context and an offscreen GlRenderer when one can be made (then
+//! `context` is set), else a NullRenderer and, in `unavailable`, what each attempt reported.
+struct HeadlessRenderer {
+  std::unique_ptr<render::HeadlessContext> context;
+  std::unique_ptr<render::Renderer> renderer;
+  std::string unavailable;
+};
+HeadlessRenderer make_headless_renderer();
 
 //! Where the demo keeps its project: <output>/<stem>-demo.scanpaint, made afresh each run.
 std::filesystem::path demo_project_path(const DemoOptions& options);

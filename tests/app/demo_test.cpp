@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <sstream>
 
 #include "core/errors.h"
@@ -15,8 +16,24 @@
 namespace scanpaint::app {
 namespace {
 
+float original_diagonal(const Mesh& mesh) { return bounds(mesh).diagonal(); }
+
+// Area-weighted vertex normals of the unpainted mesh, computed here from its triangles.
+std::vector<Vec3f> vertex_normals(const Mesh& mesh) {
+  std::vector<Vec3f> n(mesh.vertex_count(), Vec3f::Zero());
+  for (const Triangle& t : mesh.triangles) {
+    const Vec3f a = mesh.positions[t[0]], b = mesh.positions[t[1]], c = mesh.positions[t[2]];
+    const Vec3f face = (b - a).cross(c - a);
+    for (int i = 0; i < 3; ++i) n[t[i]] += face;
+  }
+  for (Vec3f& v : n) v.normalize();
+  return n;
+}
+
 TEST(Demo, HeadlessSessionRegistersPaintsAndWrites) {
   test::TempDir dir;
+  // The same capability check the demo makes: when it finds headless GL, the renders must be there.
+  const bool headless_gl = make_headless_renderer().context != nullptr;
   DemoOptions options;
   options.mesh = test::glmark2_bunny_path();
   options.output_dir = dir / "out";
@@ -33,6 +50,8 @@ TEST(Demo, HeadlessSessionRegistersPaintsAndWrites) {
   // One stroke per planned brush and one with the mouse.
   EXPECT_GE(report.strokes.size(), 5u);
   EXPECT_EQ(report.strokes.back(), "mouse sphere");
+  for (const char* name : {"checkerboard texture", "displacement (pull)"})
+    EXPECT_NE(std::find(report.strokes.begin(), report.strokes.end(), name), report.strokes.end()) << name;
   EXPECT_GT(report.vertices_painted, 500u);
   EXPECT_GT(report.samples_painted, 50u);
   // The lazy redraw sent a small share of the mesh per sample.
@@ -40,17 +59,50 @@ TEST(Demo, HeadlessSessionRegistersPaintsAndWrites) {
   const std::uint64_t full = painted.vertex_count() * 30 + painted.face_count() * 12;
   EXPECT_LT(report.partial_upload_bytes / std::max<std::size_t>(report.samples_painted, 1), full / 50);
 
-  // The files it lists exist; the PLY and GLB hold the same paint, on the original vertices.
+  // The files it lists exist; the PLY and GLB hold the same paint. The displacement's splits appended
+  // vertices after the original ones.
   const Mesh original = read_mesh(test::glmark2_bunny_path());
-  ASSERT_EQ(painted.vertex_count(), original.vertex_count());
+  ASSERT_GT(painted.vertex_count(), original.vertex_count());
+  EXPECT_EQ(painted.vertex_count() - original.vertex_count(), report.vertices_added);
+  EXPECT_GT(painted.face_count(), original.face_count());
   const Mesh glb = read_mesh(dir / "out" / "bunny-painted.glb");
   EXPECT_EQ(glb.colors, painted.colors);
+  EXPECT_EQ(glb.vertex_count(), painted.vertex_count());
+
+  // The textured stroke left both checkerboard colours (no other brush paints them).
+  std::size_t texture_counts[2] = {0, 0};
+  for (const Rgba8& c : painted.colors)
+    for (int i = 0; i < 2; ++i) texture_counts[i] += c == report.texture_colors[i];
+  EXPECT_GT(texture_counts[0], 20u);
+  EXPECT_GT(texture_counts[1], 20u);
+
+  // The pull moved original vertices outward, along their normals (the stylus is outside the surface).
+  const std::vector<Vec3f> normals = vertex_normals(original);
+  std::size_t moved = 0, outward = 0;
+  double highest = 0;
+  for (std::size_t v = 0; v < original.vertex_count(); ++v) {
+    const Vec3f d = painted.positions[v] - original.positions[v];
+    if (d.norm() < 1e-6f * original_diagonal(original)) continue;
+    ++moved;
+    const float along = d.dot(normals[v]);
+    outward += along > 0;
+    highest = std::max<double>(highest, along);
+  }
+  EXPECT_GT(moved, 20u);
+  EXPECT_GT(outward, moved * 9 / 10) << outward << " of " << moved << " moved outward";
+  EXPECT_GT(highest, 1e-3 * original_diagonal(original));
   std::size_t coloured = 0;
   for (const Rgba8& c : painted.colors) coloured += !(c == Rgba8{255, 255, 255, 255});
   EXPECT_GT(coloured, 500u);
   for (const auto& f : report.files) EXPECT_TRUE(std::filesystem::exists(f)) << f;
   const auto front = dir / "out" / "bunny-painted-az000.png";
-  if (std::filesystem::exists(front)) {
+  if (!headless_gl) {
+    EXPECT_NE(log.str().find("no headless OpenGL"), std::string::npos);
+    EXPECT_FALSE(std::filesystem::exists(front));
+  } else {
+    for (const char* side : {"000", "090", "180", "270"})
+      EXPECT_TRUE(std::filesystem::exists(dir / "out" / ("bunny-painted-az" + std::string(side) + ".png"))) << side;
+    ASSERT_TRUE(std::filesystem::exists(front));
     const render::RgbaImage image = render::read_image(front);
     EXPECT_EQ(image.width, 320);
     // Paint shows in the render: some strongly coloured pixels.
