@@ -6,6 +6,7 @@
 #include <imgui.h>
 #include <imgui_internal.h>
 
+#include "render/image.h"
 #include "render/null_renderer.h"
 #include "support/temp_dir.h"
 #include "support/test_meshes.h"
@@ -47,6 +48,28 @@ TEST_F(GuiTest, PanelsDrawWithAndWithoutAMesh) {
   for (const char* name : {"Brush", "Tracker", "Registration", "stats", "Messages"})
     EXPECT_NE(ImGui::FindWindowByName(name), nullptr) << name;
   EXPECT_GT(ImGui::GetDrawData()->TotalVtxCount, 1000);
+}
+
+TEST_F(GuiTest, BrushPanelShowsEveryColourSourceWithoutChangingTheBrush) {
+  ASSERT_TRUE(painter_.set_mesh(test::icosphere(2), dir_ / "ball.ply"));
+  render::write_png(render::RgbaImage(4, 4, Rgba8{10, 200, 30, 255}), dir_ / "leaf.png");
+  ASSERT_TRUE(painter_.load_texture(SourceKind::image_texture, dir_ / "leaf.png"));
+  for (const SourceKind kind :
+       {SourceKind::solid_color, SourceKind::solid_texture, SourceKind::image_texture, SourceKind::volume_texture}) {
+    SCOPED_TRACE(to_string(kind));
+    BrushSettings s = painter_.brush_settings();
+    s.source = kind;
+    set_displacement(s, kind == SourceKind::solid_color);
+    // The volume has no file yet: a draft the panel shows with its error.
+    EXPECT_EQ(painter_.set_brush_settings(s), kind != SourceKind::volume_texture);
+    const auto source = painter_.brush().source;
+    const std::size_t depth = painter_.messages().messages().size();
+    frame();
+    frame();
+    EXPECT_EQ(painter_.brush().source, source) << "drawing the panel alone sets no brush";
+    EXPECT_EQ(painter_.brush_settings().source, kind);
+    EXPECT_EQ(painter_.messages().messages().size(), depth);
+  }
 }
 
 TEST_F(GuiTest, ErrorsShowAsABanner) {
