@@ -191,7 +191,15 @@ struct SurfaceQuery::Impl {
   std::vector<std::uint32_t> local_of;          // scratch: overlay vertex of a mesh vertex
   bool dirty = false;
 
-  explicit Impl(const Mesh& m) : mesh(m), device(shared_device()) { build(); }
+  explicit Impl(const Mesh& m) : mesh(m), device(shared_device()) {
+    // A constructor that throws runs no destructor: give back the Embree objects build() made so far.
+    try {
+      build();
+    } catch (...) {
+      release();
+      throw;
+    }
+  }
   ~Impl() { release(); }
   Impl(const Impl&) = delete;
   Impl& operator=(const Impl&) = delete;
