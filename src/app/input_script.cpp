@@ -5,6 +5,7 @@
 #include <iterator>
 #include <sstream>
 
+#include "app/painter.h"
 #include "core/errors.h"
 
 namespace scanpaint::app {
@@ -131,6 +132,36 @@ std::vector<ScriptCommand> parse_input_script(std::string_view text, const std::
       }
       commands.push_back(mouse(Kind::release, x1, y1));
       continue;
+    } else if (verb == "tracker") {
+      c.kind = Kind::tracker;
+      c.x = r.number("x");
+      c.y = r.number("y");
+      const std::string& button = r.word("down or up");
+      if (button != "down" && button != "up") r.fail("expected down or up, not '" + button + "'");
+      c.pressed = button == "down";
+    } else if (verb == "tracker_drag") {
+      const float x0 = r.number("x0"), y0 = r.number("y0"), x1 = r.number("x1"), y1 = r.number("y1");
+      const int steps = r.integer("steps");
+      if (steps < 1) r.fail("a tracker_drag needs at least one step");
+      r.end();
+      auto sample = [](float x, float y, bool pressed) {
+        ScriptCommand t;
+        t.kind = Kind::tracker;
+        t.x = x;
+        t.y = y;
+        t.pressed = pressed;
+        return t;
+      };
+      for (int i = 0; i <= steps; ++i) {
+        const float s = static_cast<float>(i) / static_cast<float>(steps);
+        commands.push_back(sample(x0 + s * (x1 - x0), y0 + s * (y1 - y0), true));
+      }
+      commands.push_back(sample(x1, y1, false));
+      continue;
+    } else if (verb == "registration") {
+      c.kind = Kind::registration;
+      const std::string& what = r.word("identity or a REG.json path");
+      if (what != "identity") c.path = what;
     } else if (verb == "key") {
       c.kind = Kind::key;
       c.key = parse_key(r);
@@ -157,6 +188,46 @@ std::vector<ScriptCommand> read_input_script(const std::filesystem::path& path) 
   if (!in) throw IoError(path, "cannot open the input script");
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   return parse_input_script(text, path);
+}
+
+bool play_command(Painter& painter, const ScriptCommand& c) {
+  using Kind = ScriptCommand::Kind;
+  switch (c.kind) {
+    case Kind::move:
+      painter.mouse_move(c.x, c.y);
+      return true;
+    case Kind::press:
+      painter.mouse_button(c.button, true, c.x, c.y, c.modifiers);
+      return true;
+    case Kind::release:
+      painter.mouse_button(c.button, false, c.x, c.y, c.modifiers);
+      return true;
+    case Kind::key:
+      painter.key(c.key, c.modifiers);
+      return true;
+    case Kind::scroll:
+      painter.scroll(c.steps);
+      return true;
+    case Kind::save:
+      return painter.export_mesh(c.path);
+    case Kind::registration:
+      return c.path.empty() ? painter.set_registration(Similarity{}) : painter.wizard_load(c.path);
+    case Kind::tracker: {
+      if (!painter.wizard() || !painter.wizard()->has_alignment()) {
+        painter.messages().error("tracker: no registration (script 'registration identity' or 'registration PATH')");
+        return false;
+      }
+      if (const auto sample = painter.tracker_sample_at(c.x, c.y, c.pressed))
+        painter.tracker_samples(std::span<const tracking::PoseSample>(&*sample, 1));
+      return true;
+    }
+    case Kind::wait:
+    case Kind::screenshot:
+    case Kind::screenshot_ui:
+    case Kind::quit:
+      return true;
+  }
+  return true;
 }
 
 }  // namespace scanpaint::app

@@ -14,6 +14,17 @@
 //   screenshot-ui PATH           the whole window as PNG
 //   save PATH                    exports the painted mesh, as PLY or GLB
 //   quit
+//
+// The tracker, with no tracker: each sample is made from the surface point under a pixel (the mouse's ray,
+// Painter::tracker_sample_at), mapped into the tracker frame through the registration's inverse, and fed to
+// Painter::tracker_samples, the path a live tracker's samples take (tip offset already applied, as a source
+// delivers them). Paint needs a registration first; without one a tracker command is an error.
+//   registration identity        the tracker frame is the mesh frame (journaled; the wizard is done)
+//   registration PATH            loads REG.json (a file named identity: ./identity)
+//   tracker X Y down|up          one stylus sample at pixel (X, Y), button held (down) or not (up); a down
+//                                sample off the mesh is not sent (the stylus is out of reach), an up one
+//                                keeps the newest stylus pose
+//   tracker_drag X0 Y0 X1 Y1 STEPS  tracker down at (X0, Y0) and STEPS more along to (X1, Y1), then up there
 
 #include <filesystem>
 #include <string>
@@ -25,7 +36,20 @@
 namespace scanpaint::app {
 
 struct ScriptCommand {
-  enum class Kind { wait, move, press, release, key, scroll, screenshot, screenshot_ui, save, quit };
+  enum class Kind {
+    wait,
+    move,
+    press,
+    release,
+    key,
+    scroll,
+    screenshot,
+    screenshot_ui,
+    save,
+    quit,
+    tracker,
+    registration
+  };
   Kind kind = Kind::wait;
   MouseButton button = MouseButton::left;
   Key key = Key::other;
@@ -33,7 +57,8 @@ struct ScriptCommand {
   float x = 0, y = 0;
   int frames = 0;
   float steps = 0;
-  std::filesystem::path path;
+  bool pressed = false;        //!< tracker: the stylus button
+  std::filesystem::path path;  //!< registration: empty for identity
 };
 
 //! Parses a script; `name` is used in messages. Throws IoError naming the file and line for an unknown
@@ -41,5 +66,12 @@ struct ScriptCommand {
 std::vector<ScriptCommand> parse_input_script(std::string_view text, const std::filesystem::path& name);
 //! Reads and parses the file; throws IoError when it cannot be read, or as parse_input_script.
 std::vector<ScriptCommand> read_input_script(const std::filesystem::path& path);
+
+class Painter;
+//! Plays a command that goes to the painter (move, press, release, key, scroll, save, tracker,
+//! registration); wait, screenshots and quit are the window's and do nothing here. Returns false when the
+//! command failed (a save or registration refused, a tracker command with no registration), with a message
+//! in the painter's log.
+bool play_command(Painter& painter, const ScriptCommand& command);
 
 }  // namespace scanpaint::app

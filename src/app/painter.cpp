@@ -837,6 +837,21 @@ void Painter::tracker_samples(std::span<const tracking::PoseSample> samples) {
   }
 }
 
+std::optional<tracking::PoseSample> Painter::tracker_sample_at(float x_px, float y_px, bool pressed) const {
+  if (!mesh_ || !wizard_ || !wizard_->has_alignment()) return std::nullopt;
+  std::optional<paint::BrushPose> pose = mouse_pose(x_px, y_px);
+  if (!pose && !pressed) pose = stylus_pose_;
+  if (!pose) return std::nullopt;
+  const Similarity tracker_from_mesh = wizard_->mesh_from_tracker().inverse();
+  tracking::PoseSample sample;
+  sample.station = 1;
+  sample.position = tracker_from_mesh.apply(pose->tip.cast<double>());
+  sample.orientation = (tracker_from_mesh.rotation * pose->orientation.cast<double>()).normalized();
+  sample.pressed = pressed;
+  sample.received = std::chrono::steady_clock::now();
+  return sample;
+}
+
 bool Painter::pick_pair_at(float x_px, float y_px) {
   if (!wizard_) return false;
   const auto hit = hit_at(x_px, y_px);
@@ -902,6 +917,22 @@ bool Painter::wizard_load(const std::filesystem::path& path) {
            if (wizard_->record()->mesh_units != LengthUnit::unknown) mesh_units = wizard_->record()->mesh_units;
            registration_changed();
            messages_.info("loaded registration " + path.string());
+         });
+}
+
+bool Painter::set_registration(const Similarity& mesh_from_tracker) {
+  return wizard_ && guarded("registration", [&] {
+           const Similarity& m = mesh_from_tracker;
+           if (!(std::isfinite(m.scale) && m.scale > 0) || !m.translation.allFinite() ||
+               !m.rotation.coeffs().allFinite() || std::abs(m.rotation.norm() - 1.0) > 1e-6)
+             throw InvalidInput("mesh_from_tracker is not a similarity (positive scale, unit rotation, finite)");
+           RegistrationRecord record;
+           record.mesh_from_tracker = mesh_from_tracker;
+           record.method = "set";
+           record.tracker_units = tracker_units;
+           record.mesh_units = mesh_units;
+           wizard_->set_record(std::move(record));
+           registration_changed();
          });
 }
 

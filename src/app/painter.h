@@ -195,6 +195,11 @@ class Painter {
   const TrackerStats& tracker_stats() const { return tracker_stats_; }
   //! The stylus pose in mesh coordinates from the newest sample, once registered.
   const std::optional<paint::BrushPose>& stylus_pose() const { return stylus_pose_; }
+  //! The sample a tracker would deliver (station 1, tip offset applied, tracker frame and units) with the
+  //! stylus at mouse_pose(x, y) mapped back through the registration: the scripted stand-in for a live
+  //! stylus, fed to tracker_samples like one. Off the mesh a released sample keeps the newest stylus pose;
+  //! nullopt for a pressed one there, and with no registration.
+  std::optional<tracking::PoseSample> tracker_sample_at(float x_px, float y_px, bool pressed) const;
 
   RegistrationWizard* wizard() { return wizard_.get(); }
   const RegistrationWizard* wizard() const { return wizard_.get(); }
@@ -209,6 +214,8 @@ class Painter {
   bool wizard_auto(std::optional<double> mesh_units_per_tracker_unit = std::nullopt);
   bool wizard_save(const std::filesystem::path& path);
   bool wizard_load(const std::filesystem::path& path);
+  //! A known registration (identity: tracker frame = mesh frame), journaled; the wizard is then done.
+  bool set_registration(const Similarity& mesh_from_tracker);
   //! The units the tracker's samples are in (the source's), and the mesh's as the user declares them.
   LengthUnit tracker_units = LengthUnit::in;
   LengthUnit mesh_units = LengthUnit::unknown;

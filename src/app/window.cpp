@@ -314,32 +314,17 @@ int run_window(const WindowOptions& options) {
           case Kind::wait:
             wait_frames = c.frames;
             break;
-          case Kind::move:
-            painter.mouse_move(c.x, c.y);
-            break;
-          case Kind::press:
-            painter.mouse_button(c.button, true, c.x, c.y, c.modifiers);
-            break;
-          case Kind::release:
-            painter.mouse_button(c.button, false, c.x, c.y, c.modifiers);
-            break;
-          case Kind::key:
-            painter.key(c.key, c.modifiers);
-            break;
-          case Kind::scroll:
-            painter.scroll(c.steps);
-            break;
           case Kind::screenshot:
             screenshot = c.path;
             break;
           case Kind::screenshot_ui:
             screenshot_ui = c.path;
             break;
-          case Kind::save:
-            if (!painter.export_mesh(c.path)) exit_code = 1;
-            break;
           case Kind::quit:
             running = false;
+            break;
+          default:
+            if (!play_command(painter, c)) exit_code = 1;
             break;
         }
       }

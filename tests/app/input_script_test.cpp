@@ -2,7 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include "app/painter.h"
 #include "core/errors.h"
+#include "registration/registration_file.h"
+#include "render/null_renderer.h"
+#include "support/temp_dir.h"
+#include "support/test_meshes.h"
 
 namespace scanpaint::app {
 namespace {
@@ -56,9 +61,46 @@ TEST(InputScript, DragExpandsIntoPressMovesRelease) {
   EXPECT_EQ(c[6].kind, Kind::release);
 }
 
+TEST(InputScript, ParsesTrackerAndRegistration) {
+  const auto c = parse_input_script(
+      "registration identity\n"
+      "registration reg/REG.json\n"
+      "tracker 10 20.5 down\n"
+      "tracker 11 21 up\n",
+      "s.txt");
+  ASSERT_EQ(c.size(), 4u);
+  EXPECT_EQ(c[0].kind, Kind::registration);
+  EXPECT_TRUE(c[0].path.empty());
+  EXPECT_EQ(c[1].kind, Kind::registration);
+  EXPECT_EQ(c[1].path, "reg/REG.json");
+  EXPECT_EQ(c[2].kind, Kind::tracker);
+  EXPECT_FLOAT_EQ(c[2].x, 10.0f);
+  EXPECT_FLOAT_EQ(c[2].y, 20.5f);
+  EXPECT_TRUE(c[2].pressed);
+  EXPECT_EQ(c[3].kind, Kind::tracker);
+  EXPECT_FALSE(c[3].pressed);
+}
+
+TEST(InputScript, TrackerDragExpandsIntoHeldSamplesThenARelease) {
+  const auto c = parse_input_script("tracker_drag 0 0 10 20 4\n", "s.txt");
+  ASSERT_EQ(c.size(), 6u);
+  for (int i = 0; i <= 4; ++i) {
+    EXPECT_EQ(c[i].kind, Kind::tracker);
+    EXPECT_TRUE(c[i].pressed) << i;
+    EXPECT_FLOAT_EQ(c[i].x, 2.5f * i);
+    EXPECT_FLOAT_EQ(c[i].y, 5.0f * i);
+  }
+  EXPECT_EQ(c[5].kind, Kind::tracker);
+  EXPECT_FALSE(c[5].pressed);
+  EXPECT_FLOAT_EQ(c[5].x, 10.0f);
+  EXPECT_FLOAT_EQ(c[5].y, 20.0f);
+}
+
 TEST(InputScript, ErrorsNameFileAndLine) {
-  for (const char* bad : {"jump 1 2", "move 1", "move a b", "press up 1 2", "key q", "press left 1 2 meta",
-                          "wait -1", "drag 0 0 1 1 0", "quit now"}) {
+  for (const char* bad :
+       {"jump 1 2", "move 1", "move a b", "press up 1 2", "key q", "press left 1 2 meta", "wait -1", "drag 0 0 1 1 0",
+        "quit now", "tracker 1 2", "tracker 1 2 sideways", "tracker 1 2 down now", "tracker_drag 0 0 1 1 0",
+        "tracker_drag 0 0 1 1", "registration", "registration identity now"}) {
     try {
       parse_input_script(std::string("wait 1\n") + bad + "\n", "s.txt");
       ADD_FAILURE() << "accepted: " << bad;
@@ -68,6 +110,157 @@ TEST(InputScript, ErrorsNameFileAndLine) {
     }
   }
   EXPECT_THROW(read_input_script("/nonexistent/script.txt"), IoError);
+}
+
+// Playing tracker commands on the null renderer: a 2 x 2 grid in z = 0 facing the camera (looking down -z).
+class ScriptPlayTest : public ::testing::Test {
+ protected:
+  static constexpr int kSize = 300;
+  static constexpr Rgba8 kRed{255, 0, 0, 255};
+
+  void open(Painter& painter) {
+    painter.session_options.journal.sync = false;
+    painter.set_viewport(kSize, kSize);
+    ASSERT_TRUE(painter.set_mesh(test::grid_plane(60, 60, 2.0f / 60, Vec3f(-1, -1, 0)),
+                                 dir_ / ("grid" + std::to_string(++opened_) + ".ply")));
+    painter.camera().elevation_deg = 0;
+    painter.camera().azimuth_deg = 0;
+    paint::Brush brush = painter.brush();
+    brush.shape.radius = 0.1f;
+    brush.source = std::make_shared<paint::SolidColor>(kRed);
+    ASSERT_TRUE(painter.set_brush(brush));
+  }
+
+  void play(Painter& painter, const std::string& script) {
+    for (const ScriptCommand& c : parse_input_script(script, "s.txt")) EXPECT_TRUE(play_command(painter, c));
+  }
+
+  // Where the ray through pixel (x, y) meets the plane z = 0, solved directly.
+  static Vec3d plane_hit(const Painter& painter, float x, float y) {
+    const render::Ray ray = painter.camera().pick_ray(x, y, kSize, kSize);
+    const float t = -ray.origin.z() / ray.direction.z();
+    return (ray.origin + t * ray.direction).cast<double>();
+  }
+
+  static std::vector<bool> red_vertices(const Painter& painter) {
+    std::vector<bool> red;
+    for (const Rgba8& c : painter.mesh().colors) red.push_back(c == kRed);
+    return red;
+  }
+
+  test::TempDir dir_;
+  int opened_ = 0;
+  render::NullRenderer renderer_a_, renderer_b_;
+};
+
+TEST_F(ScriptPlayTest, TrackerDragPaintsWhatTheSamplesSentDirectlyPaint) {
+  // A known similarity (scale 2, a turn about a skew axis, an offset), so that the samples really are in
+  // a tracker frame other than the mesh's.
+  Similarity mesh_from_tracker;
+  mesh_from_tracker.scale = 2;
+  mesh_from_tracker.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Vec3d(1, 2, 3).normalized()));
+  mesh_from_tracker.translation = Vec3d(0.3, -0.2, 5);
+  RegistrationRecord record;
+  record.mesh_from_tracker = mesh_from_tracker;
+  record.method = "test";
+  write_registration(record, dir_ / "REG.json");
+
+  Painter scripted(renderer_a_);
+  open(scripted);
+  play(scripted, "registration " + (dir_ / "REG.json").string() + "\ntracker_drag 100 150 200 170 12\n");
+
+  // The same stroke as samples made here: the tip where the pixel's ray meets the plane, pointing along the
+  // ray, in the tracker frame.
+  Painter direct(renderer_b_);
+  open(direct);
+  direct.wizard()->set_mesh_from_tracker(mesh_from_tracker);
+  direct.wizard()->go_to(WizardStep::done);
+  const Similarity tracker_from_mesh = mesh_from_tracker.inverse();
+  std::vector<tracking::PoseSample> samples;
+  for (int i = 0; i <= 12; ++i) {
+    const float x = 100 + 100.0f * i / 12, y = 150 + 20.0f * i / 12;
+    const render::Ray ray = direct.camera().pick_ray(x, y, kSize, kSize);
+    tracking::PoseSample s;
+    s.position = tracker_from_mesh.apply(plane_hit(direct, x, y));
+    s.orientation =
+        tracker_from_mesh.rotation * Eigen::Quaterniond::FromTwoVectors(Vec3d::UnitX(), ray.direction.cast<double>());
+    s.pressed = true;
+    samples.push_back(s);
+  }
+  samples.push_back(samples.back());
+  samples.back().pressed = false;
+  direct.tracker_samples(samples);
+
+  const std::vector<bool> red = red_vertices(scripted);
+  EXPECT_EQ(red, red_vertices(direct));
+  EXPECT_GT(std::count(red.begin(), red.end(), true), 100);
+  // Near the start painted, far from the stroke not.
+  const Mesh& mesh = scripted.mesh();
+  const Vec3d start = plane_hit(scripted, 100, 150);
+  for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+    const double d = (mesh.positions[v].cast<double>() - start).norm();
+    if (d < 0.08) {
+      EXPECT_TRUE(red[v]) << v;
+    }
+  }
+  EXPECT_FALSE(red[0]);  // the corner (-1, -1)
+  // One stroke, ended by the release; the stylus points into the grid.
+  EXPECT_EQ(scripted.undo_depth(), 1u);
+  ASSERT_TRUE(scripted.stylus_pose());
+  EXPECT_LT((scripted.stylus_pose()->tip.cast<double>() - plane_hit(scripted, 200, 170)).norm(), 1e-4);
+  EXPECT_LT(scripted.stylus_pose()->direction().z(), -0.9f);
+  // The mouse over the same pixels paints the same vertices (the two paths meet in paint_pose).
+  render::NullRenderer renderer_c;
+  Painter mouse(renderer_c);
+  open(mouse);
+  play(mouse, "drag 100 150 200 170 12\n");
+  EXPECT_EQ(red_vertices(mouse), red);
+}
+
+TEST_F(ScriptPlayTest, ReleasedTrackerSamplesDoNotPaint) {
+  Painter painter(renderer_a_);
+  open(painter);
+  play(painter, "registration identity\ntracker 150 150 up\ntracker 160 150 up\ntracker 170 150 up\n");
+  const std::vector<bool> red = red_vertices(painter);
+  EXPECT_EQ(std::count(red.begin(), red.end(), true), 0);
+  EXPECT_EQ(painter.undo_depth(), 0u);
+  // The stylus did move (identity: its tip is the surface point in mesh coordinates).
+  ASSERT_TRUE(painter.stylus_pose());
+  EXPECT_LT((painter.stylus_pose()->tip.cast<double>() - plane_hit(painter, 170, 150)).norm(), 1e-4);
+  // The registration is the project's, journaled.
+  ASSERT_TRUE(painter.session()->project().registration);
+  EXPECT_EQ(painter.session()->project().registration->method, "set");
+  // One held sample paints.
+  play(painter, "tracker 150 150 down\ntracker 150 150 up\n");
+  const std::vector<bool> after = red_vertices(painter);
+  EXPECT_GT(std::count(after.begin(), after.end(), true), 10);
+  EXPECT_EQ(painter.undo_depth(), 1u);
+}
+
+TEST_F(ScriptPlayTest, OffTheMeshAHeldSampleIsNotSentAndAReleaseKeepsTheStylus) {
+  Painter painter(renderer_a_);
+  open(painter);
+  play(painter, "registration identity\ntracker 150 150 up\n");
+  EXPECT_FALSE(painter.tracker_sample_at(2, 2, true));
+  const auto up = painter.tracker_sample_at(2, 2, false);
+  ASSERT_TRUE(up);
+  EXPECT_FALSE(up->pressed);
+  EXPECT_LT((up->position - plane_hit(painter, 150, 150)).norm(), 1e-4);
+}
+
+TEST_F(ScriptPlayTest, TrackerWithoutRegistrationIsAnError) {
+  Painter painter(renderer_a_);
+  open(painter);
+  const auto c = parse_input_script("tracker 150 150 down\n", "s.txt");
+  EXPECT_FALSE(play_command(painter, c[0]));
+  EXPECT_FALSE(painter.messages().messages().empty());
+  EXPECT_FALSE(painter.tracker_sample_at(150, 150, true));
+  const auto bad = parse_input_script("registration /nonexistent/REG.json\n", "s.txt");
+  EXPECT_FALSE(play_command(painter, bad[0]));
+  Similarity zero;
+  zero.scale = 0;
+  EXPECT_FALSE(painter.set_registration(zero));
+  EXPECT_FALSE(painter.wizard()->has_alignment());
 }
 
 }  // namespace

@@ -1,12 +1,15 @@
-// The painter in a real window under Xvfb with Mesa's software OpenGL: open the bunny, drag a mouse stroke
-// across it (scripted events through the window's own handlers), take screenshots with glReadPixels, and
-// check that paint appears along the stroke and nowhere else. Skipped, with the reason, when no X server
+// The painter in a real window under Xvfb with Mesa's software OpenGL: open the bunny, paint a stroke with
+// the mouse and one with the tracker (scripted events through the window's own handlers, scripted stylus
+// samples through its tracker path), take screenshots with glReadPixels, and check that paint appears along
+// each stroke and nowhere else. Skipped, with the reason, when no X server
 // can be started.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <sstream>
+#include <string>
 
 #include "render/image.h"
 #include "support/temp_dir.h"
@@ -26,40 +29,40 @@ float distance_to_segment(float x, float y, float x0, float y0, float x1, float 
 
 bool reddish(Rgba8 c) { return c.r > 90 && c.r > 2 * c.g && c.r > 2 * c.b; }
 
-TEST(PainterWindow, MouseStrokePaintsWhereItWentAndNowhereElse) {
-  if (!have_xvfb_run()) GTEST_SKIP() << "xvfb-run is not installed (package xvfb)";
-  test::TempDir dir;
-  // The bunny's body spans the middle of an 800 x 600 view at the default framing.
-  const float x0 = 330, y0 = 330, x1 = 470, y1 = 350;
-  {
-    std::ofstream script(dir / "stroke.txt");
-    script << "wait 3\nscreenshot " << (dir / "before.png").string() << "\n"
-           << "drag " << x0 << " " << y0 << " " << x1 << " " << y1 << " 25\n"
-           << "move 780 20\n"  // the brush outline leaves the mesh
-           << "wait 2\nscreenshot " << (dir / "after.png").string() << "\n"
-           << "save " << (dir / "painted.ply").string() << "\nquit\n";
-  }
-  // A copy, so that the project the painter makes for it goes beside it here.
+struct PainterRun {
+  int status = 0;
+  std::string log;
+  bool skipped = false;  //!< no X server could be started
+};
+
+// Runs `scanpaint paint` on a copy of the bunny in `dir` (so that its project goes there) under Xvfb, playing
+// `script` in an 800 x 600 window with no panels.
+PainterRun run_painter(const test::TempDir& dir, const std::string& script) {
+  std::ofstream(dir / "script.txt") << script;
   std::filesystem::copy_file(test::glmark2_bunny_path(), dir / "bunny.obj");
   const std::string command = "xvfb-run -a -s '-screen 0 1024x768x24' " + std::string(SCANPAINT_CLI_PATH) + " paint " +
                               (dir / "bunny.obj").string() + " --width 800 --height 600 --no-ui --no-vsync --play " +
-                              (dir / "stroke.txt").string() + " >" + (dir / "log.txt").string() + " 2>&1";
-  const int status = std::system(command.c_str());
+                              (dir / "script.txt").string() + " >" + (dir / "log.txt").string() + " 2>&1";
+  PainterRun run;
+  run.status = std::system(command.c_str());
   std::ifstream log_file(dir / "log.txt");
-  const std::string log((std::istreambuf_iterator<char>(log_file)), std::istreambuf_iterator<char>());
-  if (status != 0 && !std::filesystem::exists(dir / "before.png")) {
-    if (log.find("xvfb-run: error") != std::string::npos || log.find("Xvfb failed") != std::string::npos)
-      GTEST_SKIP() << "no X server could be started: " << log;
-    FAIL() << "the painter did not run (status " << status << "):\n" << log;
-  }
-  ASSERT_EQ(status, 0) << log;
+  run.log.assign(std::istreambuf_iterator<char>(log_file), std::istreambuf_iterator<char>());
+  run.skipped =
+      run.status != 0 && !std::filesystem::exists(dir / "before.png") &&
+      (run.log.find("xvfb-run: error") != std::string::npos || run.log.find("Xvfb failed") != std::string::npos);
+  return run;
+}
+
+// before.png and after.png in `dir` differ only within 30 px of the stroke segment (the brush reaches about
+// 11 px here), in more than `min_changed` pixels, and every pixel along the segment that showed the mesh
+// before now shows red paint.
+void expect_stroke_only(const test::TempDir& dir, float x0, float y0, float x1, float y1, int min_changed) {
   const render::RgbaImage before = render::read_image(dir / "before.png");
   const render::RgbaImage after = render::read_image(dir / "after.png");
   ASSERT_EQ(before.width, 800);
   ASSERT_EQ(before.height, 600);
   ASSERT_EQ(after.width, 800);
-
-  // Nothing changed farther than the brush's reach (about 11 px here) plus a margin from the stroke.
+  ASSERT_EQ(after.height, 600);
   int changed_far = 0, changed_near = 0;
   for (int y = 0; y < 600; ++y)
     for (int x = 0; x < 800; ++x) {
@@ -68,8 +71,7 @@ TEST(PainterWindow, MouseStrokePaintsWhereItWentAndNowhereElse) {
       (d > 30 ? changed_far : changed_near) += 1;
     }
   EXPECT_EQ(changed_far, 0);
-  EXPECT_GT(changed_near, 500);
-  // Along the stroke, every pixel that showed the mesh now shows red paint.
+  EXPECT_GT(changed_near, min_changed);
   const Rgba8 background = before.at(5, 5);
   int on_mesh = 0, painted = 0;
   for (int i = 0; i <= 40; ++i) {
@@ -78,14 +80,51 @@ TEST(PainterWindow, MouseStrokePaintsWhereItWentAndNowhereElse) {
     const int y = static_cast<int>(std::lround(y0 + s * (y1 - y0)));
     if (before.at(x, y) == background) continue;
     ++on_mesh;
-    painted += reddish(after.at(x, y));
+    const bool red = reddish(after.at(x, y));
+    painted += red;
+    EXPECT_TRUE(red) << "(" << x << ", " << y << ")";
   }
   EXPECT_GT(on_mesh, 30);
   EXPECT_EQ(painted, on_mesh);
+}
+
+TEST(PainterWindow, MouseStrokePaintsWhereItWentAndNowhereElse) {
+  if (!have_xvfb_run()) GTEST_SKIP() << "xvfb-run is not installed (package xvfb)";
+  test::TempDir dir;
+  // The bunny's body spans the middle of an 800 x 600 view at the default framing.
+  const float x0 = 330, y0 = 330, x1 = 470, y1 = 350;
+  std::ostringstream script;
+  script << "wait 3\nscreenshot " << (dir / "before.png").string() << "\n"
+         << "drag " << x0 << " " << y0 << " " << x1 << " " << y1 << " 25\n"
+         << "move 780 20\n"  // the brush outline leaves the mesh
+         << "wait 2\nscreenshot " << (dir / "after.png").string() << "\n"
+         << "save " << (dir / "painted.ply").string() << "\nquit\n";
+  const PainterRun run = run_painter(dir, script.str());
+  if (run.skipped) GTEST_SKIP() << "no X server could be started: " << run.log;
+  ASSERT_EQ(run.status, 0) << run.log;
+  expect_stroke_only(dir, x0, y0, x1, y1, 500);
   // The exported mesh carries the paint; the project and its journal were made beside the mesh.
   EXPECT_TRUE(std::filesystem::exists(dir / "painted.ply"));
   EXPECT_TRUE(std::filesystem::exists(dir / "bunny.scanpaint"));
   EXPECT_TRUE(std::filesystem::exists(dir / "bunny.scanpaint.journal"));
+}
+
+// The same with the tracker: scripted stylus samples (the surface point under each pixel, mapped into the
+// tracker frame by the registration) go through the painter's tracker path, not the mouse's. The stroke
+// is over the haunch, away from the mouse test's.
+TEST(PainterWindow, TrackerStrokePaintsWhereItWentAndNowhereElse) {
+  if (!have_xvfb_run()) GTEST_SKIP() << "xvfb-run is not installed (package xvfb)";
+  test::TempDir dir;
+  const float x0 = 390, y0 = 390, x1 = 520, y1 = 410;
+  std::ostringstream script;
+  script << "wait 3\nscreenshot " << (dir / "before.png").string() << "\n"
+         << "registration identity\n"
+         << "tracker_drag " << x0 << " " << y0 << " " << x1 << " " << y1 << " 25\n"
+         << "wait 2\nscreenshot " << (dir / "after.png").string() << "\nquit\n";
+  const PainterRun run = run_painter(dir, script.str());
+  if (run.skipped) GTEST_SKIP() << "no X server could be started: " << run.log;
+  ASSERT_EQ(run.status, 0) << run.log;
+  expect_stroke_only(dir, x0, y0, x1, y1, 300);
 }
 
 // The demo in a window: the virtual Fastrak's strokes (a tracker, not the mouse) paint the bunny on screen.
