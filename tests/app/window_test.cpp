@@ -19,6 +19,11 @@
 namespace scanpaint::app {
 namespace {
 
+// The windowed painter runs Mesa's GLX driver, which is unloaded at exit and leaves allocations that
+// LeakSanitizer cannot attribute to any module (in a sanitized build the process would exit 1 for them).
+// Leak checking stays on for everything else, in-process EGL rendering included.
+const std::string kXvfbRun = "ASAN_OPTIONS=detect_leaks=0 xvfb-run -a -s '-screen 0 1024x768x24' ";
+
 bool have_xvfb_run() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
 
 float distance_to_segment(float x, float y, float x0, float y0, float x1, float y1) {
@@ -40,7 +45,7 @@ struct PainterRun {
 PainterRun run_painter(const test::TempDir& dir, const std::string& script) {
   std::ofstream(dir / "script.txt") << script;
   std::filesystem::copy_file(test::glmark2_bunny_path(), dir / "bunny.obj");
-  const std::string command = "xvfb-run -a -s '-screen 0 1024x768x24' " + std::string(SCANPAINT_CLI_PATH) + " paint " +
+  const std::string command = kXvfbRun + std::string(SCANPAINT_CLI_PATH) + " paint " +
                               (dir / "bunny.obj").string() + " --width 800 --height 600 --no-ui --no-vsync --play " +
                               (dir / "script.txt").string() + " >" + (dir / "log.txt").string() + " 2>&1";
   PainterRun run;
@@ -131,7 +136,7 @@ TEST(PainterWindow, TrackerStrokePaintsWhereItWentAndNowhereElse) {
 TEST(PainterWindow, DemoPaintsWithTheVirtualTrackerInTheWindow) {
   if (!have_xvfb_run()) GTEST_SKIP() << "xvfb-run is not installed (package xvfb)";
   test::TempDir dir;
-  const std::string command = "xvfb-run -a -s '-screen 0 1024x768x24' " + std::string(SCANPAINT_CLI_PATH) +
+  const std::string command = kXvfbRun + std::string(SCANPAINT_CLI_PATH) +
                               " demo --quick --exit-when-done -o " + (dir / "out").string() + " --screenshot " +
                               (dir / "demo.png").string() + " >" + (dir / "log.txt").string() + " 2>&1";
   const int status = std::system(command.c_str());

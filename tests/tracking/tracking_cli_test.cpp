@@ -8,8 +8,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <thread>
 
 #include "emulator_rig.h"
@@ -36,6 +38,22 @@ class Child {
   }
   ~Child() { stop(); }
   bool started() const { return pid_ > 0; }
+  //! Waits up to `timeout` for the child to exit by itself; its exit status (128 + signal when a signal
+  //! ended it), or nullopt when it is still running.
+  std::optional<int> wait_for_exit(std::chrono::milliseconds timeout) {
+    if (pid_ <= 0) return status_;
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    do {
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        return status_;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    } while (std::chrono::steady_clock::now() < deadline);
+    return std::nullopt;
+  }
   //! Exit status after SIGTERM (or the natural exit); 128 + signal when killed.
   int stop() {
     if (pid_ <= 0) return status_;
@@ -179,7 +197,8 @@ TEST(TrackingCli, EmulateExitsWhenTheScriptIsDone) {
   // Two strokes of 0.2 in at 3 in/s, about 16 samples each at 240 Hz, with the tip lifted before and after.
   EXPECT_GT(pressed, 20u);
   EXPECT_LT(pressed, samples.size());
-  EXPECT_EQ(emulator.stop(), 0);
+  // It exits by itself once the script is played (no SIGTERM needed), with status 0.
+  EXPECT_EQ(emulator.wait_for_exit(std::chrono::seconds(30)), std::optional<int>(0));
 }
 
 }  // namespace
