@@ -133,8 +133,10 @@ std::vector<DemoSession::Stroke> DemoSession::plan_strokes() const {
   // About the brush radius high in all: the quick run's faster stroke has a third of the samples.
   pull.brush.displace = paint::Displacement{options_.quick ? r / 3 : r / 9, 1, 1.5f * mean_edge};
   strokes.push_back(pull);
-  // A checkerboard whose cells are smaller than the brush, so a stroke shows both colours.
+  // A checkerboard whose cells are smaller than the brush, so a stroke shows both colours, with refinement
+  // under the brush so that the cells come out square rather than stair-stepped along the scan's edges.
   Stroke checker{"checkerboard texture", solid_brush(paint::BrushShapeKind::sphere, 1.3f * r, {}), {}};
+  checker.brush.refine = true;
   paint::SolidTextureOptions cells;
   cells.pattern = paint::SolidPattern::checker;
   cells.scale = 0.6f * r;
@@ -329,8 +331,8 @@ void print_report(const DemoReport& report, std::ostream& out) {
       << (report.samples_painted ? report.partial_upload_bytes / report.samples_painted : 0) << " per sample) over "
       << report.frames << " frames\n";
   if (report.vertices_added || report.vertices_moved)
-    out << "the displacement moved " << report.vertices_moved << " vertices and added " << report.vertices_added
-        << " by splitting stretched edges\n";
+    out << "the displacement moved " << report.vertices_moved << " vertices; splitting edges (stretched by the "
+        << "displacement, or refined under the checkerboard) added " << report.vertices_added << " vertices\n";
   for (const auto& f : report.files) out << "wrote " << f.string() << "\n";
 }
 
