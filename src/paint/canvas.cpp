@@ -10,11 +10,12 @@
 #include <string>
 #include <utility>
 
-#include "core/errors.h"
 #include "core/editable_topology.h"
+#include "core/errors.h"
 #include "core/topology.h"
 #include "core/voxel_hash.h"
 #include "spatial/surface_query.h"
+#include "spatial/triangle_distance.h"
 
 namespace scanpaint::paint {
 namespace {
@@ -76,6 +77,10 @@ void Canvas::rebuild_index() {
   base_voxel_size_ = VoxelHash::suggest_voxel_size(mesh_);
   // suggest_voxel_size is about 2.5 mean edges; the occlusion epsilon is measured in edges.
   mean_edge_length_ = base_voxel_size_ / 2.5f;
+  longest_edge_ = 0;
+  for (const Triangle& t : mesh_.triangles)
+    for (int k = 0; k < 3; ++k)
+      longest_edge_ = std::max(longest_edge_, (mesh_.positions[t[k]] - mesh_.positions[t[(k + 1) % 3]]).norm());
   const std::size_t vertices = mesh_.vertex_count(), faces = mesh_.face_count();
   vertex_stamp_.assign(vertices, 0);
   inside_slot_.assign(vertices, kOutside);
@@ -198,10 +203,61 @@ BrushPose Canvas::glued(const BrushPose& sensor_pose) {
   BrushPose pose = sensor_pose;
   pose.orientation.normalize();
   if (brush_.glue) {
-    ensure_surface_query();
-    if (const std::optional<ClosestPoint> closest = surface().closest_point(pose.tip)) pose.tip = closest->point;
+    // While the ray index has uncommitted face changes (a displacement stroke), committing it for every
+    // sample would cost more than painting: glue_point searches near the tip then, and commits only when
+    // that fails.
+    pose.tip = glue_point(pose.tip);
   }
   return pose;
+}
+
+Vec3f Canvas::glue_point(const Vec3f& p) {
+  if (!p.allFinite()) throw InvalidInput("glue_point: the point is not finite");
+  ensure_surface_query();
+  if (surface_->needs_commit())
+    if (const std::optional<Vec3f> local = local_closest_point(p)) return *local;
+  if (const std::optional<ClosestPoint> closest = surface().closest_point(p)) return closest->point;
+  return p;
+}
+
+std::optional<Vec3f> Canvas::local_closest_point(const Vec3f& p) {
+  const float edge = longest_edge_ * (1.0f + 1e-4f) + 1e-30f;
+  float radius = std::max(volume_->reach(), 2.0f * edge);
+  for (int round = 0; round < 3; ++round) {
+    const std::uint32_t generation = next_generation();
+    double best_squared = std::numeric_limits<double>::infinity();
+    Vec3f best = p;
+    voxels_->for_each_in_radius(p, radius, [&](std::uint32_t v) {
+      for (const std::uint32_t f : topology_->faces(v)) {
+        if (face_stamp_[f] == generation) continue;
+        face_stamp_[f] = generation;
+        const Triangle& t = mesh_.triangles[f];
+        const TrianglePoint hit =
+            closest_point_on_triangle(p, mesh_.positions[t[0]], mesh_.positions[t[1]], mesh_.positions[t[2]]);
+        if (hit.distance_squared < best_squared) {
+          best_squared = hit.distance_squared;
+          best = hit.point;
+        }
+      }
+    });
+    if (std::isfinite(best_squared)) {
+      // A closer face would have a corner within d + edge of p, inside what was searched.
+      const float d = static_cast<float>(std::sqrt(best_squared));
+      if (d + edge <= radius) return best;
+      radius = (d + edge) * (1.0f + 1e-4f);
+    } else {
+      radius *= 4.0f;
+    }
+  }
+  return std::nullopt;
+}
+
+void Canvas::note_edges_of(std::span<const std::uint32_t> vertices) {
+  for (const std::uint32_t v : vertices) {
+    if (v >= mesh_.vertex_count()) continue;
+    for (const std::uint32_t w : topology_->neighbours(v))
+      longest_edge_ = std::max(longest_edge_, (mesh_.positions[v] - mesh_.positions[w]).norm());
+  }
 }
 
 const ChangeSet& Canvas::paint(const BrushPose& sensor_pose) {
@@ -489,14 +545,21 @@ void Canvas::refresh_geometry(const MeshDelta& delta, bool structural) {
   ray_faces_.clear();
   if (structural) {
     std::vector<EditableTopology::FaceChange> face_changes;
-    face_changes.reserve(delta.triangle_faces.size() + (std::max(faces, delta.face_count) - std::min(faces, delta.face_count)));
+    face_changes.reserve(delta.triangle_faces.size() +
+                         (std::max(faces, delta.face_count) - std::min(faces, delta.face_count)));
     for (std::size_t i = 0; i < delta.triangle_faces.size(); ++i)
       face_changes.push_back({delta.triangle_faces[i], delta.triangles[i]});
     for (std::size_t f = faces; f < delta.face_count; ++f)
       face_changes.push_back({static_cast<std::uint32_t>(f), delta.tail.triangles[f - faces]});
-    for (std::size_t f = delta.face_count; f < faces; ++f) face_changes.push_back({static_cast<std::uint32_t>(f), std::nullopt});
+    for (std::size_t f = delta.face_count; f < faces; ++f)
+      face_changes.push_back({static_cast<std::uint32_t>(f), std::nullopt});
     topology_->apply(mesh_, face_changes);
     for (const EditableTopology::FaceChange& c : face_changes) ray_faces_.push_back(c.face);
+  }
+  note_edges_of(delta.geometry_vertices);
+  for (auto v = static_cast<std::uint32_t>(delta.vertex_count); v < mesh_.vertex_count(); ++v) {
+    const std::uint32_t appended[] = {v};
+    note_edges_of(appended);
   }
   if (!surface_) return;
   for (const std::uint32_t v : delta.geometry_vertices)

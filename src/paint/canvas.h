@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "core/mesh.h"
@@ -122,6 +123,9 @@ class Canvas {
   const ChangeSet& record_edit(MeshDelta previous);
 
   const Mesh& mesh() const { return mesh_; }
+  //! Where glue moves a tip at p: the closest point of the mesh (p itself for a mesh without faces).
+  //! Throws InvalidInput for a non-finite p.
+  Vec3f glue_point(const Vec3f& p);
   //! Current voxel edge of the index (chosen from the brush reach).
   float voxel_size() const;
   //! The incrementally maintained index (for checks against one rebuilt from scratch).
@@ -184,6 +188,11 @@ class Canvas {
   void refresh_geometry(const MeshDelta& delta, bool counts_changed);
   // Geometry (canvas_geometry.cpp).
   SurfaceQuery& surface();
+  //! The closest point of the mesh to p found through the voxel hash and the topology (exact, as the
+  //! longest-edge bound proves no face was missed), or nullopt when p is far from the surface. Lets glue
+  //! work while the ray index waits for a commit (displacement changes faces every sample).
+  std::optional<Vec3f> local_closest_point(const Vec3f& p);
+  void note_edges_of(std::span<const std::uint32_t> vertices);
   void grow_scratch();
   void remember_geometry(std::uint32_t v);
   void remember_face(std::uint32_t f);
@@ -209,6 +218,9 @@ class Canvas {
   std::unique_ptr<VoxelHash> voxels_;
   float base_voxel_size_ = 0;
   float mean_edge_length_ = 0;
+  //! An upper bound on every edge's length (a running maximum over edits), for the local closest-point
+  //! search of glue: a face closer than d to a point has a corner within d + longest_edge_ of it.
+  float longest_edge_ = 0;
   std::unique_ptr<SurfaceQuery> surface_;
 
   // Per-vertex and per-face scratch, allocated once; an entry is current when its stamp is the generation.

@@ -251,6 +251,7 @@ void Canvas::finish_geometry_sample(bool recompute_normals) {
       mesh_.normals[v] = length > 0.0f ? Vec3f(n / length) : Vec3f::Zero();
     }
   }
+  note_edges_of(normal_vertices_);
   if (!surface_) return;
   // The ray index: every face whose corner moved, and every face rewritten or appended.
   ray_faces_.clear();

@@ -6,11 +6,14 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <random>
 
 #include "core/errors.h"
 #include "core/topology.h"
 #include "geometry_checks.h"
 #include "paint/canvas.h"
+#include "spatial/triangle_distance.h"
 #include "support/test_meshes.h"
 
 namespace scanpaint::paint {
@@ -216,6 +219,34 @@ TEST(Displace, ValidationNamesTheValue) {
   }
   brush.displace = Displacement{0.1f, -1, 0.1f};
   EXPECT_NO_THROW(validate_brush(brush));
+}
+
+// Glue during a displacement stroke finds the closest point without committing the ray index each sample;
+// it must still be the true closest point of the displaced, split mesh (brute force over every face).
+TEST(Displace, GlueFindsTheTrueClosestPointOfTheDisplacedMesh) {
+  Mesh mesh = scanpaint::test::icosphere(3);
+  Brush brush = displace_brush(0.5f, 0.04f, 1, 0.2f);
+  brush.glue = true;
+  brush.occlusion = Occlusion::none;
+  Canvas canvas(mesh, brush);
+  for (int i = 0; i < 12; ++i) canvas.paint(BrushPose::pointing(Vec3f(0.02f * i, 0.0f, 1.2f), Vec3f(0, 0, -1)));
+  ASSERT_GT(mesh.vertex_count(), scanpaint::test::icosphere(3).vertex_count()) << "the pulls must split edges";
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+  int checked = 0;
+  for (int k = 0; k < 300; ++k) {
+    const Vec3f p = Vec3f(unit(rng), unit(rng), unit(rng)).normalized() * (1.0f + 0.3f * unit(rng)) +
+                    Vec3f(0, 0, k % 3 == 0 ? 0.4f : 0.0f);
+    double best = std::numeric_limits<double>::infinity();
+    for (const Triangle& t : mesh.triangles)
+      best =
+          std::min(best, closest_point_on_triangle(p, mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]])
+                             .distance_squared);
+    const Vec3f q = canvas.glue_point(p);
+    EXPECT_NEAR((q - p).norm(), std::sqrt(best), 1e-5) << "point " << k;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 300);
 }
 
 }  // namespace
