@@ -90,8 +90,8 @@ std::optional<Frame> next_frame(std::span<const char> bytes, std::size_t at, std
   std::uint32_t length;
   std::memcpy(&length, bytes.data() + at, 4);
   if (length > left - kFrameBytes) {
-    problem = "torn record at byte " + std::to_string(at) + " (its length says " + std::to_string(length) +
-              " bytes, " + std::to_string(left - kFrameBytes) + " follow)";
+    problem = "torn record at byte " + std::to_string(at) + " (its length says " + std::to_string(length) + " bytes, " +
+              std::to_string(left - kFrameBytes) + " follow)";
     return std::nullopt;
   }
   std::uint32_t stored;
@@ -272,6 +272,19 @@ void apply_arrays(ByteReader& in, Mesh& mesh) {
   mesh = std::move(next);
 }
 
+// The values of `vertices` in each array of `arrays`, array by array in bit order (delta and resize records).
+void put_vertex_values(ByteWriter& w, const Mesh& mesh, std::uint8_t arrays,
+                       const std::vector<std::uint32_t>& vertices) {
+  if (arrays & mesh_arrays::positions)
+    for (std::uint32_t v : vertices) w.put_bytes(mesh.positions[v].data(), 12);
+  if (arrays & mesh_arrays::normals)
+    for (std::uint32_t v : vertices) w.put_bytes(mesh.normals[v].data(), 12);
+  if (arrays & mesh_arrays::colors)
+    for (std::uint32_t v : vertices) w.put<Rgba8>(mesh.colors[v]);
+  if (arrays & mesh_arrays::materials)
+    for (std::uint32_t v : vertices) w.put<Material>(mesh.materials[v]);
+}
+
 JournalReplay walk(std::span<const char> bytes, const std::filesystem::path& name, Mesh* mesh) {
   JournalReplay r;
   r.header = read_journal_header(bytes, name);
@@ -370,10 +383,12 @@ JournalReplay scan_journal(std::span<const char> bytes, const std::filesystem::p
 JournalReplay replay_journal(std::span<const char> bytes, const std::filesystem::path& name, Mesh& mesh,
                              const ReplayOptions& options) {
   const JournalHeader header = read_journal_header(bytes, name);
-  if (options.check_base && (mesh_hash(mesh) != header.base_mesh_hash || mesh.vertex_count() != header.base_vertex_count ||
-                             mesh.face_count() != header.base_face_count))
-    throw IoError(name, "the journal was written for another saved state of the project's mesh (its base hash "
-                        "differs); it cannot be replayed onto this one");
+  if (options.check_base &&
+      (mesh_hash(mesh) != header.base_mesh_hash || mesh.vertex_count() != header.base_vertex_count ||
+       mesh.face_count() != header.base_face_count))
+    throw IoError(name,
+                  "the journal was written for another saved state of the project's mesh (its base hash "
+                  "differs); it cannot be replayed onto this one");
   return walk(bytes, name, &mesh);
 }
 
@@ -490,7 +505,8 @@ void JournalWriter::write_record(std::uint8_t type, const std::string& body) {
     write_all(fd_, record_.data(), record_.size(), path_);
   } catch (const IoError&) {
     // A partial record would hide every later one from recovery: cut it off.
-    if (::ftruncate(fd_, static_cast<off_t>(good_size_)) != 0 || ::lseek(fd_, static_cast<off_t>(good_size_), SEEK_SET) < 0)
+    if (::ftruncate(fd_, static_cast<off_t>(good_size_)) != 0 ||
+        ::lseek(fd_, static_cast<off_t>(good_size_), SEEK_SET) < 0)
       throw IoError(path_, "journal write failed and the partial record could not be cut off: " + errno_text(errno));
     throw;
   }
@@ -541,14 +557,7 @@ void JournalWriter::append(const Mesh& mesh, const paint::ChangeSet& changes) {
   w.put_array(changes.vertices);
   for (std::uint32_t v : changes.vertices)
     if (v >= mesh.vertex_count()) throw InvalidInput("journal: changed vertex " + std::to_string(v) + " out of range");
-  if (arrays & mesh_arrays::positions)
-    for (std::uint32_t v : changes.vertices) w.put_bytes(mesh.positions[v].data(), 12);
-  if (arrays & mesh_arrays::normals)
-    for (std::uint32_t v : changes.vertices) w.put_bytes(mesh.normals[v].data(), 12);
-  if (arrays & mesh_arrays::colors)
-    for (std::uint32_t v : changes.vertices) w.put<Rgba8>(mesh.colors[v]);
-  if (arrays & mesh_arrays::materials)
-    for (std::uint32_t v : changes.vertices) w.put<Material>(mesh.materials[v]);
+  put_vertex_values(w, mesh, arrays, changes.vertices);
   write_record(kDelta, body);
 }
 
@@ -586,14 +595,7 @@ void JournalWriter::append_resize(const Mesh& mesh, const paint::ChangeSet& chan
   w.put<std::uint8_t>(arrays);
   w.put<std::uint32_t>(static_cast<std::uint32_t>(n));
   w.put_array(changes.vertices);
-  if (arrays & mesh_arrays::positions)
-    for (std::uint32_t v : changes.vertices) w.put_bytes(mesh.positions[v].data(), 12);
-  if (arrays & mesh_arrays::normals)
-    for (std::uint32_t v : changes.vertices) w.put_bytes(mesh.normals[v].data(), 12);
-  if (arrays & mesh_arrays::colors)
-    for (std::uint32_t v : changes.vertices) w.put<Rgba8>(mesh.colors[v]);
-  if (arrays & mesh_arrays::materials)
-    for (std::uint32_t v : changes.vertices) w.put<Material>(mesh.materials[v]);
+  put_vertex_values(w, mesh, arrays, changes.vertices);
   w.put<std::uint32_t>(static_cast<std::uint32_t>(m));
   w.put_array(changes.triangles);
   for (std::uint32_t f : changes.triangles) w.put<Triangle>(mesh.triangles[f]);

@@ -58,15 +58,7 @@ class Child {
   int stop() {
     if (pid_ <= 0) return status_;
     ::kill(pid_, SIGTERM);
-    for (int i = 0; i < 1000; ++i) {
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-        return status_;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+    if (const std::optional<int> status = wait_for_exit(std::chrono::seconds(10))) return *status;
     ::kill(pid_, SIGKILL);
     int status = 0;
     ::waitpid(pid_, &status, 0);
@@ -84,9 +76,27 @@ TEST(TrackingCli, EmulateThenRecordThenCalibrateTip) {
   test::TempDir dir;
   write_mesh(test::icosphere(2), dir / "ball.ply");
   const auto link = dir / "fastrak";
-  Child emulator({test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(), "--link",
-                  link.string(), "--seed", "4", "--truth", (dir / "truth.json").string(), "--mesh-units", "in",
-                  "--pivot", "3", "--tip-offset", "4.5,0.3,-0.25", "--rate", "240", "--baud", "0"});
+  Child emulator({test::cli_path(),
+                  "emulate",
+                  "fastrak",
+                  "--object",
+                  (dir / "ball.ply").string(),
+                  "--link",
+                  link.string(),
+                  "--seed",
+                  "4",
+                  "--truth",
+                  (dir / "truth.json").string(),
+                  "--mesh-units",
+                  "in",
+                  "--pivot",
+                  "3",
+                  "--tip-offset",
+                  "4.5,0.3,-0.25",
+                  "--rate",
+                  "240",
+                  "--baud",
+                  "0"});
   ASSERT_TRUE(emulator.started());
   ASSERT_TRUE(test_rig::eventually([&] { return std::filesystem::exists(link); }));
 
@@ -112,7 +122,8 @@ TEST(TrackingCli, EmulateThenRecordThenCalibrateTip) {
   EXPECT_EQ(emulator.stop(), 0);
   EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(link))) << "the link outlived the emulator";
 
-  const auto r = test::run({test::cli_path(), "calibrate-tip", "--poses", (dir / "poses.csv").string(), "--pressed-only"});
+  const auto r =
+      test::run({test::cli_path(), "calibrate-tip", "--poses", (dir / "poses.csv").string(), "--pressed-only"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   const Eigen::Vector3d offset(j["tip_offset"][0], j["tip_offset"][1], j["tip_offset"][2]);
@@ -121,8 +132,8 @@ TEST(TrackingCli, EmulateThenRecordThenCalibrateTip) {
   EXPECT_GT(j["used"].get<int>(), 500);
   EXPECT_LT(j["rms_mm"].get<double>(), 3.0);
 
-  const auto with_current = test::run({test::cli_path(), "calibrate-tip", "--poses", (dir / "poses.csv").string(),
-                                       "--current-offset", "1,0,0"});
+  const auto with_current = test::run(
+      {test::cli_path(), "calibrate-tip", "--poses", (dir / "poses.csv").string(), "--current-offset", "1,0,0"});
   ASSERT_EQ(with_current.exit_code, 0) << with_current.err;
   EXPECT_NEAR(nlohmann::json::parse(with_current.out)["tip_offset"][0].get<double>(), 5.5, 0.02);
 }
