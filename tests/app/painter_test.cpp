@@ -264,6 +264,30 @@ tracking::PoseSample sample_at(const Vec3d& p, bool pressed,
   return s;
 }
 
+// Registration step 4, hand refinement: dragging with the move-samples tool moves the alignment in the
+// view plane by the drag over the pixels per mesh unit at the target (closed form from the camera).
+TEST_F(PainterTest, DraggingTheSamplesMovesTheAlignmentInTheViewPlane) {
+  RegistrationWizard& wizard = *painter_.wizard();
+  wizard.set_mesh_from_tracker(Similarity{});
+  painter_.set_tool(Tool::move_samples);
+  const double ppu = painter_.camera().pixels_per_unit_at_target(kSize);
+  const Eigen::Matrix4f view = painter_.camera().view();
+  const Vec3d right = view.block<1, 3>(0, 0).transpose().cast<double>();
+  const Vec3d up = view.block<1, 3>(1, 0).transpose().cast<double>();
+  painter_.mouse_move(100, 100);
+  painter_.mouse_button(MouseButton::left, true, 100, 100, 0);
+  painter_.mouse_move(130, 90);  // 30 px right, 10 px up (screen y grows downwards)
+  painter_.mouse_button(MouseButton::left, false, 130, 90, 0);
+  const Vec3d expected = (30.0 * right + 10.0 * up) / ppu;
+  const Vec3d moved = wizard.mesh_from_tracker().apply(Vec3d::Zero());
+  EXPECT_GT(expected.norm(), 0.0);
+  EXPECT_NEAR((moved - expected).norm(), 0.0, 1e-5 * expected.norm());
+  EXPECT_NEAR(wizard.mesh_from_tracker().scale, 1.0, 1e-12);
+  EXPECT_NEAR(wizard.mesh_from_tracker().rotation.angularDistance(Eigen::Quaterniond::Identity()), 0.0, 1e-12);
+  // The drag painted nothing: the tool was not the brush.
+  for (const Rgba8& c : painter_.mesh().colors) ASSERT_NE(c, kRed);
+}
+
 TEST_F(PainterTest, TrackerSamplesFeedTheWizardAndThenPaint) {
   RegistrationWizard& wizard = *painter_.wizard();
   // Step 1: only samples with the button held are collected.
