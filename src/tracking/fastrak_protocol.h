@@ -3,8 +3,9 @@
 // (virtual_fastrak.h) so that both make the same choices; see ../shared/specs/fastrak.md.
 //
 // Choices made here where the spec says "check" or is silent:
-// - ASCII values are 7 characters: positions and Euler angles "Sxxx.xx", direction cosines and quaternion
-//   components "Sx.xxxx" (S is '-' or a space). The parser reads any 7-character decimal, so it accepts both.
+// - ASCII values are 7 characters, a sign ('-' or a space) first: positions and Euler angles with three
+//   digits and two decimals ("-012.34"), direction cosines and quaternion components with one digit and four
+//   decimals (" 0.7071"). The parser reads any 7-character decimal, so it accepts both.
 // - The stylus switch (item 16) is two bytes in both formats: a printable byte, then '0' or '1'.
 // - The status record ('S') is always ASCII: "2<st>S", 3 hex digits of flags (bit 0 binary, bit 1 cm, bit 2
 //   compensation, bit 3 continuous), 3 characters of self-test error, 6 blanks, a 6-character software
