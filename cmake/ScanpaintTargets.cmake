@@ -28,13 +28,18 @@ function(scanpaint_add_library name)
 endfunction()
 
 # scanpaint_add_test(core SOURCES mesh_test.cpp DEPS scanpaint::core) creates the test runner
-# test_core and registers each of its tests with ctest.
+# test_core and registers each of its tests with ctest. RESOURCE_LOCK name: ctest never runs two of these
+# tests at once (for tests that share something, such as X servers started through xvfb-run).
 function(scanpaint_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "RESOURCE_LOCK" "SOURCES;DEPS" ${ARGN})
   add_executable(test_${name} ${ARG_SOURCES})
   target_link_libraries(test_${name} PRIVATE ${ARG_DEPS} scanpaint_test_support GTest::gtest GTest::gtest_main GTest::gmock)
   scanpaint_target_defaults(test_${name})
-  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
+  set(properties LABELS ${name})
+  if(ARG_RESOURCE_LOCK)
+    list(APPEND properties RESOURCE_LOCK ${ARG_RESOURCE_LOCK})
+  endif()
+  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 
 function(scanpaint_add_benchmark name)

@@ -9,7 +9,9 @@ scanpaint_add_test(app
     registration_wizard_test.cpp
     tracker_session_test.cpp
     window_test.cpp
-  DEPS scanpaint::app scanpaint::io PkgConfig::IMGUI)
+  DEPS scanpaint::app scanpaint::io PkgConfig::IMGUI
+  # The window tests start X servers (xvfb-run): started together, they fail to open their displays.
+  RESOURCE_LOCK x_display)
 if(TARGET scanpaint)
   add_dependencies(test_app scanpaint)
 endif()
