@@ -24,6 +24,20 @@ namespace {
 // Leak checking stays on for everything else, in-process EGL rendering included.
 const std::string kXvfbRun = "ASAN_OPTIONS=detect_leaks=0 xvfb-run -a -s '-screen 0 1024x768x24' ";
 
+// Runs a command whose output goes to `log`. A loaded machine sometimes starts Xvfb too late for the
+// client ("Failed to open display"): that is the test rig, not the painter, so it is tried again, up to
+// three times. Any other failure is returned as it is.
+int run_under_xvfb(const std::string& command, const std::filesystem::path& log) {
+  int status = 0;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    status = std::system(command.c_str());
+    std::ifstream in(log);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (status == 0 || text.find("Failed to open display") == std::string::npos) break;
+  }
+  return status;
+}
+
 bool have_xvfb_run() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
 
 float distance_to_segment(float x, float y, float x0, float y0, float x1, float y1) {
@@ -49,7 +63,7 @@ PainterRun run_painter(const test::TempDir& dir, const std::string& script) {
                               (dir / "bunny.obj").string() + " --width 800 --height 600 --no-ui --no-vsync --play " +
                               (dir / "script.txt").string() + " >" + (dir / "log.txt").string() + " 2>&1";
   PainterRun run;
-  run.status = std::system(command.c_str());
+  run.status = run_under_xvfb(command, dir / "log.txt");
   std::ifstream log_file(dir / "log.txt");
   run.log.assign(std::istreambuf_iterator<char>(log_file), std::istreambuf_iterator<char>());
   run.skipped =
@@ -139,7 +153,7 @@ TEST(PainterWindow, DemoPaintsWithTheVirtualTrackerInTheWindow) {
   const std::string command = kXvfbRun + std::string(SCANPAINT_CLI_PATH) +
                               " demo --quick --exit-when-done -o " + (dir / "out").string() + " --screenshot " +
                               (dir / "demo.png").string() + " >" + (dir / "log.txt").string() + " 2>&1";
-  const int status = std::system(command.c_str());
+  const int status = run_under_xvfb(command, dir / "log.txt");
   std::ifstream log_file(dir / "log.txt");
   const std::string log((std::istreambuf_iterator<char>(log_file)), std::istreambuf_iterator<char>());
   if (status != 0 && (log.find("xvfb-run: error") != std::string::npos || log.find("Xvfb failed") != std::string::npos))
