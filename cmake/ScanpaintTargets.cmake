@@ -1,6 +1,13 @@
 # Helpers that give every scanpaint target the same language level, warnings and sanitizer flags,
 # set per target rather than through global CMAKE_CXX_FLAGS.
 
+# The standard, Eigen and (for tests) GoogleTest headers that most files include, precompiled once per target
+# when SCANPAINT_PCH is on: parsing them was about half of every compile.
+set(SCANPAINT_PCH_HEADERS
+    <algorithm> <array> <chrono> <cmath> <cstdint> <cstring> <filesystem> <fstream> <functional> <limits>
+    <memory> <optional> <random> <span> <sstream> <string> <string_view> <vector> <Eigen/Core> <Eigen/Geometry>)
+set(SCANPAINT_TEST_PCH_HEADERS <gtest/gtest.h> <gmock/gmock.h>)
+
 function(scanpaint_target_defaults target)
   target_compile_features(${target} PUBLIC cxx_std_20)
   set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
@@ -16,6 +23,19 @@ function(scanpaint_target_defaults target)
   endif()
 endfunction()
 
+# For targets with many sources (the libraries, the test runners, the command line); a one- or two-file
+# target would spend more on its precompiled header than it saves. TEST adds the GoogleTest headers.
+function(scanpaint_precompile_headers target)
+  cmake_parse_arguments(ARG "TEST" "" "" ${ARGN})
+  if(SCANPAINT_PCH)
+    set(headers ${SCANPAINT_PCH_HEADERS})
+    if(ARG_TEST)
+      list(APPEND headers ${SCANPAINT_TEST_PCH_HEADERS})
+    endif()
+    target_precompile_headers(${target} PRIVATE ${headers})
+  endif()
+endfunction()
+
 # scanpaint_add_library(core SOURCES a.cpp b.cpp DEPS Eigen3::Eigen PRIVATE_DEPS TBB::tbb)
 # creates scanpaint_core with the alias scanpaint::core.
 function(scanpaint_add_library name)
@@ -25,6 +45,7 @@ function(scanpaint_add_library name)
   target_include_directories(scanpaint_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(scanpaint_${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
   scanpaint_target_defaults(scanpaint_${name})
+  scanpaint_precompile_headers(scanpaint_${name})
 endfunction()
 
 # scanpaint_add_test(core SOURCES mesh_test.cpp DEPS scanpaint::core) creates the test runner
@@ -35,6 +56,7 @@ function(scanpaint_add_test name)
   add_executable(test_${name} ${ARG_SOURCES})
   target_link_libraries(test_${name} PRIVATE ${ARG_DEPS} scanpaint_test_support GTest::gtest GTest::gtest_main GTest::gmock)
   scanpaint_target_defaults(test_${name})
+  scanpaint_precompile_headers(test_${name} TEST)
   set(properties LABELS ${name})
   if(ARG_RESOURCE_LOCK)
     list(APPEND properties RESOURCE_LOCK ${ARG_RESOURCE_LOCK})

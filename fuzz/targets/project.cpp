@@ -1,21 +1,28 @@
 // libFuzzer target: the project container. decode_project refuses malformed bytes with IoError (or
 // ResourceLimit) and nothing else; a project it accepts has a valid mesh, and encoding it is a fixed point
-// (encode(decode(encode(p))) == encode(p)).
+// (encode(decode(encode(p))) == encode(p)). Each input is checked as it is and again with its chunk
+// checksums rewritten (fuzz/checksums.h), so that mutated chunks reach the META and MESH decoders.
 
-#include "core/errors.h"
-#include "fuzz/fuzz_support.h"
 #include "session/project.h"
 
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+#include <string>
+
+#include "core/errors.h"
+#include "fuzz/checksums.h"
+#include "fuzz/fuzz_support.h"
+
+namespace {
+
+void check_project(std::span<const char> bytes) {
   using namespace scanpaint;
   using namespace scanpaint::session;
   Project project;
   try {
-    project = decode_project(fuzz::as_chars(data, size), "fuzz.scanpaint");
+    project = decode_project(bytes, "fuzz.scanpaint");
   } catch (const IoError&) {
-    return 0;
+    return;
   } catch (const ResourceLimit&) {
-    return 0;
+    return;
   }
   try {
     project.mesh.validate();
@@ -38,5 +45,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzz::fuzz_fail("an encoded project does not decode");
   }
   FUZZ_EXPECT(encode_project(again) == once);
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const auto bytes = scanpaint::fuzz::as_chars(data, size);
+  check_project(bytes);
+  const std::string repaired = scanpaint::fuzz::with_project_checksums(std::string(bytes.data(), bytes.size()));
+  if (repaired != std::string_view(bytes.data(), bytes.size())) check_project(repaired);
   return 0;
 }

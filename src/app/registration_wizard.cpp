@@ -185,7 +185,7 @@ void RegistrationWizard::run_auto(double mesh_units_per_tracker_unit) {
   record_->confidence = coarse.confidence;
   record_->warnings = coarse.warnings;
   if (coarse.ambiguous)
-    record_->warnings.push_back("the alignment is ambiguous (a symmetric object?): give correspondence pairs");
+    record_->warnings.emplace_back("the alignment is ambiguous (a symmetric object?): give correspondence pairs");
 }
 
 std::vector<Vec3f> RegistrationWizard::samples_in_mesh() const {

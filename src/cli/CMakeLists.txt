@@ -5,6 +5,7 @@ add_executable(scanpaint
   cmd_info.cpp)
 target_link_libraries(scanpaint PRIVATE scanpaint::core scanpaint::io CLI11::CLI11 nlohmann_json::nlohmann_json)
 scanpaint_target_defaults(scanpaint)
+scanpaint_precompile_headers(scanpaint)
 
 # The commands of each further module, present when that module is part of the build (SCANPAINT_MODULES).
 # main.cpp registers them under SCANPAINT_HAVE_<MODULE>.

@@ -1,12 +1,14 @@
 scanpaint_add_test(session
   SOURCES
     crc32_test.cpp
+    fuzz_checksums_test.cpp
     journal_resize_test.cpp
     journal_test.cpp
     memory_budget_test.cpp
     project_test.cpp
     session_test.cpp
   DEPS scanpaint::session scanpaint::io)
+target_include_directories(test_session PRIVATE ${PROJECT_SOURCE_DIR})  # fuzz/checksums.h, fuzz/session_mesh.h
 
 # The painting process the kill test SIGKILLs.
 add_executable(session_kill_driver kill_driver.cpp)
