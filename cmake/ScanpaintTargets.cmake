@@ -17,9 +17,19 @@ function(scanpaint_target_defaults target)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
   if(SCANPAINT_SANITIZE)
-    # -O1 (after the build type's -O3, so it wins): ASan's recommended level, and half the compile time.
+    # -O1 (after the build type's -O3, so it wins): ASan's recommended level, and it compiles less than half as
+    # long as -O2 under ASan; scanpaint_hot_code() raises it where the tests need speed.
     target_compile_options(${target} PRIVATE -O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+# Code whose tests spend minutes in tight Eigen loops (registration, spatial queries): -O2 in the sanitized
+# build too, where -O1 leaves Eigen's expression templates uninlined and the registration trials ran ~10 times
+# slower than in Release (CoarseAlignment.TwentyRandomRotationsWithoutPairs: 33 s in Release, 372 s).
+function(scanpaint_hot_code target)
+  if(SCANPAINT_SANITIZE)
+    target_compile_options(${target} PRIVATE -O2)
   endif()
 endfunction()
 

@@ -1,7 +1,10 @@
 #pragma once
 // Seeds for the journal and project targets, written by the session module itself: a journal of real
 // strokes painted by a Canvas on the fuzz mesh (deltas, an arrays record, group ends, an undo), a journal
-// with a topology change, and project files with and without registration and brushes.
+// with a topology change, a displacement stroke that splits edges (resize records) with its undo and redo, and
+// project files with and without registration and brushes.
+
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -9,7 +12,6 @@
 #include <iterator>
 #include <string>
 #include <string_view>
-#include <unistd.h>
 
 #include "fuzz/session_mesh.h"
 #include "paint/canvas.h"
@@ -46,7 +48,7 @@ inline void session_seeds(const SeedWriter& put) {
         journal.append(mesh, canvas.paint(paint::BrushPose::pointing({0.1f + 0.1f * i, 0.3f, 0.02f}, {0, 0, -1})));
       }
       canvas.end_stroke();
-      journal.end_group();
+      journal.end_group(GroupKind::stroke);
       brush.channels.specular = true;
       brush.source = std::make_shared<paint::SolidColor>(Rgba8{20, 200, 90, 255});
       canvas.set_brush(brush);
@@ -56,9 +58,9 @@ inline void session_seeds(const SeedWriter& put) {
       journal.append_settings(encode_settings(settings));
       journal.append(mesh, canvas.paint(paint::BrushPose::pointing({0.3f, 0.3f, 0.02f}, {0, 0, -1})));
       canvas.end_stroke();
-      journal.end_group();
+      journal.end_group(GroupKind::stroke);
       journal.append(mesh, canvas.undo());
-      journal.end_group();
+      journal.end_group(GroupKind::undo);
     }
     const std::string bytes = slurp(dir / "strokes.journal");
     put("journal", "strokes.journal", bytes);
@@ -76,9 +78,29 @@ inline void session_seeds(const SeedWriter& put) {
       paint::ChangeSet topology;
       topology.topology = true;
       journal.append(mesh, topology);
-      journal.end_group();
+      journal.end_group(GroupKind::edit);
     }
     put("journal", "topology.journal", slurp(dir / "topology.journal"));
+  }
+  {
+    // A displacement stroke that splits edges (resize records), its undo and its redo.
+    Mesh mesh = journal_fuzz_mesh();
+    paint::Brush brush;
+    brush.shape.radius = 0.15f;
+    brush.displace = paint::Displacement{0.05f, 1, 0.12f};
+    {
+      JournalWriter journal(dir / "displace.journal", JournalBase::of(3, mesh), no_sync);
+      paint::Canvas canvas(mesh, brush);
+      for (int i = 0; i < 3; ++i)
+        journal.append(mesh, canvas.paint(paint::BrushPose::pointing({0.25f + 0.05f * i, 0.3f, 0.1f}, {0, 0, -1})));
+      canvas.end_stroke();
+      journal.end_group(GroupKind::stroke);
+      journal.append(mesh, canvas.undo());
+      journal.end_group(GroupKind::undo);
+      journal.append(mesh, canvas.redo());
+      journal.end_group(GroupKind::redo);
+    }
+    put("journal", "displace.journal", slurp(dir / "displace.journal"));
   }
 
   Project project;

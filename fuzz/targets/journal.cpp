@@ -1,6 +1,7 @@
 // libFuzzer target: journal recovery. Whatever the bytes, replay either refuses the header (IoError) or
 // applies a prefix of good records and stops at the first bad one; the mesh stays valid, replay is
-// deterministic, and cutting the journal at good_bytes replays to the same mesh with nothing dropped.
+// deterministic, cutting the journal at good_bytes replays to the same mesh with nothing dropped, and the
+// undo history rebuilt on the way undoes and redoes cleanly.
 // Each input is checked as it is and again with its checksums rewritten (fuzz/checksums.h), so that
 // mutated records get past their CRCs into the record decoders.
 
@@ -13,6 +14,7 @@
 #include "fuzz/fuzz_support.h"
 #include "fuzz/mesh_target.h"
 #include "fuzz/session_mesh.h"
+#include "paint/undo.h"
 
 namespace {
 
@@ -42,10 +44,31 @@ void check_journal(std::span<const char> bytes) {
   const JournalReplay scan = scan_journal(bytes, "fuzz.journal");
   FUZZ_EXPECT(scan.good_bytes >= replay.good_bytes && scan.records >= replay.records);
 
+  // Replay again, cut at good_bytes and rebuilding the undo history: the same mesh, and every rebuilt step
+  // undoes and redoes cleanly (each leaves a valid mesh), back to where the history starts and forward to the
+  // replayed mesh again.
   Mesh again = base;
-  const JournalReplay second =
-      replay_journal(bytes.first(replay.good_bytes), "fuzz.journal", again, ReplayOptions{false});
+  paint::UndoHistory history(std::size_t{16} << 20);
+  ReplayOptions with_history{false};
+  with_history.history = &history;
+  const JournalReplay second = replay_journal(bytes.first(replay.good_bytes), "fuzz.journal", again, with_history);
   FUZZ_EXPECT(second.clean() && second.records == replay.records);
+  FUZZ_EXPECT(fuzz::same_mesh(mesh, again));
+  std::size_t undone = 0;
+  try {
+    while (history.can_undo()) {
+      history.undo(again);
+      again.validate();
+      ++undone;
+    }
+    for (; undone > 0; --undone) {
+      history.redo(again);
+      again.validate();
+    }
+  } catch (const InvalidInput& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    fuzz::fuzz_fail("a rebuilt undo step does not fit the mesh");
+  }
   FUZZ_EXPECT(fuzz::same_mesh(mesh, again));
 }
 

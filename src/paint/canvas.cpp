@@ -521,6 +521,11 @@ const ChangeSet& Canvas::redo() {
   return changes_;
 }
 
+void Canvas::replace_history(UndoHistory history) {
+  end_stroke();
+  history_ = std::move(history);
+}
+
 const ChangeSet& Canvas::record_edit(MeshDelta previous) {
   end_stroke();
   validate_delta(mesh_, previous);

@@ -116,6 +116,9 @@ class Canvas {
   bool can_undo() const;
   bool can_redo() const;
   const UndoHistory& history() const { return history_; }
+  //! Ends the stroke in progress and replaces the undo history with one rebuilt elsewhere (journal recovery),
+  //! whose steps must fit the mesh as it is now.
+  void replace_history(UndoHistory history);
 
   //! Records, as one undo step, an edit the caller has already made to the mesh; `previous` holds the values
   //! it replaced (see MeshDelta). Ends the stroke in progress and brings the index up to date with moved or

@@ -162,6 +162,26 @@ const MeshDelta* UndoHistory::redo(Mesh& mesh) {
   return &undo_.back();
 }
 
+void UndoHistory::record_undone(MeshDelta step) {
+  if (!undo_.empty()) {
+    bytes_ -= undo_.back().memory_bytes();
+    undo_.pop_back();
+  }
+  bytes_ += step.memory_bytes();
+  redo_.push_back(std::move(step));
+  enforce_budget(/*keep_undo_back=*/false, /*keep_redo_back=*/false);
+}
+
+void UndoHistory::record_redone(MeshDelta step) {
+  if (!redo_.empty()) {
+    bytes_ -= redo_.back().memory_bytes();
+    redo_.pop_back();
+  }
+  bytes_ += step.memory_bytes();
+  undo_.push_back(std::move(step));
+  enforce_budget(/*keep_undo_back=*/false, /*keep_redo_back=*/false);
+}
+
 void UndoHistory::clear() {
   undo_.clear();
   redo_.clear();

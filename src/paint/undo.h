@@ -71,6 +71,17 @@ class UndoHistory {
   const MeshDelta* redo(Mesh& mesh);
   void clear();
 
+  // Rebuilding a history from a record of what happened (journal recovery, session/journal.h), for an undo
+  // or redo whose change has already been applied to the mesh: `step` holds the values it replaced.
+  //! What undo() does to the stacks: the newest undo step is dropped, `step` becomes the newest redo step.
+  void record_undone(MeshDelta step);
+  //! What redo() does to the stacks: the newest redo step is dropped, `step` becomes the newest undo step and
+  //! the rest of the redo stack stays.
+  void record_redone(MeshDelta step);
+  //! The newest undo / redo step, or nullptr.
+  const MeshDelta* newest_undo() const { return undo_.empty() ? nullptr : &undo_.back(); }
+  const MeshDelta* newest_redo() const { return redo_.empty() ? nullptr : &redo_.back(); }
+
   std::size_t undo_depth() const { return undo_.size(); }
   std::size_t redo_depth() const { return redo_.size(); }
   std::size_t memory_bytes() const { return bytes_; }

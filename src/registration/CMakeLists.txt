@@ -9,3 +9,4 @@ scanpaint_add_library(registration
     registration_file.cpp
   DEPS scanpaint::core scanpaint::spatial
   PRIVATE_DEPS scanpaint::io nlohmann_json::nlohmann_json TBB::tbb)
+scanpaint_hot_code(scanpaint_registration)

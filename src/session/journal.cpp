@@ -8,6 +8,8 @@
 #include <cerrno>
 #include <cstring>
 #include <limits>
+#include <optional>
+#include <vector>
 
 #include "core/errors.h"
 #include "paint/canvas.h"
@@ -272,6 +274,270 @@ void apply_arrays(ByteReader& in, Mesh& mesh) {
   mesh = std::move(next);
 }
 
+// Rebuilds the canvas's undo history while the journal replays ("Undo after recovery" in journal.h). Before a
+// record is applied, the values it is about to replace are kept, the first time each vertex array entry or
+// face is touched in the group, for the entries that existed when the group began; at the group's end those
+// kept values, less the ones that did not change, are the group's step (a MeshDelta whose counts are those
+// at the group's start, with the cut-off vertices and faces as its tail when the group shrank the mesh).
+class HistoryRebuilder {
+ public:
+  explicit HistoryRebuilder(paint::UndoHistory& history) : history_(history) {}
+
+  void before_delta(const Delta& d, const Mesh& mesh) {
+    begin(mesh);
+    const bool geometry = d.arrays & (mesh_arrays::positions | mesh_arrays::normals);
+    for (const std::uint32_t v : d.vertices) {
+      if (geometry) keep(v, kGeometry, mesh);
+      if (d.arrays & mesh_arrays::colors) keep(v, kColor, mesh);
+      if (d.arrays & mesh_arrays::materials) keep(v, kMaterial, mesh);
+    }
+  }
+
+  void before_resize(const Resize& r, const Mesh& mesh) {
+    begin(mesh);
+    const std::size_t vertices = mesh.vertex_count(), faces = mesh.face_count();
+    for (const std::uint32_t v : r.vertices.vertices)
+      if (v < vertices) keep_all(v, mesh);
+    for (std::size_t v = static_cast<std::size_t>(r.vertex_count); v < vertices; ++v)
+      keep_all(static_cast<std::uint32_t>(v), mesh);  // cut off: their values go to the tail
+    for (const std::uint32_t f : r.faces)
+      if (f < faces) keep_face(f, mesh);
+    for (std::size_t f = static_cast<std::size_t>(r.face_count); f < faces; ++f)
+      keep_face(static_cast<std::uint32_t>(f), mesh);
+  }
+
+  //! An arrays record is about to replace `before` by `after`: harmless when it only added attribute arrays
+  //! (their default values) and kept every count and value; otherwise the history cannot follow it.
+  void arrays_replaced(const Mesh& before, const Mesh& after) {
+    begin(before);
+    const bool same = before.positions == after.positions && before.triangles == after.triangles &&
+                      (before.normals.empty() || before.normals == after.normals) &&
+                      (before.colors.empty() || before.colors == after.colors) &&
+                      (before.materials.empty() || before.materials == after.materials);
+    if (!same) barrier_ = "an arrays record rewrote the mesh";
+  }
+
+  void end_group(std::optional<GroupKind> kind, const Mesh& mesh, std::uint64_t record, JournalReplay& r) {
+    if (!open_) {
+      if (!kind) clear(record, "a group end without its kind (a version-1 journal)", r);
+      return;
+    }
+    paint::MeshDelta step = take_step(mesh);
+    if (!barrier_.empty()) {
+      clear(record, barrier_, r);
+    } else if (!kind) {
+      clear(record, "a group end without its kind (a version-1 journal)", r);
+    } else if (*kind == GroupKind::stroke || *kind == GroupKind::edit) {
+      if (!step.is_noop(mesh)) history_.push(std::move(step));
+    } else if (*kind == GroupKind::undo) {
+      if (history_.newest_undo() && explains(*history_.newest_undo(), step, mesh))
+        history_.record_undone(std::move(step));
+      else
+        clear(record, "an undo the history does not explain", r);
+    } else {
+      if (history_.newest_redo() && explains(*history_.newest_redo(), step, mesh))
+        history_.record_redone(std::move(step));
+      else
+        clear(record, "a redo the history does not explain", r);
+    }
+    reset();
+  }
+
+  bool open() const { return open_; }
+
+ private:
+  static constexpr std::uint8_t kGeometry = 1, kColor = 2, kMaterial = 4;
+
+  void begin(const Mesh& mesh) {
+    if (open_) return;
+    open_ = true;
+    start_vertices_ = mesh.vertex_count();
+    start_faces_ = mesh.face_count();
+    kept_.assign(start_vertices_, 0);
+    kept_face_.assign(start_faces_, false);
+  }
+
+  void keep(std::uint32_t v, std::uint8_t what, const Mesh& mesh) {
+    if (v >= start_vertices_ || (kept_[v] & what)) return;
+    kept_[v] |= what;
+    if (what == kGeometry) {
+      geometry_.push_back(v);
+      positions_.push_back(mesh.positions[v]);
+      if (mesh.has_normals()) normals_.push_back(mesh.normals[v]);
+    } else if (what == kColor) {
+      if (!mesh.has_colors()) return;
+      color_.push_back(v);
+      colors_.push_back(mesh.colors[v]);
+    } else {
+      if (!mesh.has_materials()) return;
+      material_.push_back(v);
+      materials_.push_back(mesh.materials[v]);
+    }
+  }
+
+  void keep_all(std::uint32_t v, const Mesh& mesh) {
+    keep(v, kGeometry, mesh);
+    keep(v, kColor, mesh);
+    keep(v, kMaterial, mesh);
+  }
+
+  void keep_face(std::uint32_t f, const Mesh& mesh) {
+    if (f >= start_faces_ || kept_face_[f]) return;
+    kept_face_[f] = true;
+    faces_.push_back(f);
+    triangles_.push_back(mesh.triangles[f]);
+  }
+
+  // The group's step against `mesh` (the state at its end): sparse entries for the values that changed and
+  // still exist, the tail for the vertices and faces the group cut off.
+  paint::MeshDelta take_step(const Mesh& mesh) {
+    paint::MeshDelta step;
+    step.vertex_count = start_vertices_;
+    step.face_count = start_faces_;
+    const std::size_t common_vertices = std::min(start_vertices_, mesh.vertex_count());
+    const std::size_t common_faces = std::min(start_faces_, mesh.face_count());
+    const std::size_t cut_vertices = start_vertices_ - common_vertices, cut_faces = start_faces_ - common_faces;
+    if (cut_vertices > 0) {
+      step.tail.positions.resize(cut_vertices);
+      if (mesh.has_normals()) step.tail.normals.resize(cut_vertices);
+      if (mesh.has_colors()) step.tail.colors.resize(cut_vertices);
+      if (mesh.has_materials()) step.tail.materials.resize(cut_vertices);
+    }
+    step.tail.triangles.resize(cut_faces);
+    const bool normals = mesh.has_normals() && normals_.size() == geometry_.size();
+    for (std::size_t i = 0; i < geometry_.size(); ++i) {
+      const std::uint32_t v = geometry_[i];
+      if (v >= common_vertices) {
+        step.tail.positions[v - common_vertices] = positions_[i];
+        if (normals) step.tail.normals[v - common_vertices] = normals_[i];
+      } else if (mesh.positions[v] != positions_[i] || (normals && mesh.normals[v] != normals_[i])) {
+        step.geometry_vertices.push_back(v);
+        step.positions.push_back(positions_[i]);
+        if (normals) step.normals.push_back(normals_[i]);
+      }
+    }
+    for (std::size_t i = 0; i < color_.size(); ++i) {
+      const std::uint32_t v = color_[i];
+      if (v >= common_vertices) {
+        if (mesh.has_colors()) step.tail.colors[v - common_vertices] = colors_[i];
+      } else if (mesh.has_colors() && mesh.colors[v] != colors_[i]) {
+        step.color_vertices.push_back(v);
+        step.colors.push_back(colors_[i]);
+      }
+    }
+    for (std::size_t i = 0; i < material_.size(); ++i) {
+      const std::uint32_t v = material_[i];
+      if (v >= common_vertices) {
+        if (mesh.has_materials()) step.tail.materials[v - common_vertices] = materials_[i];
+      } else if (mesh.has_materials() && mesh.materials[v] != materials_[i]) {
+        step.material_vertices.push_back(v);
+        step.materials.push_back(materials_[i]);
+      }
+    }
+    for (std::size_t i = 0; i < faces_.size(); ++i) {
+      const std::uint32_t f = faces_[i];
+      if (f >= common_faces)
+        step.tail.triangles[f - common_faces] = triangles_[i];
+      else if (mesh.triangles[f] != triangles_[i]) {
+        step.triangle_faces.push_back(f);
+        step.triangles.push_back(triangles_[i]);
+      }
+    }
+    // A tail needs every cut-off entry, which keep_all gave it unless the mesh gained an array mid-group.
+    if (cut_vertices > 0 && (geometry_.size() < cut_vertices || (mesh.has_colors() && color_.size() < cut_vertices) ||
+                             (mesh.has_materials() && material_.size() < cut_vertices)))
+      barrier_ = "a shrinking group the history cannot follow";
+    return step;
+  }
+
+  // Whether `recorded` (the newest step of a stack) undoes or redoes exactly what the group did: the group
+  // changed nothing outside the step's entries, the mesh now holds the step's values there, and its counts.
+  static bool explains(const paint::MeshDelta& recorded, const paint::MeshDelta& group, const Mesh& mesh) {
+    if (recorded.vertex_count != mesh.vertex_count() || recorded.face_count != mesh.face_count()) return false;
+    // Vertices and faces the step appended hold its tail.
+    if (recorded.vertex_count > group.vertex_count) {
+      const std::size_t from = group.vertex_count, added = recorded.vertex_count - group.vertex_count;
+      if (recorded.tail.positions.size() != added) return false;
+      for (std::size_t i = 0; i < added; ++i) {
+        if (mesh.positions[from + i] != recorded.tail.positions[i]) return false;
+        if (mesh.has_colors() &&
+            (recorded.tail.colors.size() != added || mesh.colors[from + i] != recorded.tail.colors[i]))
+          return false;
+      }
+    }
+    if (recorded.face_count > group.face_count) {
+      const std::size_t from = group.face_count, added = recorded.face_count - group.face_count;
+      if (recorded.tail.triangles.size() != added) return false;
+      for (std::size_t i = 0; i < added; ++i)
+        if (mesh.triangles[from + i] != recorded.tail.triangles[i]) return false;
+    }
+    auto covers = [](const std::vector<std::uint32_t>& entries, const std::vector<std::uint32_t>& changed) {
+      std::vector<std::uint32_t> sorted = entries;
+      std::sort(sorted.begin(), sorted.end());
+      return std::all_of(changed.begin(), changed.end(),
+                         [&](std::uint32_t i) { return std::binary_search(sorted.begin(), sorted.end(), i); });
+    };
+    if (!covers(recorded.color_vertices, group.color_vertices) ||
+        !covers(recorded.material_vertices, group.material_vertices) ||
+        !covers(recorded.geometry_vertices, group.geometry_vertices) ||
+        !covers(recorded.triangle_faces, group.triangle_faces))
+      return false;
+    // The recorded step holds the values from before the step was done, which the undo restored.
+    const std::size_t n = mesh.vertex_count(), f = mesh.face_count();
+    for (std::size_t i = 0; i < recorded.color_vertices.size(); ++i)
+      if (recorded.color_vertices[i] >= n || !mesh.has_colors() ||
+          mesh.colors[recorded.color_vertices[i]] != recorded.colors[i])
+        return false;
+    for (std::size_t i = 0; i < recorded.material_vertices.size(); ++i)
+      if (recorded.material_vertices[i] >= n || !mesh.has_materials() ||
+          mesh.materials[recorded.material_vertices[i]] != recorded.materials[i])
+        return false;
+    for (std::size_t i = 0; i < recorded.geometry_vertices.size(); ++i) {
+      const std::uint32_t v = recorded.geometry_vertices[i];
+      if (v >= n || mesh.positions[v] != recorded.positions[i]) return false;
+      if (!recorded.normals.empty() && (!mesh.has_normals() || mesh.normals[v] != recorded.normals[i])) return false;
+    }
+    for (std::size_t i = 0; i < recorded.triangle_faces.size(); ++i)
+      if (recorded.triangle_faces[i] >= f || mesh.triangles[recorded.triangle_faces[i]] != recorded.triangles[i])
+        return false;
+    return true;
+  }
+
+  void clear(std::uint64_t record, const std::string& why, JournalReplay& r) {
+    history_.clear();
+    r.history_cleared_at_record = record;
+    r.history_note = "undo reaches back to record " + std::to_string(record) + " (" + why + ")";
+  }
+
+  void reset() {
+    open_ = false;
+    barrier_.clear();
+    kept_.clear();
+    kept_face_.clear();
+    geometry_.clear();
+    positions_.clear();
+    normals_.clear();
+    color_.clear();
+    colors_.clear();
+    material_.clear();
+    materials_.clear();
+    faces_.clear();
+    triangles_.clear();
+  }
+
+  paint::UndoHistory& history_;
+  bool open_ = false;
+  std::string barrier_;
+  std::size_t start_vertices_ = 0, start_faces_ = 0;
+  std::vector<std::uint8_t> kept_;  // kGeometry | kColor | kMaterial, per vertex that existed at the start
+  std::vector<bool> kept_face_;
+  std::vector<std::uint32_t> geometry_, color_, material_, faces_;
+  std::vector<Vec3f> positions_, normals_;
+  std::vector<Rgba8> colors_;
+  std::vector<Material> materials_;
+  std::vector<Triangle> triangles_;
+};
+
 // The values of `vertices` in each array of `arrays`, array by array in bit order (delta and resize records).
 void put_vertex_values(ByteWriter& w, const Mesh& mesh, std::uint8_t arrays,
                        const std::vector<std::uint32_t>& vertices) {
@@ -285,9 +551,13 @@ void put_vertex_values(ByteWriter& w, const Mesh& mesh, std::uint8_t arrays,
     for (std::uint32_t v : vertices) w.put<Material>(mesh.materials[v]);
 }
 
-JournalReplay walk(std::span<const char> bytes, const std::filesystem::path& name, Mesh* mesh) {
+JournalReplay walk(std::span<const char> bytes, const std::filesystem::path& name, Mesh* mesh,
+                   paint::UndoHistory* history) {
   JournalReplay r;
   r.header = read_journal_header(bytes, name);
+  std::optional<HistoryRebuilder> rebuilder;
+  if (mesh && history) rebuilder.emplace(*history);
+  bool open_group = false;
   std::size_t at = kJournalHeaderBytes;
   while (at < bytes.size()) {
     std::string problem;
@@ -303,29 +573,51 @@ JournalReplay walk(std::span<const char> bytes, const std::filesystem::path& nam
         case kDelta: {
           if (mesh) {
             const Delta d = decode_delta(in, *mesh);
+            if (rebuilder) rebuilder->before_delta(d, *mesh);
             apply_delta(d, *mesh);
           }
           ++r.change_records;
           r.last_change_unix_ns = time_ns;
+          open_group = true;
           break;
         }
         case kArrays:
-          if (mesh) apply_arrays(in, *mesh);
+          if (mesh) {
+            if (rebuilder) {
+              const Mesh before = *mesh;
+              apply_arrays(in, *mesh);
+              rebuilder->arrays_replaced(before, *mesh);
+            } else {
+              apply_arrays(in, *mesh);
+            }
+          }
           ++r.change_records;
           r.last_change_unix_ns = time_ns;
+          open_group = true;
           break;
         case kResize:
           if (mesh) {
             const Resize resize = decode_resize(in, *mesh);
+            if (rebuilder) rebuilder->before_resize(resize, *mesh);
             apply_resize(resize, *mesh);
           }
           ++r.change_records;
           r.last_change_unix_ns = time_ns;
+          open_group = true;
           break;
-        case kGroupEnd:
-          if (!in.at_end()) in.fail("group end record has a body");
+        case kGroupEnd: {
+          std::optional<GroupKind> kind;
+          if (r.header.version >= 2) {
+            const auto k = in.get<std::uint8_t>("group kind");
+            if (k < 1 || k > 4) in.fail("group kind " + std::to_string(k) + " is not 1 to 4");
+            kind = static_cast<GroupKind>(k);
+          }
+          if (!in.at_end()) in.fail("group end record has " + std::to_string(in.remaining()) + " bytes too many");
+          if (rebuilder) rebuilder->end_group(kind, *mesh, r.records, r);
           ++r.groups;
+          open_group = false;
           break;
+        }
         case kSettings: {
           const auto text = in.get_bytes(in.remaining(), "settings");
           r.settings.assign(text.data(), text.size());
@@ -347,6 +639,8 @@ JournalReplay walk(std::span<const char> bytes, const std::filesystem::path& nam
   }
   r.good_bytes = at;
   r.dropped_bytes = bytes.size() - at;
+  r.open_group = open_group;
+  if (rebuilder && rebuilder->open()) rebuilder->end_group(GroupKind::stroke, *mesh, r.records, r);
   return r;
 }
 
@@ -358,12 +652,13 @@ JournalHeader read_journal_header(std::span<const char> bytes, const std::filesy
     throw IoError(name, "not a scanpaint journal (no SPJRNL header)", FileLocation{std::nullopt, 0});
   in.get_bytes(sizeof kMagic, "magic");
   const auto version = in.get<std::uint32_t>("version");
-  if (version != kJournalVersion)
-    in.fail("journal version " + std::to_string(version) + " (this build reads " + std::to_string(kJournalVersion) +
-            ")");
+  if (version < kOldestJournalVersion || version > kJournalVersion)
+    in.fail("journal version " + std::to_string(version) + " (this build reads " +
+            std::to_string(kOldestJournalVersion) + " to " + std::to_string(kJournalVersion) + ")");
   const auto header_bytes = in.get<std::uint32_t>("header size");
   if (header_bytes != kJournalHeaderBytes) in.fail("journal header size " + std::to_string(header_bytes));
   JournalHeader h;
+  h.version = version;
   h.project_id = in.get<std::uint64_t>("project id");
   h.base_mesh_hash = in.get<std::uint64_t>("base hash");
   h.base_vertex_count = in.get<std::uint64_t>("base vertex count");
@@ -377,7 +672,7 @@ JournalHeader read_journal_header(std::span<const char> bytes, const std::filesy
 }
 
 JournalReplay scan_journal(std::span<const char> bytes, const std::filesystem::path& name) {
-  return walk(bytes, name, nullptr);
+  return walk(bytes, name, nullptr, nullptr);
 }
 
 JournalReplay replay_journal(std::span<const char> bytes, const std::filesystem::path& name, Mesh& mesh,
@@ -389,7 +684,7 @@ JournalReplay replay_journal(std::span<const char> bytes, const std::filesystem:
     throw IoError(name,
                   "the journal was written for another saved state of the project's mesh (its base hash "
                   "differs); it cannot be replayed onto this one");
-  return walk(bytes, name, &mesh);
+  return walk(bytes, name, &mesh, options.history);
 }
 
 JournalWriter::JournalWriter(const std::filesystem::path& path, const JournalOptions& options)
@@ -436,11 +731,15 @@ std::unique_ptr<JournalWriter> JournalWriter::resume(const std::filesystem::path
                                                      const Mesh& current, const JournalOptions& options) {
   std::unique_ptr<JournalWriter> writer(new JournalWriter(path, options));
   JournalWriter& w = *writer;
-  w.fd_ = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+  w.fd_ = ::open(path.c_str(), O_RDWR | O_CLOEXEC);
   if (w.fd_ < 0) throw IoError(path, "cannot reopen the journal: " + errno_text(errno));
   if (::ftruncate(w.fd_, static_cast<off_t>(good_bytes)) != 0 ||
       ::lseek(w.fd_, static_cast<off_t>(good_bytes), SEEK_SET) < 0 || ::fdatasync(w.fd_) != 0)
     throw IoError(path, "cannot cut the journal to its last good record: " + errno_text(errno));
+  std::uint32_t version = 0;
+  if (::pread(w.fd_, &version, 4, sizeof kMagic) != 4)
+    throw IoError(path, "cannot read the journal's version: " + errno_text(errno));
+  w.version_ = version;
   w.good_size_ = good_bytes;
   w.vertex_count_ = current.vertex_count();
   w.face_count_ = current.face_count();
@@ -606,7 +905,13 @@ void JournalWriter::append_resize(const Mesh& mesh, const paint::ChangeSet& chan
 
 void JournalWriter::snapshot(const Mesh& mesh) { write_arrays(mesh, true, mesh_arrays::all); }
 
-void JournalWriter::end_group() { write_record(kGroupEnd, {}); }
+void JournalWriter::end_group(GroupKind kind) {
+  if (version_ < 2) {
+    write_record(kGroupEnd, {});  // a version-1 journal resumed after recovery stays version 1
+    return;
+  }
+  write_record(kGroupEnd, std::string(1, static_cast<char>(kind)));
+}
 
 void JournalWriter::append_settings(std::string_view settings_json) {
   write_record(kSettings, std::string(settings_json));

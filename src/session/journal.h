@@ -10,7 +10,7 @@
 // changed vertex instead of about 70 per pose sample (docs/benchmarks.md, "Session").
 //
 // File layout (little-endian):
-//   header, 64 bytes: "SPJRNL\r\n", u32 version (1), u32 header bytes (64), u64 project id,
+//   header, 64 bytes: "SPJRNL\r\n", u32 version (2; 1 is read too), u32 header bytes (64), u64 project id,
 //     u64 base mesh hash (session/hash.h), u64 base vertex count, u64 base face count, i64 created (Unix ns),
 //     u32 reserved (0), u32 CRC-32 of the 60 bytes before it
 //   records: u32 payload bytes, u8 type, payload, u32 CRC-32 of the length, type and payload bytes
@@ -19,7 +19,8 @@
 //                     u32 vertex[n], then n values of each included array in bit order
 //     type 2, arrays: u8 full (1: arrays the record lacks are removed), then mesh_codec.h arrays; written
 //                     when the counts change (topology) or an attribute array appears
-//     type 3, group end: a stroke, undo, redo or edit is complete
+//     type 3, group end: a stroke, undo, redo or edit is complete; u8 kind (GroupKind; version 2, absent in
+//                     version 1), which lets recovery rebuild the undo history
 //     type 4, settings: the project's brushes, registration and tracker settings as JSON (project.h),
 //                     written when they change, so that a recovered session also resumes with them
 //     type 5, resize: u64 vertex count, u64 face count (the new counts), u8 arrays (all the mesh's
@@ -27,6 +28,14 @@
 //                     u32 face[m], m triangles (3 x u32): a change of counts (displacement splits, their
 //                     undo) that lists every appended vertex and face; the rest of the mesh is kept, and
 //                     when counts shrink the tail is cut off
+// Undo after recovery: replay can rebuild the canvas's undo and redo stacks (ReplayOptions::history). Before
+// each record is applied it keeps the values the record is about to replace, first touch in its group only;
+// at the group's end those values are the group's undo step, and the group's kind says what the canvas did
+// with its stacks (a stroke or edit pushed a step, an undo moved one to the redo stack, a redo moved one
+// back). An undo or redo group whose change does not match the step it names, a version-1 group (no kind)
+// or an arrays record that rewrote existing values clears the history there: undo then reaches back to
+// that point, never further than the last save (the journal starts there).
+//
 // A record that is cut short (a torn write), fails its checksum or does not fit the mesh ends the journal:
 // it and everything after it are dropped and reported, never fatal.
 //
@@ -51,11 +60,16 @@
 
 namespace scanpaint::paint {
 struct ChangeSet;
-}
+class UndoHistory;
+}  // namespace scanpaint::paint
 
 namespace scanpaint::session {
 
-inline constexpr std::uint32_t kJournalVersion = 1;
+inline constexpr std::uint32_t kJournalVersion = 2;
+inline constexpr std::uint32_t kOldestJournalVersion = 1;
+
+//! What a group of records was, in a version-2 group end record.
+enum class GroupKind : std::uint8_t { stroke = 1, undo = 2, redo = 3, edit = 4 };
 inline constexpr std::size_t kJournalHeaderBytes = 64;
 
 struct JournalOptions {
@@ -66,6 +80,7 @@ struct JournalOptions {
 };
 
 struct JournalHeader {
+  std::uint32_t version = kJournalVersion;
   std::uint64_t project_id = 0;
   std::uint64_t base_mesh_hash = 0;
   std::uint64_t base_vertex_count = 0;
@@ -114,7 +129,7 @@ class JournalWriter {
   //! the mesh's state. Throws as append.
   void snapshot(const Mesh& mesh);
   //! Marks the end of a stroke, undo, redo or edit. Throws as append.
-  void end_group();
+  void end_group(GroupKind kind);
   //! Records the project's settings (encode_settings in project.h). Throws as append.
   void append_settings(std::string_view settings_json);
   //! fdatasync now (e.g. before telling the user their work is safe). Throws IoError.
@@ -139,7 +154,8 @@ class JournalWriter {
   // What the journal's records have brought the mesh to (to notice count and array changes).
   std::uint64_t vertex_count_ = 0, face_count_ = 0;
   std::uint8_t arrays_ = 0;
-  std::string record_;  // reused
+  std::uint32_t version_ = kJournalVersion;  // of the file being appended to (resume keeps a version-1 file so)
+  std::string record_;                       // reused
 
   mutable std::mutex mutex_;
   std::condition_variable wake_;
@@ -154,20 +170,29 @@ class JournalWriter {
 struct ReplayOptions {
   //! Refuse a journal whose base hash is not the mesh's (it belongs to another save of the project).
   bool check_base = true;
+  //! When set (and empty, with the canvas's budget), replay rebuilds in it the undo history the canvas had
+  //! (see "Undo after recovery" above). A group left open at the end counts as a finished stroke.
+  paint::UndoHistory* history = nullptr;
 };
 
 //! What a journal held and how much of it was good.
 struct JournalReplay {
   JournalHeader header;
-  std::uint64_t records = 0;        //!< good records (all types)
-  std::uint64_t change_records = 0; //!< deltas and arrays records among them
-  std::uint64_t groups = 0;         //!< group ends among them
+  std::uint64_t records = 0;         //!< good records (all types)
+  std::uint64_t change_records = 0;  //!< deltas and arrays records among them
+  std::uint64_t groups = 0;          //!< group ends among them
   std::uint64_t settings_records = 0;
   //! The last good settings record's JSON; empty when there was none.
   std::string settings;
-  std::uint64_t good_bytes = 0;     //!< header plus good records: where appending may continue
-  std::uint64_t dropped_bytes = 0;  //!< after them
+  std::uint64_t good_bytes = 0;          //!< header plus good records: where appending may continue
+  std::uint64_t dropped_bytes = 0;       //!< after them
   std::int64_t last_change_unix_ns = 0;  //!< time of the last good change record (0: none)
+  //! Change records after the last group end (a stroke in progress when the journal stopped).
+  bool open_group = false;
+  //! With ReplayOptions::history: where the rebuilt history had to be cleared (0: it reaches back to the
+  //! start of the journal), and why.
+  std::uint64_t history_cleared_at_record = 0;
+  std::string history_note;
   //! Why reading stopped before the end of the file ("torn record at byte 1234 ..."); empty if it did not.
   std::string problem;
   bool clean() const { return problem.empty(); }

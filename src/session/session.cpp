@@ -61,6 +61,7 @@ Session::Session(const std::filesystem::path& project_path, const SessionOptions
   const auto jpath = journal_path(path_);
   std::error_code error;
   std::optional<std::uint64_t> resume_at;
+  paint::UndoHistory history(options_.canvas.undo_budget_bytes);  // rebuilt by recovery
   if (std::filesystem::exists(jpath, error)) {
     std::optional<JournalReplay> scanned;
     std::string unreadable;
@@ -79,7 +80,9 @@ Session::Session(const std::filesystem::path& project_path, const SessionOptions
       if (scanned && unreadable.empty() && (scanned->change_records > 0 || scanned->settings_records > 0)) {
         recovery_.journal_found = true;
         if (options.recovery == Recovery::replay) {
-          recovery_.journal = replay_journal(file.bytes(), jpath, project_.mesh);
+          ReplayOptions replay_options;
+          replay_options.history = &history;
+          recovery_.journal = replay_journal(file.bytes(), jpath, project_.mesh, replay_options);
           recovery_.replayed = true;
           resume_at = recovery_.journal.good_bytes;
           recovery_.message = "recovered " + std::to_string(recovery_.journal.change_records) + " unsaved changes";
@@ -95,6 +98,7 @@ Session::Session(const std::filesystem::path& project_path, const SessionOptions
                   "; the brush and tracker settings could not be restored (" + std::string(e.what()) + ")";
             }
           }
+          if (!recovery_.journal.history_note.empty()) recovery_.message += "; " + recovery_.journal.history_note;
           if (!recovery_.journal.clean())
             recovery_.message += "; dropped " + std::to_string(recovery_.journal.dropped_bytes) +
                                  " bytes at the end of the journal: " + recovery_.journal.problem;
@@ -118,9 +122,12 @@ Session::Session(const std::filesystem::path& project_path, const SessionOptions
   const paint::Brush brush =
       project_.brushes.empty() ? default_brush(project_.mesh) : project_.brushes[project_.active_brush];
   canvas_ = std::make_unique<paint::Canvas>(project_.mesh, brush, options_.canvas);
-  if (resume_at)
+  if (resume_at) {
+    canvas_->replace_history(std::move(history));
     journal_ = JournalWriter::resume(jpath, *resume_at, project_.mesh, options_.journal);
-  else
+    // The stroke in progress when the journal stopped is finished (the rebuilt history has it as a step).
+    if (recovery_.journal.open_group) journal_->end_group(GroupKind::stroke);
+  } else
     journal_ = std::make_unique<JournalWriter>(jpath, saved_, options_.journal);
   // The canvas may have given the mesh colours, normals or coefficients.
   journal_->sync_arrays(project_.mesh);
@@ -164,8 +171,8 @@ void Session::journal_changes(const paint::ChangeSet& changes) {
   journal_guarded([&] { journal_->append(project_.mesh, changes); });
 }
 
-void Session::journal_group_end() {
-  journal_guarded([&] { journal_->end_group(); });
+void Session::journal_group_end(GroupKind kind) {
+  journal_guarded([&] { journal_->end_group(kind); });
 }
 
 const paint::ChangeSet& Session::paint(const paint::BrushPose& sensor_pose) {
@@ -177,14 +184,14 @@ const paint::ChangeSet& Session::paint(const paint::BrushPose& sensor_pose) {
 void Session::end_stroke() {
   const bool was = canvas_->in_stroke();
   canvas_->end_stroke();
-  if (was) journal_group_end();
+  if (was) journal_group_end(GroupKind::stroke);
 }
 
 const paint::ChangeSet& Session::undo() {
   end_stroke();
   const paint::ChangeSet& changes = canvas_->undo();
   journal_changes(changes);
-  if (!changes.empty()) journal_group_end();
+  if (!changes.empty()) journal_group_end(GroupKind::undo);
   return changes;
 }
 
@@ -192,7 +199,7 @@ const paint::ChangeSet& Session::redo() {
   end_stroke();
   const paint::ChangeSet& changes = canvas_->redo();
   journal_changes(changes);
-  if (!changes.empty()) journal_group_end();
+  if (!changes.empty()) journal_group_end(GroupKind::redo);
   return changes;
 }
 
@@ -221,7 +228,7 @@ const paint::ChangeSet& Session::record_edit(paint::MeshDelta previous) {
   end_stroke();
   const paint::ChangeSet& changes = canvas_->record_edit(std::move(previous));
   journal_changes(changes);
-  journal_group_end();
+  journal_group_end(GroupKind::edit);
   return changes;
 }
 

@@ -9,8 +9,9 @@
 // without saving (a crash, a power loss, a kill). Recovery::replay applies the journal's good records to the
 // saved mesh, which gives exactly the attributes that were on screen (bit for bit) up to the last record
 // written, and painting goes on in the same journal, with the brushes and settings the journal last
-// recorded; Recovery::discard sets the journal aside (renamed, never deleted). The undo history is not part
-// of the journal: after recovery, undo starts empty, and the stroke that was in progress is finished.
+// recorded; Recovery::discard sets the journal aside (renamed, never deleted). Recovery also rebuilds the
+// undo and redo stacks from the journal's groups (journal.h, "Undo after recovery"), back to the last save,
+// and the stroke that was in progress is finished as one undo step.
 
 #include <cstdint>
 #include <filesystem>
@@ -96,7 +97,7 @@ class Session {
 
  private:
   void journal_changes(const paint::ChangeSet& changes);
-  void journal_group_end();
+  void journal_group_end(GroupKind kind);
   void journal_guarded(const std::function<void()>& write);
 
   std::filesystem::path path_;

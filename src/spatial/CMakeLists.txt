@@ -5,3 +5,4 @@ scanpaint_add_library(spatial
     surface_query.cpp
   DEPS scanpaint::core
   PRIVATE_DEPS embree TBB::tbb)
+scanpaint_hot_code(scanpaint_spatial)

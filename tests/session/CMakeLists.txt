@@ -2,6 +2,7 @@ scanpaint_add_test(session
   SOURCES
     crc32_test.cpp
     fuzz_checksums_test.cpp
+    journal_history_test.cpp
     journal_resize_test.cpp
     journal_test.cpp
     memory_budget_test.cpp

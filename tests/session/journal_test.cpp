@@ -42,8 +42,8 @@ paint::BrushPose pose(int i) {
 // A journal of real painting, with the mesh and the journal size after every record-producing step.
 struct Recorded {
   Mesh base;
-  std::vector<Mesh> states;            // states[k]: the mesh after the k-th step
-  std::vector<std::uint64_t> ends;     // journal size after the k-th step
+  std::vector<Mesh> states;         // states[k]: the mesh after the k-th step
+  std::vector<std::uint64_t> ends;  // journal size after the k-th step
   std::string bytes;
 };
 
@@ -64,7 +64,7 @@ Recorded record_session(const std::filesystem::path& path) {
     step();
   }
   canvas.end_stroke();
-  journal.end_group();
+  journal.end_group(GroupKind::stroke);
   canvas.set_brush(brush(0.25f, {10, 220, 30, 255}, true));  // coefficients appear
   journal.sync_arrays(mesh);
   step();
@@ -73,13 +73,13 @@ Recorded record_session(const std::filesystem::path& path) {
     step();
   }
   canvas.end_stroke();
-  journal.end_group();
+  journal.end_group(GroupKind::stroke);
   journal.append(mesh, canvas.undo());
   step();
-  journal.end_group();
+  journal.end_group(GroupKind::undo);
   journal.append(mesh, canvas.redo());
   step();
-  journal.end_group();
+  journal.end_group(GroupKind::redo);
   r.bytes = test::read_bytes(path);
   return r;
 }
@@ -142,12 +142,12 @@ TEST(Journal, BadHeadersAndOtherBasesAreRefusedWithoutTouchingTheMesh) {
   bad_header[20] ^= 1;  // inside the header, under its checksum
   EXPECT_THROW(replay_journal(bad_header, "j", mesh), IoError);
   std::string new_version = r.bytes;
-  new_version[8] = 2;
+  new_version[8] = 3;  // a version from a later build
   try {
     replay_journal(new_version, "j", mesh);
-    ADD_FAILURE() << "a version 2 journal was accepted";
+    ADD_FAILURE() << "a version 3 journal was accepted";
   } catch (const IoError& e) {
-    EXPECT_NE(std::string(e.what()).find("version 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("version 3"), std::string::npos) << e.what();
     EXPECT_EQ(e.where().byte_offset, 12u);
   }
   Mesh other = r.base;

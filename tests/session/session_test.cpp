@@ -79,6 +79,50 @@ TEST(Session, PaintingGoesOnInTheRecoveredJournal) {
   EXPECT_TRUE(identical(recovered.mesh(), painted));
 }
 
+TEST(Session, UndoAndRedoReachBackAcrossARecovery) {
+  scanpaint::test::TempDir dir;
+  const auto path = make_project(dir);
+  // Five strokes (the script undoes one at the start of the fifth), then a stroke in progress.
+  const int samples = 5 * test::kSamplesPerStroke + 7;
+  {
+    Session session(path, fast());
+    for (int i = 0; i < samples; ++i) test::script_step(session, i);
+  }  // closed without saving
+  scanpaint::test::TempDir other;
+  Session reference(make_project(other), fast());
+  for (int i = 0; i < samples; ++i) test::script_step(reference, i);
+  reference.end_stroke();
+
+  auto session = std::make_unique<Session>(path, fast());
+  Session& recovered = *session;
+  ASSERT_TRUE(recovered.recovery().replayed);
+  EXPECT_EQ(recovered.recovery().message.find("undo reaches back"), std::string::npos) << recovered.recovery().message;
+  ASSERT_TRUE(identical(recovered.mesh(), reference.mesh()));
+  ASSERT_EQ(recovered.canvas().history().undo_depth(), reference.canvas().history().undo_depth());
+  int undos = 0;
+  while (reference.canvas().can_undo()) {
+    ASSERT_TRUE(recovered.canvas().can_undo()) << "after " << undos << " undos";
+    reference.undo();
+    recovered.undo();
+    ++undos;
+    ASSERT_TRUE(identical(recovered.mesh(), reference.mesh())) << "after undo " << undos;
+  }
+  EXPECT_FALSE(recovered.canvas().can_undo());
+  EXPECT_GE(undos, 5);
+  for (int i = 0; i < undos; ++i) {
+    recovered.redo();
+    reference.redo();
+  }
+  EXPECT_TRUE(identical(recovered.mesh(), reference.mesh()));
+  // Those undos and redos were journaled as well: a second recovery gives the same state and history.
+  const Mesh now = recovered.mesh();
+  const std::size_t depth = recovered.canvas().history().undo_depth();
+  session.reset();
+  Session again(path, fast());
+  EXPECT_TRUE(identical(again.mesh(), now));
+  EXPECT_EQ(again.canvas().history().undo_depth(), depth);
+}
+
 TEST(Session, DiscardSetsTheJournalAside) {
   scanpaint::test::TempDir dir;
   const auto path = make_project(dir);
