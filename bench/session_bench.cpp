@@ -121,41 +121,56 @@ void BM_JournalAppend(benchmark::State& state) {
     journal->append(stroke.mesh, stroke.changes[i++ % stroke.changes.size()]);
   }
   const auto stats = journal->stats();
-  state.counters["bytes/sample"] = static_cast<double>(stats.bytes - start_bytes) / static_cast<double>(state.iterations());
+  state.counters["bytes/sample"] =
+      static_cast<double>(stats.bytes - start_bytes) / static_cast<double>(state.iterations());
   state.counters["vertices/sample"] = stroke.changed_vertices_per_sample;
   state.counters["syncs"] = static_cast<double>(stats.syncs);
   journal.reset();
   fs::remove(path);
 }
 BENCHMARK(BM_JournalAppend)
-    ->Args({10, 0})->Args({30, 0})->Args({100, 0})->Args({30, 1})->Args({100, 1})
+    ->Args({10, 0})
+    ->Args({30, 0})
+    ->Args({100, 0})
+    ->Args({30, 1})
+    ->Args({100, 1})
     ->Unit(benchmark::kMicrosecond);
 
-// Recovery: replaying a journal of 2,000 samples onto the saved mesh.
+// Recovery: replaying a journal of 2,000 samples (ten strokes of 200) onto the saved mesh; with the second
+// argument 1, rebuilding the undo history on the way (ReplayOptions::history) as Session does.
 void BM_Replay(benchmark::State& state) {
   const Stroke stroke = paint_stroke(static_cast<double>(state.range(0)) / 1000.0, 200);
+  const bool with_history = state.range(1) != 0;
   const fs::path path = bench_dir() / "replay.journal";
   {
     session::JournalOptions options;
     options.sync = false;
     session::JournalWriter journal(path, session::JournalBase::of(1, bunny()), options);
-    for (int k = 0; k < 10; ++k)
+    for (int k = 0; k < 10; ++k) {
       for (const auto& c : stroke.changes) journal.append(stroke.mesh, c);
+      journal.end_group(session::GroupKind::stroke);
+    }
   }
   const MappedFile file(path);
   Mesh mesh;
+  std::size_t steps = 0;
   for (auto _ : state) {
     state.PauseTiming();
     mesh = bunny();
+    paint::UndoHistory history(paint::CanvasOptions{}.undo_budget_bytes);
+    session::ReplayOptions options{false};
+    if (with_history) options.history = &history;
     state.ResumeTiming();
-    const auto r = session::replay_journal(file.bytes(), path, mesh, session::ReplayOptions{false});
+    const auto r = session::replay_journal(file.bytes(), path, mesh, options);
     benchmark::DoNotOptimize(r.records);
+    steps = history.undo_depth();
   }
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * file.bytes().size()));
   state.counters["samples"] = 2000;
+  state.counters["undo_steps"] = static_cast<double>(steps);
   fs::remove(path);
 }
-BENCHMARK(BM_Replay)->Arg(30)->Arg(100)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Replay)->Args({30, 0})->Args({100, 0})->Args({30, 1})->Args({100, 1})->Unit(benchmark::kMillisecond);
 
 void BM_ProjectSave(benchmark::State& state) {
   session::Project project;

@@ -19,8 +19,11 @@ function(scanpaint_target_defaults target)
   if(SCANPAINT_SANITIZE)
     # -O1 (after the build type's -O3, so it wins): ASan's recommended level, and it compiles less than half as
     # long as -O2 under ASan; scanpaint_hot_code() raises it where the tests need speed.
-    target_compile_options(${target} PRIVATE -O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+    # UBSan's vptr check (member calls through an object of the wrong dynamic type) is left out: with ASan it
+    # doubled the compile time of the Eigen-heavy files (48.7 s -> 26.2 s for tracking/virtual_world.cpp).
+    target_compile_options(${target} PRIVATE -O1 -fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer
+                                             -fno-sanitize-recover=undefined)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined -fno-sanitize=vptr)
   endif()
 endfunction()
 

@@ -1,28 +1,37 @@
 #!/usr/bin/env bash
-# README command 2: set up a fresh Debian 12 machine, build everything with warnings as errors, and run the
-# whole test suite through ctest.
+# README command 2 (what CI runs): set up a fresh Debian 12 machine, build everything with warnings as errors,
+# and run the whole test suite through ctest.
 #
-#   bash scripts/test.sh              Release build in build/ci (what CI runs)
-#   bash scripts/test.sh --sanitize   the same suite built with AddressSanitizer and UndefinedBehaviorSanitizer
-#                                     (-O1) in build/asan; about twice the build time, and the registration
-#                                     trials run ~40 times slower, so it is not part of CI yet
+#   bash scripts/test.sh             the whole suite built with AddressSanitizer and UndefinedBehaviorSanitizer
+#                                    (build/asan): every test also fails on a memory error, a leak or undefined
+#                                    behaviour. This is CI's run.
+#   bash scripts/test.sh --release   the same suite in a plain Release build (build/ci): about half the build
+#                                    time and a quarter of the test time, for day-to-day work.
+#
+# The sanitized build is -O1 (-O2 for the registration and spatial code), with UBSan's vptr check left out
+# (cmake/ScanpaintTargets.cmake says why). A sanitizer report aborts the test that caused it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-build=build/ci
-options=(-DCMAKE_BUILD_TYPE=Release -DSCANPAINT_WERROR=ON)
-timeout=600
-if [ "${1:-}" = "--sanitize" ]; then
-  build=build/asan
-  options+=(-DSCANPAINT_SANITIZE=ON)
-  timeout=1800
-  export UBSAN_OPTIONS=print_stacktrace=1
-elif [ -n "${1:-}" ]; then
-  echo "usage: bash scripts/test.sh [--sanitize]" >&2
-  exit 2
-fi
+build=build/asan
+options=(-DCMAKE_BUILD_TYPE=Release -DSCANPAINT_SANITIZE=ON)
+timeout=1800
+case "${1:-}" in
+  "") ;;
+  --release)
+    build=build/ci
+    options=(-DCMAKE_BUILD_TYPE=Release -DSCANPAINT_SANITIZE=OFF)
+    timeout=600
+    ;;
+  *)
+    echo "usage: bash scripts/test.sh [--release]" >&2
+    exit 2
+    ;;
+esac
 
 bash scripts/install-deps.sh
-cmake -S . -B "$build" -G Ninja "${options[@]}"
+# print_stacktrace names the line of a UBSan report; -fno-sanitize-recover makes every report fatal.
+export UBSAN_OPTIONS=print_stacktrace=1
+cmake -S . -B "$build" -G Ninja -DSCANPAINT_WERROR=ON "${options[@]}"
 cmake --build "$build" -j"$(nproc)"
 ctest --test-dir "$build" --output-on-failure -j"$(nproc)" --timeout "$timeout"

@@ -79,6 +79,7 @@ class ByteReader {
       fail(std::string(what) + ": " + std::to_string(count) + " entries do not fit in the " +
            std::to_string(remaining()) + " bytes left");
     out.resize(static_cast<std::size_t>(count));
+    if (out.empty()) return;  // memcpy must not see the null data() of an empty vector
     std::memcpy(static_cast<void*>(out.data()), bytes_.data() + pos_, out.size() * sizeof(T));
     pos_ += out.size() * sizeof(T);
   }

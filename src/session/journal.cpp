@@ -353,13 +353,13 @@ class HistoryRebuilder {
     open_ = true;
     start_vertices_ = mesh.vertex_count();
     start_faces_ = mesh.face_count();
-    kept_.assign(start_vertices_, 0);
-    kept_face_.assign(start_faces_, false);
+    // All clear: reset() clears only the entries the last group kept, so a group costs what it touched.
+    if (kept_.size() < start_vertices_) kept_.resize(start_vertices_, 0);
+    if (kept_face_.size() < start_faces_) kept_face_.resize(start_faces_, false);
   }
 
   void keep(std::uint32_t v, std::uint8_t what, const Mesh& mesh) {
     if (v >= start_vertices_ || (kept_[v] & what)) return;
-    kept_[v] |= what;
     if (what == kGeometry) {
       geometry_.push_back(v);
       positions_.push_back(mesh.positions[v]);
@@ -373,6 +373,7 @@ class HistoryRebuilder {
       material_.push_back(v);
       materials_.push_back(mesh.materials[v]);
     }
+    kept_[v] |= what;
   }
 
   void keep_all(std::uint32_t v, const Mesh& mesh) {
@@ -444,9 +445,11 @@ class HistoryRebuilder {
       }
     }
     // A tail needs every cut-off entry, which keep_all gave it unless the mesh gained an array mid-group.
-    if (cut_vertices > 0 && (geometry_.size() < cut_vertices || (mesh.has_colors() && color_.size() < cut_vertices) ||
-                             (mesh.has_materials() && material_.size() < cut_vertices)))
-      barrier_ = "a shrinking group the history cannot follow";
+    const std::uint8_t needed = kGeometry | (mesh.has_colors() ? kColor : 0) | (mesh.has_materials() ? kMaterial : 0);
+    for (std::size_t v = common_vertices; v < start_vertices_; ++v)
+      if ((kept_[v] & needed) != needed) barrier_ = "a shrinking group the history cannot follow";
+    for (std::size_t f = common_faces; f < start_faces_; ++f)
+      if (!kept_face_[f]) barrier_ = "a shrinking group the history cannot follow";
     return step;
   }
 
@@ -512,8 +515,9 @@ class HistoryRebuilder {
   void reset() {
     open_ = false;
     barrier_.clear();
-    kept_.clear();
-    kept_face_.clear();
+    for (const auto* list : {&geometry_, &color_, &material_})
+      for (const std::uint32_t v : *list) kept_[v] = 0;
+    for (const std::uint32_t f : faces_) kept_face_[f] = false;
     geometry_.clear();
     positions_.clear();
     normals_.clear();
@@ -529,7 +533,7 @@ class HistoryRebuilder {
   bool open_ = false;
   std::string barrier_;
   std::size_t start_vertices_ = 0, start_faces_ = 0;
-  std::vector<std::uint8_t> kept_;  // kGeometry | kColor | kMaterial, per vertex that existed at the start
+  std::vector<std::uint8_t> kept_;  // kGeometry | kColor | kMaterial per vertex, set for the entries kept
   std::vector<bool> kept_face_;
   std::vector<std::uint32_t> geometry_, color_, material_, faces_;
   std::vector<Vec3f> positions_, normals_;
