@@ -10,6 +10,7 @@
 #include <fstream>
 #include <string>
 
+#include "fuzz/session_mesh.h"
 #include "paint/canvas.h"
 #include "session/crc32.h"
 #include "session/journal.h"
@@ -246,6 +247,24 @@ TEST(JournalHistory, AVersion1JournalReplaysWithoutAHistory) {
   EXPECT_NE(replay.history_note.find("version-1"), std::string::npos) << replay.history_note;
   EXPECT_FALSE(history.can_undo());
   EXPECT_FALSE(history.can_redo());
+}
+
+TEST(JournalHistory, AJournalWrittenByTheVersion1BuildStillReplays) {
+  // fuzz/corpus/journal/strokes-v1.journal: written by the version-1 build on the fuzz mesh.
+  const auto path = std::filesystem::path(SCANPAINT_SOURCE_DIR) / "fuzz" / "corpus" / "journal" / "strokes-v1.journal";
+  const std::string bytes = test::read_bytes(path);
+  Mesh mesh = fuzz::journal_fuzz_mesh();
+  mesh.materials.clear();  // as the seed's session began
+  paint::UndoHistory history(std::size_t{64} << 20);
+  ReplayOptions options{false};
+  options.history = &history;
+  const JournalReplay replay = replay_journal(bytes, path, mesh, options);
+  EXPECT_TRUE(replay.clean()) << replay.problem;
+  EXPECT_EQ(replay.header.version, 1u);
+  EXPECT_EQ(replay.groups, 3u);
+  EXPECT_GT(replay.change_records, 3u);
+  EXPECT_TRUE(mesh.has_materials());
+  EXPECT_FALSE(history.can_undo());
 }
 
 TEST(JournalHistory, AVersion1JournalResumedStaysVersion1) {

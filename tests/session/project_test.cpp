@@ -309,8 +309,8 @@ TEST(Project, TrackerPanelSettingsRoundTrip) {
 }
 
 TEST(Project, VersionOneFilesStillOpen) {
-  // Written by the version 1 build (the fuzzer's seed): no replay or virtual_fastrak keys.
-  const auto path = std::filesystem::path(SCANPAINT_SOURCE_DIR) / "fuzz" / "corpus" / "project" / "full.scanpaint";
+  // Written by the version 1 build (kept as a fuzzer seed): no replay or virtual_fastrak keys.
+  const auto path = std::filesystem::path(SCANPAINT_SOURCE_DIR) / "fuzz" / "corpus" / "project" / "full-v1.scanpaint";
   const std::string bytes = test::read_bytes(path);
   ASSERT_GT(bytes.size(), 12u);
   std::uint32_t version = 0;
