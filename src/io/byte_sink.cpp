@@ -17,6 +17,21 @@ constexpr std::size_t kBufferBytes = 1 << 20;
 
 std::string errno_text(int error) { return std::strerror(error); }
 
+// Follows symbolic links at path itself (not in its directories, which rename goes through anyway) to the
+// file they finally name, which need not exist yet (a dangling link is written through, as by a shell).
+std::filesystem::path follow_links(const std::filesystem::path& target) {
+  constexpr int kMaxLinks = 40;  // the kernel's own limit (ELOOP)
+  std::filesystem::path path = target;
+  for (int hops = 0; hops < kMaxLinks; ++hops) {
+    std::error_code error;
+    if (!std::filesystem::is_symlink(std::filesystem::symlink_status(path, error))) return path;
+    const std::filesystem::path link = std::filesystem::read_symlink(path, error);
+    if (error) throw IoError(target, "cannot read the symbolic link " + path.string() + ": " + error.message());
+    path = link.is_absolute() ? link : path.parent_path() / link;
+  }
+  throw IoError(target, "too many levels of symbolic links");
+}
+
 }  // namespace
 
 void MemorySink::write(const void* data, std::size_t size) {
@@ -24,8 +39,9 @@ void MemorySink::write(const void* data, std::size_t size) {
   bytes_.insert(bytes_.end(), p, p + size);
 }
 
-AtomicFile::AtomicFile(std::filesystem::path target) : target_(std::move(target)) {
-  std::string pattern = target_.string() + ".tmp-XXXXXX";
+AtomicFile::AtomicFile(std::filesystem::path target)
+    : target_(std::move(target)), resolved_(follow_links(target_)) {
+  std::string pattern = resolved_.string() + ".tmp-XXXXXX";
   fd_ = mkstemp(pattern.data());
   if (fd_ < 0) throw IoError(target_, "cannot create a temporary file beside it: " + errno_text(errno));
   temp_ = pattern;
@@ -80,11 +96,12 @@ void AtomicFile::commit() {
     throw IoError(target_, "close failed: " + errno_text(errno));
   }
   fd_ = -1;
-  if (std::rename(temp_.c_str(), target_.c_str()) != 0)
+  if (std::rename(temp_.c_str(), resolved_.c_str()) != 0)
     throw IoError(target_, "cannot rename the temporary file into place: " + errno_text(errno));
   committed_ = true;
   // Make the rename itself durable.
-  const std::filesystem::path dir = target_.has_parent_path() ? target_.parent_path() : std::filesystem::path(".");
+  const std::filesystem::path dir =
+      resolved_.has_parent_path() ? resolved_.parent_path() : std::filesystem::path(".");
   const int dir_fd = open(dir.c_str(), O_RDONLY | O_DIRECTORY);
   if (dir_fd >= 0) {
     fsync(dir_fd);

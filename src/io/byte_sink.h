@@ -1,7 +1,9 @@
 #pragma once
 // Where writers put their bytes. AtomicFile writes to a temporary file beside the target, and only commit()
 // makes it appear under the target name (fsync, then rename), so a failed or interrupted write never leaves
-// a partial file and never harms an existing one.
+// a partial file and never harms an existing one. A target that is a symbolic link is written through: the
+// link is resolved, the temporary made beside the file it points to, and renamed onto that file, so the
+// link stays a link (as writing through it with `>` would leave it).
 
 #include <cstddef>
 #include <filesystem>
@@ -31,8 +33,9 @@ class MemorySink final : public ByteSink {
 
 class AtomicFile final : public ByteSink {
  public:
-  //! Creates the temporary file (target + ".tmp-XXXXXX" in the same directory). Throws IoError naming the
-  //! target if that fails (missing directory, no permission).
+  //! Creates the temporary file (target + ".tmp-XXXXXX" in the same directory; for a symbolic link, beside
+  //! the link's final target). Throws IoError naming the target if that fails (missing directory, no
+  //! permission, a loop of links).
   explicit AtomicFile(std::filesystem::path target);
   ~AtomicFile() override;  // removes the temporary file unless committed
   AtomicFile(const AtomicFile&) = delete;
@@ -49,6 +52,7 @@ class AtomicFile final : public ByteSink {
  private:
   void flush_buffer();
   std::filesystem::path target_;
+  std::filesystem::path resolved_;  // target_ with symbolic links followed: the file actually replaced
   std::filesystem::path temp_;
   int fd_ = -1;
   bool committed_ = false;

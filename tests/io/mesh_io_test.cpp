@@ -156,6 +156,41 @@ TEST(MeshIo, FailedWriteLeavesNoFileAndKeepsTheOldOne) {
   EXPECT_EQ(std::string((std::istreambuf_iterator<char>(again)), {}), old_bytes);
 }
 
+// An output path that is a symbolic link is written through to the link's target; the link stays.
+TEST(MeshIo, WritingThroughASymbolicLinkKeepsTheLink) {
+  namespace fs = std::filesystem;
+  test::TempDir dir;
+  fs::create_directory(dir / "store");
+  write_mesh(test::tetrahedron(), dir / "store" / "real.ply");
+  fs::create_symlink("store/real.ply", dir / "link.ply");  // relative, resolved from the link's directory
+  fs::create_symlink(dir / "link.ply", dir / "chain.ply");  // a link to a link
+
+  const Mesh sphere = colourful_sphere();
+  write_mesh(sphere, dir / "chain.ply");
+  EXPECT_TRUE(fs::is_symlink(dir / "chain.ply"));
+  EXPECT_TRUE(fs::is_symlink(dir / "link.ply"));
+  EXPECT_EQ(read_mesh(dir / "store" / "real.ply").vertex_count(), sphere.vertex_count());
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir / "store"), fs::directory_iterator{}), 1)
+      << "no temporary left beside the target";
+
+  // A dangling link is written through too, creating its target.
+  fs::create_symlink("store/new.glb", dir / "dangling.glb");
+  write_mesh(sphere, dir / "dangling.glb");
+  EXPECT_TRUE(fs::is_symlink(dir / "dangling.glb"));
+  EXPECT_TRUE(fs::is_regular_file(dir / "store" / "new.glb"));
+
+  // A loop of links is an error naming the path, and writes nothing.
+  fs::create_symlink("loop-b.ply", dir / "loop-a.ply");
+  fs::create_symlink("loop-a.ply", dir / "loop-b.ply");
+  try {
+    write_mesh(sphere, dir / "loop-a.ply");
+    ADD_FAILURE() << "a loop of links was written";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("loop-a.ply"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("symbolic links"), std::string::npos) << e.what();
+  }
+}
+
 TEST(MeshIo, WriteBeyondFileSizeLimitFailsCleanly) {
   test::TempDir dir;
   const Mesh big = test::icosphere(5);  // ~10k vertices, ~20k faces: a few hundred kB
