@@ -39,7 +39,37 @@ void Mesh::validate() const {
 std::size_t Mesh::memory_bytes() const {
   return positions.capacity() * sizeof(Vec3f) + triangles.capacity() * sizeof(Triangle) +
          normals.capacity() * sizeof(Vec3f) + colors.capacity() * sizeof(Rgba8) +
-         materials.capacity() * sizeof(Material);
+         materials.capacity() * sizeof(Material) + source_positions.capacity() * sizeof(Vec3d);
+}
+
+Vec3d file_position(const Mesh& mesh, std::size_t i) {
+  const Vec3f& p = mesh.positions[i];
+  if (i < mesh.source_positions.size()) {
+    const Vec3d& source = mesh.source_positions[i];
+    if ((source - mesh.global_shift).cast<float>() == p) return source;
+  }
+  return p.cast<double>() + mesh.global_shift;
+}
+
+Vec3d choose_global_shift(std::span<const Vec3d> points) {
+  constexpr double kFarFromOrigin = 1e5;
+  // A shift must cut the largest magnitude at least 16-fold (4 more bits of float precision) to be worth
+  // the change of coordinates.
+  constexpr double kMinGain = 16.0;
+  if (points.empty()) return Vec3d::Zero();
+  Vec3d low = points.front(), high = points.front();
+  for (const Vec3d& p : points) {
+    low = low.cwiseMin(p);
+    high = high.cwiseMax(p);
+  }
+  const double magnitude = low.cwiseAbs().cwiseMax(high.cwiseAbs()).maxCoeff();
+  if (!(magnitude >= kFarFromOrigin) || !std::isfinite(magnitude)) return Vec3d::Zero();
+  const double extent = (high - low).maxCoeff();
+  const double step = std::pow(10.0, std::floor(std::log10(std::max(extent, 1.0))));
+  const Vec3d shift = (((low + high) / (2.0 * step)).array().round() * step).matrix();
+  const double shifted = (low - shift).cwiseAbs().cwiseMax((high - shift).cwiseAbs()).maxCoeff();
+  if (shifted * kMinGain > magnitude) return Vec3d::Zero();
+  return shift;
 }
 
 Aabb bounds(std::span<const Vec3f> points) {

@@ -58,6 +58,14 @@ struct Mesh {
   std::vector<Material> materials;
   //! The units of the file's coordinates when the file says so; usually unknown.
   LengthUnit units = LengthUnit::unknown;
+  //! The file's coordinates are positions + global_shift. Zero except for files far from the origin
+  //! (survey coordinates in double precision), which are moved to a local origin on reading so that floats
+  //! keep their precision (CloudCompare's "global shift"); writers add it back.
+  Vec3d global_shift = Vec3d::Zero();
+  //! Empty, or the file's own double coordinates (before the shift) of the first vertices. A writer uses
+  //! source_positions[i] for vertex i while positions[i] is still its shifted float (file_position), so an
+  //! unedited vertex is written back exactly; a moved or new vertex is written as positions[i] + shift.
+  std::vector<Vec3d> source_positions;
 
   std::size_t vertex_count() const { return positions.size(); }
   std::size_t face_count() const { return triangles.size(); }
@@ -73,6 +81,16 @@ struct Mesh {
   //! Bytes held by the arrays (capacity, not size).
   std::size_t memory_bytes() const;
 };
+
+//! Vertex i in the file's coordinates, in double: the exact source coordinate while the vertex has not
+//! moved, otherwise positions[i] + global_shift.
+Vec3d file_position(const Mesh& mesh, std::size_t i);
+
+//! The shift to subtract from points (file coordinates) before storing them as floats: zero when they are
+//! near enough to the origin (every |coordinate| below 1e5) or when shifting would not gain precision (the
+//! points span the origin); otherwise the centre of their bounds rounded to whole units (to a multiple of
+//! the largest power of ten not above the bounds' largest extent), so the shift is a short, exact number.
+Vec3d choose_global_shift(std::span<const Vec3d> points);
 
 Aabb bounds(const Mesh& mesh);
 Aabb bounds(std::span<const Vec3f> points);

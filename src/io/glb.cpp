@@ -7,7 +7,8 @@
 // ubyte VEC2 at stride 4: specular, shininess) and UNSIGNED_INT indices; the units in asset.extras.
 // Read: every primitive of every mesh, in order, concatenated. Node transforms are not applied: the
 // vertices are the file's own, in file order. Colours are taken as stored (no sRGB conversion), so bytes
-// round-trip exactly.
+// round-trip exactly. Refused, by name: required extensions other than material, texture and light ones
+// (Draco, meshopt, quantization), and accessors whose data is not in a bufferView (sparse, extension-only).
 
 #include <algorithm>
 #include <array>
@@ -61,6 +62,8 @@ constexpr std::size_t kMaxVerticesPerFileByte = 4;
 
 constexpr const char* kMaterialAttribute = "_SCANPAINT_MATERIAL";
 constexpr const char* kUnitsExtra = "scanpaint_units";
+// A shifted mesh (Mesh::global_shift) keeps the shift here, and as its node's translation for other viewers.
+constexpr const char* kShiftExtra = "scanpaint_global_shift";
 
 std::size_t component_bytes(int component_type) {
   switch (component_type) {
@@ -127,7 +130,7 @@ struct BufferView {
 
 struct Accessor {
   std::size_t index = 0;
-  const char* data = nullptr;  // null: no bufferView, every element is zero
+  const char* data = nullptr;  // null only for an empty accessor (count 0)
   std::size_t count = 0;
   std::size_t stride = 0;
   int component_type = 0;
@@ -189,6 +192,7 @@ class GlbReader {
   Mesh read() {
     read_container();
     if (!doc_.is_object()) fail_json("the JSON chunk is not an object");
+    check_required_extensions();
     read_units();
     const json* meshes = optional_array(doc_, "meshes", "the document");
     if (meshes != nullptr) {
@@ -266,12 +270,41 @@ class GlbReader {
     }
   }
 
+  // A required extension changes how the file must be read (Draco or meshopt compression leaves the
+  // accessors without data); reading on regardless gives vertices at the origin, so refuse it by name.
+  // Only extensions that touch nothing scanpaint reads (materials, textures, lights) are let through.
+  void check_required_extensions() const {
+    const json* required = optional_array(doc_, "extensionsRequired", "the document");
+    if (required == nullptr) return;
+    for (const json& entry : *required) {
+      if (!entry.is_string()) fail_json("extensionsRequired holds a non-string entry");
+      const std::string extension = entry.get<std::string>();
+      const bool ignorable = extension.starts_with("KHR_materials_") || extension == "KHR_texture_transform" ||
+                             extension == "KHR_texture_basisu" || extension == "EXT_texture_webp" ||
+                             extension == "KHR_lights_punctual";
+      if (!ignorable) {
+        fail_json("the file requires the glTF extension " + extension + ", which scanpaint does not support" +
+                  (extension == "KHR_draco_mesh_compression" || extension == "EXT_meshopt_compression"
+                       ? " (decompress it first, e.g. with gltf-transform or Blender)"
+                       : ""));
+      }
+    }
+  }
+
   void read_units() {
     mesh_.units = LengthUnit::m;  // glTF's unit, unless the writer was scanpaint and said otherwise
     const auto asset = doc_.find("asset");
     if (asset == doc_.end() || !asset->is_object()) return;
     const auto extras = asset->find("extras");
     if (extras == asset->end() || !extras->is_object()) return;
+    if (const auto shift = extras->find(kShiftExtra); shift != extras->end()) {
+      if (!shift->is_array() || shift->size() != 3 ||
+          !std::all_of(shift->begin(), shift->end(), [](const json& v) { return v.is_number(); })) {
+        fail_json(std::string("asset.extras.") + kShiftExtra + " is not an array of 3 numbers");
+      }
+      mesh_.global_shift = Vec3d((*shift)[0].get<double>(), (*shift)[1].get<double>(), (*shift)[2].get<double>());
+      if (!mesh_.global_shift.allFinite()) fail_json(std::string("asset.extras.") + kShiftExtra + " is not finite");
+    }
     const auto units = extras->find(kUnitsExtra);
     if (units == extras->end()) return;
     if (!units->is_string()) fail_json(std::string("asset.extras.") + kUnitsExtra + " is not a string");
@@ -367,12 +400,11 @@ class GlbReader {
     const std::uint64_t accessor_offset = get_uint(object, "byteOffset", context, 0);
     const std::size_t element_size = component_size * result.components;
     if (!object.contains("bufferView")) {
-      // All zeros by the specification; more zeros than the file has bytes is not a real mesh.
-      if (count > bytes_.size() / element_size) {
-        fail_json(context + ": count " + std::to_string(count) + " without a bufferView is absurd");
-      }
-      result.count = count;
-      return result;
+      // All zeros by the specification, but in practice the data lives in an extension (Draco) or in a
+      // sparse substitution: reading zeros would put every vertex at the origin.
+      if (count == 0) return result;
+      fail_json(context + ": has no bufferView (its data is sparse or held by an extension), which is not "
+                          "supported");
     }
     const BufferView view = buffer_view(get_uint(object, "bufferView", context));
     result.stride = view.stride != 0 ? view.stride : element_size;
@@ -671,6 +703,8 @@ void write_glb(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   json doc;
   json asset_extras;
   asset_extras[kUnitsExtra] = std::string(to_string(mesh.units));
+  const bool shifted = mesh.global_shift != Vec3d::Zero();
+  if (shifted) asset_extras[kShiftExtra] = {mesh.global_shift.x(), mesh.global_shift.y(), mesh.global_shift.z()};
   doc["asset"] = {{"version", "2.0"}, {"generator", "scanpaint"}, {"extras", asset_extras}};
   doc["scene"] = 0;
 
@@ -726,6 +760,7 @@ void write_glb(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
     json gltf_mesh, node, scene, buffer;
     gltf_mesh["primitives"] = json::array({primitive});
     node["mesh"] = 0;
+    if (shifted) node["translation"] = {mesh.global_shift.x(), mesh.global_shift.y(), mesh.global_shift.z()};
     scene["nodes"] = json::array({0});
     buffer["byteLength"] = bin_length;
     doc["meshes"] = json::array({gltf_mesh});

@@ -1,9 +1,13 @@
 #include "io/mesh_io.h"
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cctype>
 #include <string>
 #include <system_error>
+#include <unordered_map>
+#include <vector>
 
 #include "core/errors.h"
 #include "core/memory_budget.h"
@@ -34,9 +38,10 @@ std::string_view to_string(MeshFormat format) {
   return "unknown";
 }
 
-Mesh read_mesh_from_memory(std::span<const char> bytes, MeshFormat format, const std::filesystem::path& name,
-                           const ReadOptions& options) {
-  if (bytes.empty()) throw IoError(name, "file is empty", FileLocation{std::nullopt, 0});
+namespace {
+
+Mesh read_by_format(std::span<const char> bytes, MeshFormat format, const std::filesystem::path& name,
+                    const ReadOptions& options) {
   switch (format) {
     case MeshFormat::ply: return read_ply(bytes, name, options);
     case MeshFormat::obj: return read_obj(bytes, name, options);
@@ -45,6 +50,69 @@ Mesh read_mesh_from_memory(std::span<const char> bytes, MeshFormat format, const
     case MeshFormat::glb: return read_glb(bytes, name, options);
   }
   throw IoError(name, "unknown mesh format");
+}
+
+// The position's bits, with -0 made +0 so that equal positions give equal keys.
+struct PositionKey {
+  std::array<std::uint32_t, 3> bits;
+  friend bool operator==(const PositionKey&, const PositionKey&) = default;
+};
+
+struct PositionKeyHash {
+  std::size_t operator()(const PositionKey& key) const {
+    std::uint64_t h = key.bits[0];
+    h = h * 0x9E3779B97F4A7C15ull ^ key.bits[1];
+    h = h * 0xC2B2AE3D27D4EB4Full ^ key.bits[2];
+    h *= 0x165667B19E3779F9ull;
+    return static_cast<std::size_t>(h ^ (h >> 29));
+  }
+};
+
+}  // namespace
+
+std::size_t weld_by_position(Mesh& mesh) {
+  const std::size_t n = mesh.vertex_count();
+  std::unordered_map<PositionKey, std::uint32_t, PositionKeyHash> first_index;
+  first_index.reserve(n);
+  std::vector<std::uint32_t> remap(n);
+  // Exact source coordinates are compacted with the rest when there is one per vertex; otherwise dropped
+  // (writers then use the shifted floats, which have float precision near the local origin).
+  if (mesh.source_positions.size() != n) mesh.source_positions.clear();
+  const bool exact = !mesh.source_positions.empty();
+  std::uint32_t kept = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3f& p = mesh.positions[i];
+    const PositionKey key{{std::bit_cast<std::uint32_t>(p.x() + 0.0f), std::bit_cast<std::uint32_t>(p.y() + 0.0f),
+                           std::bit_cast<std::uint32_t>(p.z() + 0.0f)}};
+    const auto [it, inserted] = first_index.try_emplace(key, kept);
+    if (inserted) {
+      // Compacting in place is safe: kept <= i, so the slot written was already read.
+      mesh.positions[kept] = p;
+      if (mesh.has_normals()) mesh.normals[kept] = mesh.normals[i];
+      if (mesh.has_colors()) mesh.colors[kept] = mesh.colors[i];
+      if (mesh.has_materials()) mesh.materials[kept] = mesh.materials[i];
+      if (exact) mesh.source_positions[kept] = mesh.source_positions[i];
+      ++kept;
+    }
+    remap[i] = it->second;
+  }
+  for (Triangle& t : mesh.triangles) {
+    for (std::uint32_t& index : t) index = remap[index];
+  }
+  mesh.positions.resize(kept);
+  if (mesh.has_normals()) mesh.normals.resize(kept);
+  if (mesh.has_colors()) mesh.colors.resize(kept);
+  if (mesh.has_materials()) mesh.materials.resize(kept);
+  if (exact) mesh.source_positions.resize(kept);
+  return n - kept;
+}
+
+Mesh read_mesh_from_memory(std::span<const char> bytes, MeshFormat format, const std::filesystem::path& name,
+                           const ReadOptions& options) {
+  if (bytes.empty()) throw IoError(name, "file is empty", FileLocation{std::nullopt, 0});
+  Mesh mesh = read_by_format(bytes, format, name, options);
+  if (options.weld) weld_by_position(mesh);
+  return mesh;
 }
 
 Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options) {

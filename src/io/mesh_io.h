@@ -6,7 +6,8 @@
 // index out of range, a non-finite coordinate, header counts that exceed the data or are absurd (refused
 // before allocating). Every writer goes through AtomicFile: no partial output, ever.
 //
-// All formats keep vertex count and order exactly as in the file, unreferenced vertices included.
+// All formats keep vertex count and order exactly as in the file, unreferenced vertices included, unless
+// ReadOptions::weld asks for welding.
 
 #include <cstdint>
 #include <filesystem>
@@ -34,6 +35,9 @@ struct ReadOptions {
   bool check_memory = true;
   //! The memory to check against; nullopt: MemAvailable from /proc/meminfo.
   std::optional<std::uint64_t> available_memory_bytes;
+  //! Merge vertices at exactly the same position (weld_by_position) after reading: for files that split
+  //! every corner, such as Blender's GLB with per-corner colours. Renumbers the vertices.
+  bool weld = false;
 };
 
 struct WriteOptions {
@@ -50,6 +54,12 @@ Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options = {
 //! `name` is used in error messages only.
 Mesh read_mesh_from_memory(std::span<const char> bytes, MeshFormat format, const std::filesystem::path& name,
                            const ReadOptions& options = {});
+
+//! Merges vertices whose positions are exactly equal (+0 and -0 alike) into the first of them, in order of
+//! first occurrence, so the result is the same on every run; faces are renumbered, and each merged vertex
+//! keeps the normal, colour and coefficients of its first occurrence. Returns how many vertices were
+//! removed. This is the one operation that changes vertex order (only when asked for: ReadOptions::weld).
+std::size_t weld_by_position(Mesh& mesh);
 
 //! Writes atomically; on any failure an existing file at path is left as it was.
 void write_mesh(const Mesh& mesh, const std::filesystem::path& path, const WriteOptions& options = {});

@@ -189,13 +189,8 @@ void write_obj(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   constexpr std::size_t kReportEvery = std::size_t{1} << 20;
   for (std::size_t i = 0; i < mesh.vertex_count(); ++i) {
     if (i % kReportEvery == 0) report(options.progress, "writing OBJ", static_cast<double>(i) / total);
-    const Vec3f& p = mesh.positions[i];
     writer->text("v ");
-    writer->number(p.x());
-    writer->character(' ');
-    writer->number(p.y());
-    writer->character(' ');
-    writer->number(p.z());
+    text_io::write_position(*writer, mesh, i);
     if (mesh.has_colors()) {
       const Rgba8 c = mesh.colors[i];
       writer->character(' ');

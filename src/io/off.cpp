@@ -1,7 +1,10 @@
 // Geomview OFF and its variants [ST][C][N]OFF: a header with vertex, face and edge counts, one vertex per
 // line (x y z [nx ny nz] [r g b [a]] [s t]) and one face per line (n i0 ... in-1 [face colour]).
 // Vertex and face records are read a line at a time so that the optional colour is recognised by its
-// number of components, as every OFF writer in practice lays them out.
+// number of components, as every OFF writer in practice lays them out. '#' starts a comment anywhere,
+// even right after a number ("0#red", as in CGAL's sample files). A file whose data follows the counts on
+// the header line (OFF written on one line) is read as a stream of tokens instead: a vertex is then
+// exactly its numbers (COFF: r g b a, four components, as Geomview defines it) and a face has no colour.
 
 #include <array>
 #include <cstdint>
@@ -58,10 +61,11 @@ bool looks_like_float(std::string_view token) { return token.find_first_of(".eEn
 class OffReader {
  public:
   OffReader(std::span<const char> bytes, const std::filesystem::path& name, const ReadOptions& options)
-      : scan_(bytes, name), options_(options) {}
+      : scan_(bytes, name, '#', /*line_continuations=*/false, /*comment_ends_tokens=*/true), options_(options) {}
 
   Mesh read() {
     read_header();
+    if (stream_) return read_stream();
     for (std::uint64_t i = 0; i < vertex_count_; ++i) {
       if (!scan_.skip_to_content()) {
         scan_.fail("unexpected end of file after " + std::to_string(i) + " of " + std::to_string(vertex_count_) +
@@ -105,9 +109,10 @@ class OffReader {
     face_count_ = parse_count(header_token("the face count"), "face count", scan_);
     // The edge count is required by the format but unused; some writers leave it out.
     if (const std::string_view edges = scan_.token(); !edges.empty()) parse_count(edges, "edge count", scan_);
-    if (!scan_.at_line_end()) scan_.fail("unexpected text after the header counts");
+    // Data after the counts on the same line: the records are not laid out one a line.
+    stream_ = !scan_.at_line_end();
     header_line_ = scan_.line();
-    scan_.next_line();
+    if (!stream_) scan_.next_line();
     check_counts_fit();
     if (options_.check_memory) {
       const std::uint64_t per_vertex = sizeof(Vec3f) + (variant_.normals ? sizeof(Vec3f) : 0) + sizeof(Rgba8);
@@ -139,6 +144,72 @@ class OffReader {
     }
     if (vertex_count_ > UINT32_MAX) {
       scan_.fail_at_line(header_line_, "more than 2^32 vertices are not supported");
+    }
+  }
+
+  // The next token wherever it is, across line ends and comments.
+  std::string_view stream_token(std::string_view what) {
+    if (scan_.at_line_end() && !scan_.skip_to_content()) {
+      scan_.fail("unexpected end of file, expected " + std::string(what));
+    }
+    return scan_.token();
+  }
+
+  Mesh read_stream() {
+    for (std::uint64_t i = 0; i < vertex_count_; ++i) {
+      const auto coordinate = [&](const char* what) { return scan_.parse_coordinate(stream_token(what)); };
+      const float x = coordinate("x");
+      const float y = coordinate("y");
+      const float z = coordinate("z");
+      mesh_.positions.emplace_back(x, y, z);
+      if (variant_.normals) {
+        const float nx = coordinate("nx");
+        const float ny = coordinate("ny");
+        const float nz = coordinate("nz");
+        const Vec3f n(nx, ny, nz);
+        mesh_.normals.push_back(n.norm() > 0 ? Vec3f(n.normalized()) : Vec3f::Zero());
+      }
+      if (variant_.colors) {
+        std::array<std::string_view, 4> rgba;
+        for (std::string_view& component : rgba) component = stream_token("a colour component");
+        if (mesh_.colors.empty()) mesh_.colors.reserve(vertex_count_);
+        mesh_.colors.push_back(parse_color(rgba));
+      }
+      if (variant_.texture_coordinates) {
+        coordinate("s");
+        coordinate("t");
+      }
+      scan_.report_progress(options_.progress, "reading OFF");
+    }
+    for (std::uint64_t f = 0; f < face_count_; ++f) {
+      const std::string_view count_token = stream_token("a face vertex count");
+      const std::uint64_t count = parse_count(count_token, "face vertex count", scan_);
+      if (count < 3) scan_.fail("a face needs at least 3 vertices, found " + std::to_string(count));
+      corners_.clear();
+      for (std::uint64_t i = 0; i < count; ++i) corners_.push_back(face_index(stream_token("a face index")));
+      fan_triangulate();
+      scan_.report_progress(options_.progress, "reading OFF");
+    }
+    if (scan_.skip_to_content()) {
+      scan_.fail("unexpected text after the last face (" + std::to_string(face_count_) + " declared)");
+    }
+    report(options_.progress, "reading OFF", 1.0);
+    return std::move(mesh_);
+  }
+
+  std::uint32_t face_index(std::string_view token) const {
+    std::uint64_t index = 0;
+    if (!text_io::parse_integer(token, index)) scan_.fail("malformed face index " + text_io::quote(token));
+    if (index >= vertex_count_) {
+      scan_.fail("face index " + std::to_string(index) + " out of range (" + std::to_string(vertex_count_) +
+                 " vertices)");
+    }
+    return static_cast<std::uint32_t>(index);
+  }
+
+  void fan_triangulate() {
+    for (std::size_t i = 1; i + 1 < corners_.size(); ++i) {
+      mesh_.triangles.push_back({corners_[0], corners_[i], corners_[i + 1]});
     }
   }
 
@@ -217,18 +288,10 @@ class OffReader {
       if (token.empty()) {
         scan_.fail("face declares " + std::to_string(count) + " vertices but the line has " + std::to_string(i));
       }
-      std::uint64_t index = 0;
-      if (!text_io::parse_integer(token, index)) scan_.fail("malformed face index " + text_io::quote(token));
-      if (index >= vertex_count_) {
-        scan_.fail("face index " + std::to_string(index) + " out of range (" + std::to_string(vertex_count_) +
-                   " vertices)");
-      }
-      corners_.push_back(static_cast<std::uint32_t>(index));
+      corners_.push_back(face_index(token));
     }
     // Anything after the indices is the optional face colour, which the mesh does not keep.
-    for (std::size_t i = 1; i + 1 < corners_.size(); ++i) {
-      mesh_.triangles.push_back({corners_[0], corners_[i], corners_[i + 1]});
-    }
+    fan_triangulate();
   }
 
   text_io::Scanner scan_;
@@ -237,6 +300,7 @@ class OffReader {
   std::uint64_t vertex_count_ = 0;
   std::uint64_t face_count_ = 0;
   std::uint64_t header_line_ = 0;
+  bool stream_ = false;
   Mesh mesh_;
   std::vector<std::uint32_t> corners_;
 };
@@ -259,12 +323,7 @@ void write_off(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   constexpr std::size_t kReportEvery = std::size_t{1} << 20;
   for (std::size_t i = 0; i < mesh.vertex_count(); ++i) {
     if (i % kReportEvery == 0) report(options.progress, "writing OFF", static_cast<double>(i) / total);
-    const Vec3f& p = mesh.positions[i];
-    writer->number(p.x());
-    writer->character(' ');
-    writer->number(p.y());
-    writer->character(' ');
-    writer->number(p.z());
+    text_io::write_position(*writer, mesh, i);
     if (mesh.has_colors()) {
       const Rgba8 c = mesh.colors[i];
       for (std::uint8_t channel : {c.r, c.g, c.b, c.a}) {

@@ -344,6 +344,8 @@ struct VertexPlan {
   std::vector<Role> roles;  // per property
   Field fields[static_cast<int>(Role::count)];
   bool normals = false, colors = false, materials = false;
+  //! A coordinate is a double: the values are kept in double until the global shift is known.
+  bool double_positions = false;
   bool fixed = false;
   std::size_t stride = 0;
   // Fast-path layouts: three floats in a row, four (or three) uchars in a row.
@@ -390,6 +392,8 @@ VertexPlan plan_vertices(const Element& element, const std::filesystem::path& na
   plan.normals = all_present({Role::nx, Role::ny, Role::nz});
   plan.colors = all_present({Role::red, Role::green, Role::blue});
   plan.materials = plan.field(Role::specular).present || plan.field(Role::shininess).present;
+  plan.double_positions = plan.field(Role::x).type == Scalar::f64 || plan.field(Role::y).type == Scalar::f64 ||
+                          plan.field(Role::z).type == Scalar::f64;
   // A partial normal or colour set is not usable: treat those properties as unknown.
   for (std::size_t i = 0; i < plan.roles.size(); ++i) {
     const Role role = plan.roles[i];
@@ -520,6 +524,8 @@ class BinaryReader {
   [[noreturn]] void fail_at(std::size_t offset, const std::string& message) const {
     throw IoError(name_, context_.prefix() + message, at_byte(offset));
   }
+  //! At the last value read, by byte offset (the ascii reader adds its line).
+  [[noreturn]] void fail_located(const std::string& message) const { fail(message); }
 
   double real(Scalar type) {
     const std::size_t bytes = scalar_size(type);
@@ -585,6 +591,10 @@ class AsciiReader {
   [[noreturn]] void fail(const std::string& message) const {
     throw IoError(name_, context_.prefix() + message, at_line(token_line_));
   }
+  //! At the last token read, by line and byte offset.
+  [[noreturn]] void fail_located(const std::string& message) const {
+    throw IoError(name_, context_.prefix() + message, FileLocation{token_line_, token_offset_});
+  }
 
   double real(Scalar type) {
     const std::string_view text = token();
@@ -626,6 +636,7 @@ class AsciiReader {
       ++p_;
     }
     token_line_ = line_;
+    token_offset_ = offset();
     if (p_ == end_) fail("truncated data: unexpected end of file");
     const char* start = p_;
     while (p_ != end_ && !is_space(*p_)) ++p_;
@@ -661,6 +672,7 @@ class AsciiReader {
   const char* end_;
   std::uint64_t line_;
   std::uint64_t token_line_ = 0;
+  std::uint64_t token_offset_ = 0;
   const std::filesystem::path& name_;
   Context context_;
 };
@@ -680,8 +692,9 @@ class ProgressReporter {
   std::size_t total_;
 };
 
+// exact: null, or where the coordinates go in double (VertexPlan::double_positions).
 template <class Reader>
-void walk_vertices(Reader& reader, const Element& element, const VertexPlan& plan, Mesh& mesh,
+void walk_vertices(Reader& reader, const Element& element, const VertexPlan& plan, Mesh& mesh, Vec3d* exact,
                    const ProgressReporter& progress) {
   for (std::uint64_t i = 0; i < element.count; ++i) {
     reader.context().set(&element, i);
@@ -707,6 +720,7 @@ void walk_vertices(Reader& reader, const Element& element, const VertexPlan& pla
           if (!finite_float(coordinate))
             reader.fail("coordinate " + describe_float(value) + " is not a finite float");
           position[static_cast<int>(role) - static_cast<int>(Role::x)] = coordinate;
+          if (exact) exact[i][static_cast<int>(role) - static_cast<int>(Role::x)] = value;
           break;
         }
         case Role::nx:
@@ -736,8 +750,8 @@ std::uint32_t read_index(Reader& reader, Scalar type, std::uint32_t vertex_count
   return static_cast<std::uint32_t>(index);
 }
 
-// Polygons are fan-triangulated around their first vertex; faces with fewer than three indices carry no
-// triangle and are dropped.
+// Polygons are fan-triangulated around their first vertex. A face with fewer than three indices is an
+// error, as in OBJ: dropping it silently would hide a corrupt file or a miscounted header.
 template <class Reader>
 void walk_faces(Reader& reader, const Element& element, const IndexListPlan& plan, Mesh& mesh,
                 const ProgressReporter& progress) {
@@ -749,10 +763,8 @@ void walk_faces(Reader& reader, const Element& element, const IndexListPlan& pla
       const Property& property = element.properties[k];
       if (static_cast<int>(k) == plan.property) {
         const std::uint64_t count = reader.list_count(property.count_type, property.type);
-        if (count < 3) {
-          for (std::uint64_t j = 0; j < count; ++j) read_index(reader, property.type, vertex_count);
-          continue;
-        }
+        if (count < 3)
+          reader.fail_located("a face with " + std::to_string(count) + " vertex indices (at least 3 are needed)");
         const std::uint32_t first = read_index(reader, property.type, vertex_count);
         std::uint32_t previous = read_index(reader, property.type, vertex_count);
         for (std::uint64_t j = 2; j < count; ++j) {
@@ -838,7 +850,8 @@ void walk_skip(Reader& reader, const Element& element, const ProgressReporter& p
 // Decodes fixed-size vertex records [first, last). Returns false if a coordinate is not a finite float (the
 // caller then reruns the sequential walker, which reports the first one).
 template <bool Swap>
-bool decode_vertex_records(const char* base, const VertexPlan& plan, std::size_t first, std::size_t last, Mesh& mesh) {
+bool decode_vertex_records(const char* base, const VertexPlan& plan, std::size_t first, std::size_t last, Mesh& mesh,
+                           Vec3d* exact) {
   const auto value_of = [](const char* record, const Field& f) { return load_real<Swap>(record + f.offset, f.type); };
   const Field& x = plan.field(Role::x);
   const Field& nx = plan.field(Role::nx);
@@ -849,9 +862,9 @@ bool decode_vertex_records(const char* base, const VertexPlan& plan, std::size_t
     if (!Swap && plan.packed_positions) {
       std::memcpy(p.data(), record + x.offset, 12);
     } else {
-      p.x() = static_cast<float>(value_of(record, x));
-      p.y() = static_cast<float>(value_of(record, plan.field(Role::y)));
-      p.z() = static_cast<float>(value_of(record, plan.field(Role::z)));
+      const Vec3d d(value_of(record, x), value_of(record, plan.field(Role::y)), value_of(record, plan.field(Role::z)));
+      p = d.cast<float>();
+      if (exact) exact[i] = d;
     }
     // Branch-free on purpose (this loop runs at GB/s): bitwise and of the flags as integers.
     finite &= (unsigned{finite_float(p.x())} & unsigned{finite_float(p.y())} & unsigned{finite_float(p.z())}) != 0;
@@ -945,10 +958,10 @@ bool parallel_decode(std::size_t count, std::size_t base_offset, std::size_t rec
 
 template <bool Swap>
 void read_binary_vertices(BinaryReader<Swap>& reader, const Element& element, const VertexPlan& plan, Mesh& mesh,
-                          const ProgressReporter& progress) {
+                          Vec3d* exact, const ProgressReporter& progress) {
   const std::size_t start = reader.offset();
   if (!plan.fixed) {
-    walk_vertices(reader, element, plan, mesh, progress);
+    walk_vertices(reader, element, plan, mesh, exact, progress);
     return;
   }
   const std::size_t count = static_cast<std::size_t>(element.count);
@@ -958,9 +971,9 @@ void read_binary_vertices(BinaryReader<Swap>& reader, const Element& element, co
                               std::to_string(reader.remaining()) + " bytes that remain");
   const char* base = reader.data() + start;
   const bool finite = parallel_decode(count, start, plan.stride, progress, [&](std::size_t first, std::size_t last) {
-    return decode_vertex_records<Swap>(base, plan, first, last, mesh);
+    return decode_vertex_records<Swap>(base, plan, first, last, mesh, exact);
   });
-  if (!finite) walk_vertices(reader, element, plan, mesh, progress);  // throws at the first bad coordinate
+  if (!finite) walk_vertices(reader, element, plan, mesh, exact, progress);  // throws at the first bad coordinate
   reader.seek(start + count * plan.stride);
 }
 
@@ -1032,13 +1045,33 @@ void check_counts_fit(const Header& header, std::size_t data_bytes, const std::f
   }
 }
 
+// Data left after the last element the header declares means the header's counts are wrong (or the file
+// is two files run together): refused like a short body. Trailing whitespace is accepted, since text
+// editors and some writers end a file with a newline.
+void check_no_trailing_data(std::span<const char> bytes, std::size_t offset, std::optional<std::uint64_t> line,
+                            const std::filesystem::path& name) {
+  std::size_t i = offset;
+  while (i < bytes.size()) {
+    const char c = bytes[i];
+    if (c != ' ' && c != '\t' && c != '\n' && c != '\r') break;
+    if (c == '\n' && line) ++*line;
+    ++i;
+  }
+  if (i == bytes.size()) return;
+  throw IoError(name,
+                std::to_string(bytes.size() - i) +
+                    " bytes of data after the last element the header declares (do its vertex or face counts "
+                    "fall short of the data?)",
+                FileLocation{line, i});
+}
+
 template <class Reader>
 void read_elements_sequential(Reader& reader, const Header& header, const ElementPlans& plans, Mesh& mesh,
-                              const ProgressReporter& progress) {
+                              Vec3d* exact, const ProgressReporter& progress) {
   for (std::size_t e = 0; e < header.elements.size(); ++e) {
     const Element& element = header.elements[e];
     if (element.name == "vertex")
-      walk_vertices(reader, element, *plans.vertices, mesh, progress);
+      walk_vertices(reader, element, *plans.vertices, mesh, exact, progress);
     else if (element.name == "face")
       walk_faces(reader, element, *plans.index_lists[e], mesh, progress);
     else if (element.name == "tristrips")
@@ -1050,13 +1083,13 @@ void read_elements_sequential(Reader& reader, const Header& header, const Elemen
 
 template <bool Swap>
 void read_binary(std::span<const char> bytes, const Header& header, const ElementPlans& plans, Mesh& mesh,
-                 const std::filesystem::path& name, const ProgressReporter& progress) {
+                 Vec3d* exact, const std::filesystem::path& name, const ProgressReporter& progress) {
   BinaryReader<Swap> reader(bytes, header.data_offset, name);
   for (std::size_t e = 0; e < header.elements.size(); ++e) {
     const Element& element = header.elements[e];
     reader.context().set(nullptr, 0);
     if (element.name == "vertex")
-      read_binary_vertices(reader, element, *plans.vertices, mesh, progress);
+      read_binary_vertices(reader, element, *plans.vertices, mesh, exact, progress);
     else if (element.name == "face")
       read_binary_faces(reader, element, *plans.index_lists[e], mesh, progress);
     else if (element.name == "tristrips")
@@ -1064,6 +1097,7 @@ void read_binary(std::span<const char> bytes, const Header& header, const Elemen
     else
       skip_binary_element(reader, element, progress);
   }
+  check_no_trailing_data(bytes, reader.offset(), std::nullopt, name);
 }
 
 // Page faults dominate filling fresh arrays of hundreds of MB (more so in a VM); transparent huge pages cut
@@ -1087,15 +1121,18 @@ void store_le(char* out, T value) {
   if constexpr (kHostLittleEndian || sizeof(T) == 1) {
     std::memcpy(out, &value, sizeof value);
   } else {
-    using Bits = std::conditional_t<sizeof(T) == 2, std::uint16_t, std::uint32_t>;
+    using Bits = std::conditional_t<sizeof(T) == 2, std::uint16_t,
+                                    std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>>;
     Bits bits = std::bit_cast<Bits>(value);
     if constexpr (sizeof(T) == 2) bits = __builtin_bswap16(bits);
     if constexpr (sizeof(T) == 4) bits = __builtin_bswap32(bits);
+    if constexpr (sizeof(T) == 8) bits = __builtin_bswap64(bits);
     std::memcpy(out, &bits, sizeof bits);
   }
 }
 
 char* put_float(char* out, float value) { return std::to_chars(out, out + 32, value).ptr; }
+char* put_double(char* out, double value) { return std::to_chars(out, out + 32, value).ptr; }
 char* put_uint(char* out, std::uint32_t value) { return std::to_chars(out, out + 16, value).ptr; }
 
 constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
@@ -1161,7 +1198,8 @@ Mesh read_ply(std::span<const char> bytes, const std::filesystem::path& name, co
     for (const auto& element : header.elements)
       if (element.name == "face" || element.name == "tristrips") faces += element.count;
     const std::uint64_t vertices = vertex_element->count;
-    const std::uint64_t per_vertex = sizeof(Vec3f) + (plans.vertices->normals ? sizeof(Vec3f) : 0) +
+    const std::uint64_t per_vertex = sizeof(Vec3f) + (plans.vertices->double_positions ? sizeof(Vec3d) : 0) +
+                                     (plans.vertices->normals ? sizeof(Vec3f) : 0) +
                                      (plans.vertices->colors ? sizeof(Rgba8) : 0) +
                                      (plans.vertices->materials ? sizeof(Material) : 0);
     check_bytes_fit(vertices * per_vertex + faces * sizeof(Triangle), name.string(),
@@ -1187,19 +1225,28 @@ Mesh read_ply(std::span<const char> bytes, const std::filesystem::path& name, co
   for (const Element& element : header.elements)
     if (element.name == "face") reserve_with_huge_pages(mesh.triangles, static_cast<std::size_t>(element.count));
 
+  // Double coordinates are kept in double until the global shift is known (Mesh::global_shift).
+  std::vector<Vec3d> exact(plans.vertices->double_positions ? vertex_count : 0, Vec3d::Zero());
+  Vec3d* const exact_data = exact.empty() ? nullptr : exact.data();
   const ProgressReporter progress(options.progress, bytes.size());
   switch (header.encoding) {
     case Encoding::ascii: {
       AsciiReader reader(bytes, header.data_offset, header.end_header_line + 1, name);
-      read_elements_sequential(reader, header, plans, mesh, progress);
+      read_elements_sequential(reader, header, plans, mesh, exact_data, progress);
+      check_no_trailing_data(bytes, reader.offset(), reader.line(), name);
       break;
     }
     case Encoding::binary_little_endian:
-      read_binary<!kHostLittleEndian>(bytes, header, plans, mesh, name, progress);
+      read_binary<!kHostLittleEndian>(bytes, header, plans, mesh, exact_data, name, progress);
       break;
     case Encoding::binary_big_endian:
-      read_binary<kHostLittleEndian>(bytes, header, plans, mesh, name, progress);
+      read_binary<kHostLittleEndian>(bytes, header, plans, mesh, exact_data, name, progress);
       break;
+  }
+  if (const Vec3d shift = choose_global_shift(exact); shift != Vec3d::Zero()) {
+    for (std::size_t i = 0; i < vertex_count; ++i) mesh.positions[i] = (exact[i] - shift).cast<float>();
+    mesh.global_shift = shift;
+    mesh.source_positions = std::move(exact);
   }
   progress.at(bytes.size());
   return mesh;
@@ -1218,6 +1265,8 @@ void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   const bool normals = options.normals && mesh.has_normals();
   const bool colors = mesh.has_colors();
   const bool materials = mesh.has_materials();
+  // A shifted mesh is written in its file's coordinates, in double, so the shift costs no precision.
+  const bool doubles = mesh.global_shift != Vec3d::Zero();
   // PLY "int" indices reach 2^31 - 1; larger meshes need "uint".
   const bool uint_indices = n > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max());
 
@@ -1225,7 +1274,9 @@ void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   header += options.ascii ? "ascii" : "binary_little_endian";
   header += " 1.0\ncomment written by scanpaint\n";
   if (mesh.units != LengthUnit::unknown) header += "comment units " + std::string(to_string(mesh.units)) + "\n";
-  header += "element vertex " + std::to_string(n) + "\nproperty float x\nproperty float y\nproperty float z\n";
+  header += "element vertex " + std::to_string(n) + "\n";
+  header += doubles ? "property double x\nproperty double y\nproperty double z\n"
+                    : "property float x\nproperty float y\nproperty float z\n";
   if (normals) header += "property float nx\nproperty float ny\nproperty float nz\n";
   if (colors) header += "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n";
   if (materials) header += "property uchar specular\nproperty uchar shininess\n";
@@ -1250,7 +1301,7 @@ void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   if (options.ascii) {
     // Shortest round-trip formatting (std::to_chars) makes ascii floats read back bit-exact.
     const std::size_t max_vertex_bytes =
-        3 * 16 + (normals ? 3 * 16 : 0) + (colors ? 4 * 4 : 0) + (materials ? 2 * 4 : 0) + 1;
+        3 * (doubles ? 25 : 16) + (normals ? 3 * 16 : 0) + (colors ? 4 * 4 : 0) + (materials ? 2 * 4 : 0) + 1;
     write_records(
         n, max_vertex_bytes, sink, options.progress, 0.0, vertex_share,
         [&](std::size_t first, std::size_t last, char* out) -> std::pair<std::size_t, std::size_t> {
@@ -1258,11 +1309,20 @@ void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
           for (std::size_t i = first; i < last; ++i) {
             const Vec3f& v = mesh.positions[i];
             if (!v.allFinite()) return {static_cast<std::size_t>(p - out), i};
-            p = put_float(p, v.x());
-            *p++ = ' ';
-            p = put_float(p, v.y());
-            *p++ = ' ';
-            p = put_float(p, v.z());
+            if (doubles) {
+              const Vec3d d = file_position(mesh, i);
+              p = put_double(p, d.x());
+              *p++ = ' ';
+              p = put_double(p, d.y());
+              *p++ = ' ';
+              p = put_double(p, d.z());
+            } else {
+              p = put_float(p, v.x());
+              *p++ = ' ';
+              p = put_float(p, v.y());
+              *p++ = ' ';
+              p = put_float(p, v.z());
+            }
             if (normals)
               for (int k = 0; k < 3; ++k) {
                 *p++ = ' ';
@@ -1306,7 +1366,8 @@ void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
     return;
   }
 
-  const std::size_t vertex_bytes = 12 + (normals ? 12 : 0) + (colors ? 4 : 0) + (materials ? 2 : 0);
+  const std::size_t position_bytes = doubles ? 24 : 12;
+  const std::size_t vertex_bytes = position_bytes + (normals ? 12 : 0) + (colors ? 4 : 0) + (materials ? 2 : 0);
   write_records(
       n, vertex_bytes, sink, options.progress, 0.0, vertex_share,
       [&](std::size_t first, std::size_t last, char* out) -> std::pair<std::size_t, std::size_t> {
@@ -1315,8 +1376,13 @@ void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
           const Vec3f& v = mesh.positions[i];
           if (!(finite_float(v.x()) && finite_float(v.y()) && finite_float(v.z())))
             return {static_cast<std::size_t>(p - out), i};
-          for (int k = 0; k < 3; ++k) store_le(p + 4 * k, v[k]);
-          p += 12;
+          if (doubles) {
+            const Vec3d d = file_position(mesh, i);
+            for (int k = 0; k < 3; ++k) store_le(p + 8 * k, d[k]);
+          } else {
+            for (int k = 0; k < 3; ++k) store_le(p + 4 * k, v[k]);
+          }
+          p += position_bytes;
           if (normals) {
             for (int k = 0; k < 3; ++k) store_le(p + 4 * k, mesh.normals[i][k]);
             p += 12;

@@ -16,6 +16,7 @@
 #include <system_error>
 
 #include "core/errors.h"
+#include "core/mesh.h"
 #include "core/progress.h"
 #include "io/byte_sink.h"
 
@@ -84,17 +85,19 @@ bool parse_integer(std::string_view token, Int& value) {
 }
 
 //! Walks a text buffer line by line. Tokens are runs of non-blank characters on the current line; a
-//! token starting with the comment character ends the line.
+//! token starting with the comment character ends the line. With comment_ends_tokens, the comment
+//! character also ends a token it appears inside (OFF: "0#red" is the number 0 and a comment).
 class Scanner {
  public:
   Scanner(std::span<const char> bytes, const std::filesystem::path& name, char comment = '#',
-          bool line_continuations = false)
+          bool line_continuations = false, bool comment_ends_tokens = false)
       : begin_(bytes.data()),
         pos_(bytes.data()),
         end_(bytes.data() + bytes.size()),
         name_(name),
         comment_(comment),
-        continuations_(line_continuations) {}
+        continuations_(line_continuations),
+        comment_ends_tokens_(comment_ends_tokens) {}
 
   bool at_end() const { return pos_ == end_; }
   std::uint64_t line() const { return line_; }
@@ -154,7 +157,9 @@ class Scanner {
   std::string_view token() {
     if (at_line_end()) return {};
     const char* start = pos_;
-    while (pos_ != end_ && !is_space(*pos_) && !(continuations_ && *pos_ == '\\' && continues_line())) ++pos_;
+    while (pos_ != end_ && !is_space(*pos_) && !(comment_ends_tokens_ && *pos_ == comment_) &&
+           !(continuations_ && *pos_ == '\\' && continues_line()))
+      ++pos_;
     return {start, static_cast<std::size_t>(pos_ - start)};
   }
 
@@ -213,6 +218,7 @@ class Scanner {
   const std::filesystem::path& name_;
   char comment_;
   bool continuations_;
+  bool comment_ends_tokens_;
   std::uint64_t line_ = 1;
   std::size_t next_report_ = 0;
 };
@@ -241,6 +247,12 @@ class TextWriter {
   }
   //! Shortest text that parses back to exactly this float.
   void number(float value) {
+    reserve(kMaxNumberChars);
+    used_ += static_cast<std::size_t>(std::to_chars(buffer_ + used_, buffer_ + kCapacity, value).ptr -
+                                      (buffer_ + used_));
+  }
+  //! Shortest text that parses back to exactly this double.
+  void number(double value) {
     reserve(kMaxNumberChars);
     used_ += static_cast<std::size_t>(std::to_chars(buffer_ + used_, buffer_ + kCapacity, value).ptr -
                                       (buffer_ + used_));
@@ -276,6 +288,23 @@ class TextWriter {
   std::size_t used_ = 0;
   char buffer_[kCapacity];
 };
+
+//! "x y z" of vertex i: the float position, or for a shifted mesh (Mesh::global_shift) the file's own
+//! coordinates in double, so that the written file has the coordinates the source had.
+inline void write_position(TextWriter& writer, const Mesh& mesh, std::size_t i) {
+  const auto put = [&](const auto& p) {
+    writer.number(p.x());
+    writer.character(' ');
+    writer.number(p.y());
+    writer.character(' ');
+    writer.number(p.z());
+  };
+  if (mesh.global_shift == Vec3d::Zero()) {
+    put(mesh.positions[i]);
+  } else {
+    put(file_position(mesh, i));
+  }
+}
 
 //! A colour component given as a float in [0, 1], as a byte. Values a rounding error outside are clamped.
 inline bool unit_float_to_byte(float value, std::uint8_t& byte) {

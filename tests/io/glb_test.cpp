@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
@@ -14,6 +15,7 @@
 #include "core/errors.h"
 #include "expect_io_error.h"
 #include "io/formats.h"
+#include "io/mesh_io.h"
 #include "support/test_meshes.h"
 
 namespace scanpaint {
@@ -311,7 +313,96 @@ TEST(Glb, StanfordBunnyRoundTripWhenPresent) {
   EXPECT_EQ(back.triangles, m.triangles);
 }
 
+// Blender's exporter gives every corner its own vertex (per-corner colours); a soup of the sphere's
+// triangles, each corner coloured by its triangle.
+Mesh corner_split(const Mesh& indexed) {
+  Mesh soup;
+  for (std::size_t f = 0; f < indexed.face_count(); ++f) {
+    Triangle t;
+    for (int c = 0; c < 3; ++c) {
+      t[c] = static_cast<std::uint32_t>(soup.positions.size());
+      soup.positions.push_back(indexed.positions[indexed.triangles[f][c]]);
+      soup.colors.push_back({static_cast<std::uint8_t>(f), static_cast<std::uint8_t>(c), 7, 255});
+    }
+    soup.triangles.push_back(t);
+  }
+  return soup;
+}
+
+TEST(GlbWeld, WeldOptionMergesSplitCornersInOrderOfFirstOccurrence) {
+  const Mesh sphere = test::icosphere(2);
+  const Mesh soup = corner_split(sphere);
+  const std::vector<char> bytes = write(soup);
+  const std::span<const char> span(bytes.data(), bytes.size());
+
+  const Mesh kept = read_mesh_from_memory(span, MeshFormat::glb, "split.glb");
+  EXPECT_EQ(kept.vertex_count(), 3 * sphere.face_count());  // without the option, nothing changes
+
+  ReadOptions weld;
+  weld.weld = true;
+  const Mesh welded = read_mesh_from_memory(span, MeshFormat::glb, "split.glb", weld);
+  ASSERT_EQ(welded.vertex_count(), sphere.vertex_count());
+  // Independently: the n-th distinct position met in corner order becomes vertex n.
+  std::map<std::array<float, 3>, std::uint32_t> seen;
+  std::vector<std::uint32_t> expected_index(soup.vertex_count());
+  for (std::size_t i = 0; i < soup.vertex_count(); ++i) {
+    const Vec3f& p = soup.positions[i];
+    const auto [it, inserted] = seen.try_emplace({p.x(), p.y(), p.z()}, static_cast<std::uint32_t>(seen.size()));
+    expected_index[i] = it->second;
+    if (inserted) {
+      EXPECT_EQ(welded.positions[it->second], p);
+      EXPECT_EQ(welded.colors[it->second], soup.colors[i]) << "the first occurrence's colour is kept";
+    }
+  }
+  for (std::size_t f = 0; f < soup.face_count(); ++f) {
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(welded.triangles[f][c], expected_index[soup.triangles[f][c]]);
+  }
+  // Deterministic, and a second weld finds nothing more.
+  Mesh again = read_mesh_from_memory(span, MeshFormat::glb, "split.glb", weld);
+  EXPECT_EQ(again.triangles, welded.triangles);
+  EXPECT_EQ(weld_by_position(again), 0u);
+  EXPECT_EQ(again.positions, welded.positions);
+}
+
+TEST(GlbWeld, SignedZerosWeldAndUnreferencedDuplicatesGo) {
+  Mesh m;
+  m.positions = {{0.0f, 1, 0}, {1, 0, 0}, {-0.0f, 1, 0}, {0, 0, 1}, {1, 0, 0}};
+  m.triangles = {{0, 1, 3}, {2, 3, 1}};
+  compute_vertex_normals(m);
+  EXPECT_EQ(weld_by_position(m), 2u);
+  ASSERT_EQ(m.vertex_count(), 3u);
+  EXPECT_EQ(m.normals.size(), 3u);
+  EXPECT_EQ(m.triangles, (std::vector<Triangle>{{0, 1, 2}, {0, 2, 1}}));
+}
+
 // Failure classes: each names the file and the byte offset.
+
+TEST(GlbErrors, RequiredExtensionsAreRefusedByName) {
+  for (const char* extension : {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_mesh_quantization"}) {
+    Glb glb = split(write(test::tetrahedron()));
+    glb.doc["extensionsUsed"] = json::array({extension});
+    glb.doc["extensionsRequired"] = json::array({extension});
+    EXPECT_IO_ERROR(parse(assemble(glb), "ext.glb"), "ext.glb: byte 20", extension, "does not support");
+    // Merely used (with uncompressed fallback data): read as usual.
+    glb.doc.erase("extensionsRequired");
+    EXPECT_EQ(parse(assemble(glb)).vertex_count(), 4u);
+  }
+  // Extensions about materials and textures do not change the geometry.
+  Glb glb = split(write(test::tetrahedron()));
+  glb.doc["extensionsRequired"] = json::array({"KHR_materials_unlit", "KHR_texture_transform"});
+  EXPECT_EQ(parse(assemble(glb)).vertex_count(), 4u);
+}
+
+// What a Draco file looks like to a reader that ignores the extension: accessors with no bufferView.
+TEST(GlbErrors, AccessorsWithoutDataAreRefusedNotReadAsZeros) {
+  Glb glb = split(write(test::tetrahedron()));
+  json& primitive = glb.doc["meshes"][0]["primitives"][0];
+  glb.doc["accessors"][primitive["attributes"]["POSITION"].get<int>()].erase("bufferView");
+  EXPECT_IO_ERROR(parse(assemble(glb), "draco.glb"), "draco.glb: byte 20", "accessor 0", "no bufferView");
+  glb = split(write(test::tetrahedron()));
+  glb.doc["accessors"][glb.doc["meshes"][0]["primitives"][0]["indices"].get<int>()].erase("bufferView");
+  EXPECT_IO_ERROR(parse(assemble(glb), "indices.glb"), "indices.glb: byte 20", "no bufferView");
+}
 
 TEST(GlbErrors, NotAGlbFile) {
   std::vector<char> bytes = write(test::tetrahedron());

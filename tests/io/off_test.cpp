@@ -52,6 +52,37 @@ TEST(Off, AcceptsCountsOnTheKeywordLineNoEdgeCountAndNoKeyword) {
   EXPECT_EQ(parse("4 1 0\n" + body).triangles, kQuad);
 }
 
+// CGAL's sample files put comments right after numbers.
+TEST(Off, CommentRightAfterANumber) {
+  const Mesh m = parse(
+      "OFF#cgal\n"
+      "4 1 0#counts\n"
+      "0 0 0\n1 0 0#red\n1 1 0 # spaced\n0 1 0#\n"
+      "4 0 1 2 3#quad\n");
+  ASSERT_EQ(m.vertex_count(), 4u);
+  EXPECT_EQ(m.positions[1], Vec3f(1, 0, 0));
+  EXPECT_EQ(m.triangles, kQuad);
+  const Mesh colored = parse("COFF\n4 1 0\n0 0 0 255 0 0#red\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n");
+  ASSERT_TRUE(colored.has_colors());
+  EXPECT_EQ(colored.colors[0], (Rgba8{255, 0, 0, 255}));
+}
+
+TEST(Off, WrittenOnOneLine) {
+  EXPECT_EQ(parse("OFF 4 1 0 0 0 0 1 0 0 1 1 0 0 1 0 4 0 1 2 3").triangles, kQuad);
+  const Mesh m = parse("OFF 4 2 0  0 0 0  1 0 0  1 1 0  0 1 0  3 0 1 2  3 0 2 3\n");
+  EXPECT_EQ(m.positions[2], Vec3f(1, 1, 0));
+  EXPECT_EQ(m.triangles, kQuad);
+  // Records may then span lines, with comments between them.
+  EXPECT_EQ(parse("4 1 0 0 0 0 1 0\n0 # split\n1 1 0 0 1 0 4\n0 1 2 3\n").triangles, kQuad);
+  const Mesh colored = parse("COFF 3 1 0 0 0 0 255 0 0 255 1 0 0 0 255 0 128 0 1 0 0 0 255 255 3 0 1 2");
+  ASSERT_TRUE(colored.has_colors());
+  EXPECT_EQ(colored.colors[1], (Rgba8{0, 255, 0, 128}));
+  EXPECT_IO_ERROR(parse("OFF 3 1 0 0 0 0 1 0 0 0 1 0 3 0 1 2 9", "extra.off"), "extra.off: line 1",
+                  "after the last face");
+  EXPECT_IO_ERROR(parse("OFF 3 1 0 0.0 0.0 0.0 1.0 0 0 0 1 0 3 0 1", "short.off"), "short.off: line 1",
+                  "unexpected end of file");
+}
+
 TEST(Off, ReadsIntegerAndFloatColours) {
   const Mesh m = parse(
       "COFF\n4 1 0\n"

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -477,6 +478,149 @@ TEST(PlyErrors, TruncatedBinary) {
   // Cut inside the vertices: the header's counts no longer fit, which is refused before reading.
   const std::string header = binary_header(4, 2);
   EXPECT_THAT(read_error(b.str().substr(0, header.size() + 40)), HasSubstr("name.ply: line 3: element 'vertex'"));
+}
+
+// A survey-scale grid: 1 cm spacing at UTM-like coordinates, where a float's spacing is 0.03-0.5 m.
+struct SurveyGrid {
+  std::vector<Vec3d> points;
+  std::vector<Triangle> triangles;
+};
+
+SurveyGrid survey_grid(int n) {
+  SurveyGrid grid;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i)
+      grid.points.push_back({500000.123 + 0.01 * i, 4500000.456 + 0.01 * j, 123.4 + 0.001 * ((i * 7 + j * 3) % 5)});
+  for (int j = 0; j + 1 < n; ++j)
+    for (int i = 0; i + 1 < n; ++i) {
+      const auto v = static_cast<std::uint32_t>(j * n + i);
+      const auto w = static_cast<std::uint32_t>(n);
+      grid.triangles.push_back({v, v + 1, v + w + 1});
+      grid.triangles.push_back({v, v + w + 1, v + w});
+    }
+  return grid;
+}
+
+std::string double_ply(const SurveyGrid& grid, bool ascii) {
+  std::string header = std::string("ply\nformat ") + (ascii ? "ascii" : "binary_little_endian") +
+                       " 1.0\nelement vertex " + std::to_string(grid.points.size()) +
+                       "\nproperty double x\nproperty double y\nproperty double z\nelement face " +
+                       std::to_string(grid.triangles.size()) + "\nproperty list uchar int vertex_indices\nend_header\n";
+  if (ascii) {
+    char buffer[64];
+    for (const Vec3d& p : grid.points) {
+      for (int k = 0; k < 3; ++k) {
+        header.append(buffer, std::to_chars(buffer, buffer + sizeof buffer, p[k]).ptr);
+        header += k < 2 ? ' ' : '\n';
+      }
+    }
+    for (const Triangle& t : grid.triangles)
+      header += "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + "\n";
+    return header;
+  }
+  Bytes b(header, false);
+  for (const Vec3d& p : grid.points) b.put(p.x(), p.y(), p.z());
+  for (const Triangle& t : grid.triangles) b.put(std::uint8_t{3}, static_cast<int>(t[0]), static_cast<int>(t[1]), static_cast<int>(t[2]));
+  return b.str();
+}
+
+TEST(PlyGlobalShift, SurveyCoordinatesKeepTheirPrecision) {
+  const SurveyGrid grid = survey_grid(40);
+  for (const bool ascii : {false, true}) {
+    const Mesh m = read(double_ply(grid, ascii));
+    ASSERT_EQ(m.vertex_count(), grid.points.size());
+    // A shift of whole units near the centre, so the floats are small.
+    EXPECT_EQ(m.global_shift, Vec3d(500000, 4500001, 123)) << "ascii " << ascii;
+    std::size_t collapsed = 0;
+    for (const Triangle& t : m.triangles) collapsed += face_normal_weighted(m, t).norm() > 0 ? 0 : 1;
+    EXPECT_EQ(collapsed, 0u);
+    double worst = 0;
+    for (std::size_t i = 0; i < grid.points.size(); ++i)
+      worst = std::max(worst, (m.positions[i].cast<double>() + m.global_shift - grid.points[i]).cwiseAbs().maxCoeff());
+    EXPECT_LT(worst, 1e-6);
+    // Without the shift the same file collapses (what float alone did): the check has teeth.
+    const Vec3f a = grid.points[0].cast<float>(), b = grid.points[1].cast<float>();
+    EXPECT_EQ(a.x(), b.x());
+  }
+}
+
+TEST(PlyGlobalShift, RoundTripKeepsTheDoubleCoordinatesExactly) {
+  const SurveyGrid grid = survey_grid(12);
+  for (const bool ascii : {false, true}) {
+    const Mesh m = read(double_ply(grid, false));
+    WriteOptions options;
+    options.ascii = ascii;
+    const std::string written = write(m, options);
+    EXPECT_NE(written.find("property double x"), std::string::npos);
+    const Mesh back = read(written);
+    EXPECT_EQ(back.global_shift, m.global_shift);
+    ASSERT_EQ(back.source_positions.size(), grid.points.size());
+    for (std::size_t i = 0; i < grid.points.size(); ++i) ASSERT_EQ(back.source_positions[i], grid.points[i]) << i;
+    expect_bit_exact(back.positions, m.positions);
+    EXPECT_EQ(back.triangles, grid.triangles);
+  }
+  // A vertex moved after reading is written as its float plus the shift.
+  Mesh moved = read(double_ply(grid, false));
+  moved.positions[5] += Vec3f(0.25f, 0, 0);
+  const Mesh back = read(write(moved));
+  EXPECT_NEAR(back.source_positions[5].x(), grid.points[5].x() + 0.25, 1e-6);
+  EXPECT_EQ(back.source_positions[6], grid.points[6]);
+}
+
+TEST(PlyGlobalShift, NoShiftNearTheOriginOrWhenItWouldNotHelp) {
+  SurveyGrid grid = survey_grid(3);
+  for (Vec3d& p : grid.points) p -= Vec3d(500000, 4500000, 0);
+  const Mesh local = read(double_ply(grid, false));
+  EXPECT_EQ(local.global_shift, Vec3d::Zero());
+  EXPECT_TRUE(local.source_positions.empty());
+  // Data spanning the origin to far away: a shift would gain nothing.
+  grid.points[0] = {-3e6, 0, 0};
+  grid.points[1] = {3e6, 0, 0};
+  EXPECT_EQ(read(double_ply(grid, false)).global_shift, Vec3d::Zero());
+  // Writing an unshifted mesh stays float.
+  EXPECT_NE(write(local).find("property float x"), std::string::npos);
+}
+
+// A header that declares fewer records than the body holds is caught at the first byte left over.
+TEST(PlyErrors, DataBeyondTheDeclaredCountsAscii) {
+  const std::string body = "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  EXPECT_EQ(read(kAsciiTriangle + body + "\n  \r\n").face_count(), 1u);  // trailing whitespace is fine
+  const std::string text = kAsciiTriangle + body + "3 2 1 0\n";  // a second face, header says 1
+  EXPECT_THAT(read_error(text), HasSubstr("name.ply: line 14: byte " + std::to_string(kAsciiTriangle.size() + body.size()) +
+                                          ": 8 bytes of data after the last element"));
+  // One vertex more than declared: the faces are read off by one record and data is left over.
+  std::string vertices = kAsciiTriangle;
+  vertices.replace(vertices.find("vertex 3"), 8, "vertex 2");
+  EXPECT_THAT(read_error(vertices + body), HasSubstr("name.ply: line 12: byte"));  // face "0 1 0" has 0 indices
+}
+
+TEST(PlyErrors, DataBeyondTheDeclaredCountsBinary) {
+  const Bytes two = binary_triangles(4, {{0, 1, 2}, {1, 2, 3}});
+  std::string one_declared = two.str();
+  one_declared.replace(one_declared.find("face 2"), 6, "face 1");
+  EXPECT_THAT(read_error(one_declared),
+              HasSubstr("name.ply: byte " + std::to_string(two.size() - 13) + ": 13 bytes of data after the last"));
+  EXPECT_EQ(read(two.str() + "\n").face_count(), 2u);
+}
+
+// OBJ calls a face with fewer than three vertices an error; so does PLY now, at the face's count.
+TEST(PlyErrors, FacesWithFewerThanThreeIndices) {
+  const std::string text = kAsciiTriangle;
+  std::string two_faces = text;
+  two_faces.replace(two_faces.find("face 1"), 6, "face 2");
+  const std::string body = "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  EXPECT_THAT(read_error(two_faces + body + "2 0 1\n"),
+              HasSubstr("name.ply: line 14: byte " + std::to_string(two_faces.size() + body.size()) +
+                        ": element 'face' record 1: a face with 2 vertex indices"));
+  EXPECT_THAT(read_error(two_faces + body + "0\n"), HasSubstr("a face with 0 vertex indices"));
+
+  Bytes b(binary_header(3, 2), false);
+  for (int v = 0; v < 3; ++v) b.put(float(v), 0.5f, -0.5f);
+  b.put(std::uint8_t{3}, 0, 1, 2);
+  const std::size_t count_offset = b.size();
+  b.put(std::uint8_t{1}, 2);
+  EXPECT_THAT(read_error(b.str()), HasSubstr("name.ply: byte " + std::to_string(count_offset) +
+                                             ": element 'face' record 1: a face with 1 vertex indices"));
 }
 
 TEST(PlyErrors, IndexOutOfRangeAscii) {
