@@ -13,6 +13,7 @@ void add_convert_command(CLI::App& app) {
     std::string input, output;
     int subdivide = 0;
     bool ascii = false;
+    bool weld = false;
   };
   auto options = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("convert", "Convert a mesh between formats (chosen by extension)");
@@ -21,6 +22,9 @@ void add_convert_command(CLI::App& app) {
   cmd->add_option("--subdivide", options->subdivide, "Levels of 1->4 midpoint subdivision")
       ->check(CLI::Range(0, 8));
   cmd->add_flag("--ascii", options->ascii, "Write PLY as ASCII instead of binary little-endian");
+  cmd->add_flag("--weld", options->weld,
+                "Merge vertices at exactly the same position, in order of first occurrence (renumbers vertices; "
+                "for GLB that splits every corner, as Blender writes)");
   cmd->callback([options] {
     // Refuse an unsupported output before doing any work.
     const MeshFormat out_format = format_from_extension(options->output);
@@ -29,8 +33,15 @@ void add_convert_command(CLI::App& app) {
     TerminalProgress progress;
     ReadOptions read_options;
     read_options.progress = &progress;
+    read_options.weld = options->weld;
     Mesh mesh = read_mesh(options->input, read_options);
-    if (options->subdivide > 0) mesh = subdivide_midpoint(mesh, options->subdivide, &progress);
+    if (options->subdivide > 0) {
+      Mesh subdivided = subdivide_midpoint(mesh, options->subdivide, &progress);
+      // Subdivision keeps the original vertices first, so their shift and exact coordinates still apply.
+      subdivided.global_shift = mesh.global_shift;
+      subdivided.source_positions = std::move(mesh.source_positions);
+      mesh = std::move(subdivided);
+    }
     WriteOptions write_options;
     write_options.ascii = options->ascii;
     write_options.progress = &progress;

@@ -14,16 +14,20 @@ void add_info_command(CLI::App& app) {
   struct Options {
     std::string mesh;
     bool json = false;
+    bool weld = false;
   };
   auto options = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("info", "Describe a mesh: counts, topology, bounds, colours");
   cmd->add_option("MESH", options->mesh, "Mesh file (.ply .obj .off .stl .glb)")->required();
   cmd->add_flag("--json", options->json, "Print one JSON object instead of text");
+  cmd->add_flag("--weld", options->weld,
+                "Merge vertices at exactly the same position first (renumbers vertices; for GLB that splits corners)");
   cmd->callback([options] {
     TerminalProgress progress;
     const auto t0 = std::chrono::steady_clock::now();
     ReadOptions read_options;
     read_options.progress = &progress;
+    read_options.weld = options->weld;
     const Mesh mesh = read_mesh(options->mesh, read_options);
     const auto t1 = std::chrono::steady_clock::now();
     const Topology topology = build_topology(mesh);
@@ -52,6 +56,8 @@ void add_info_command(CLI::App& app) {
       j["bounds_max"] = {hi.x(), hi.y(), hi.z()};
       j["diagonal"] = box.diagonal();
       j["units"] = to_string(mesh.units);
+      // The file's coordinates are the bounds above plus this (a survey-scale file moved to a local origin).
+      j["global_shift"] = {mesh.global_shift.x(), mesh.global_shift.y(), mesh.global_shift.z()};
       j["colors"] = mesh.has_colors();
       j["normals"] = mesh.has_normals();
       j["materials"] = mesh.has_materials();
@@ -72,7 +78,15 @@ void add_info_command(CLI::App& app) {
               << "duplicate faces:       " << report.duplicate_faces << "\n"
               << std::setprecision(6) << "bounds:                (" << lo.x() << ", " << lo.y() << ", " << lo.z()
               << ") .. (" << hi.x() << ", " << hi.y() << ", " << hi.z() << ") " << to_string(mesh.units) << "\n"
-              << "diagonal:              " << box.diagonal() << " " << to_string(mesh.units) << "\n"
+              << "diagonal:              " << box.diagonal() << " " << to_string(mesh.units) << "\n";
+    if (mesh.global_shift != Vec3d::Zero()) {
+      std::cout << std::setprecision(17) << "global shift:          (" << mesh.global_shift.x() << ", "
+                << mesh.global_shift.y() << ", " << mesh.global_shift.z()
+                << ") (file coordinates = bounds + shift; written back on export)\n"
+                << std::setprecision(6);
+    }
+    std::cout
+              << "colours:               " << (mesh.has_colors() ? "yes" : "no") << "\n"
               << "colours:               " << (mesh.has_colors() ? "yes" : "no") << "\n"
               << "normals:               " << (mesh.has_normals() ? "yes" : "no") << "\n"
               << "lighting coefficients: " << (mesh.has_materials() ? "yes" : "no") << "\n"

@@ -59,6 +59,55 @@ TEST(CliConvert, SubdividesAndKeepsOriginalVerticesFirst) {
   for (std::size_t v = 0; v < original.vertex_count(); ++v) ASSERT_EQ(converted.positions[v], original.positions[v]);
 }
 
+// A double PLY at UTM-like coordinates: info reports the shift; convert (with subdivision too) writes the
+// file's coordinates back, not the shifted ones.
+TEST(CliInfo, ReportsTheGlobalShiftAndConvertWritesItBack) {
+  test::TempDir dir;
+  const auto in = (dir / "survey.ply").string();
+  {
+    std::ofstream f(in);
+    f << "ply\nformat ascii 1.0\nelement vertex 3\nproperty double x\nproperty double y\nproperty double z\n"
+         "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+         "500000.12 4500000.34 100.5\n500000.13 4500000.34 100.5\n500000.12 4500000.35 100.5\n3 0 1 2\n";
+  }
+  auto r = run({cli_path(), "info", in, "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["global_shift"], nlohmann::json::array({500000.0, 4500000.0, 101.0}));
+  r = run({cli_path(), "info", in});
+  EXPECT_NE(r.out.find("global shift:"), std::string::npos) << r.out;
+  for (const char* extra : {"", "--subdivide"}) {
+    const auto out = (dir / "out.ply").string();
+    r = std::string(extra).empty() ? run({cli_path(), "convert", in, out}) : run({cli_path(), "convert", in, out, extra, "1"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const Mesh back = read_mesh(out);
+    ASSERT_GE(back.source_positions.size(), 3u);
+    EXPECT_EQ(back.source_positions[1], Vec3d(500000.13, 4500000.34, 100.5)) << extra;
+  }
+}
+
+// --weld merges corners split by the exporter; without it the file's vertices are kept as they are.
+TEST(CliConvert, WeldMergesSplitCorners) {
+  test::TempDir dir;
+  const auto in = (dir / "split.obj").string();
+  {
+    std::ofstream f(in);
+    f << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 4 5 6\n";
+  }
+  auto r = run({cli_path(), "info", in, "--json", "--weld"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["vertices"], 4);
+  const auto out = (dir / "welded.ply").string();
+  r = run({cli_path(), "convert", in, out, "--weld"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Mesh welded = read_mesh(out);
+  EXPECT_EQ(welded.vertex_count(), 4u);
+  EXPECT_EQ(welded.triangles, (std::vector<Triangle>{{0, 1, 2}, {1, 3, 2}}));
+  r = run({cli_path(), "convert", in, out});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_mesh(out).vertex_count(), 6u);
+}
+
 TEST(CliErrors, MalformedInputExitsNonZeroAndWritesNothing) {
   test::TempDir dir;
   {
