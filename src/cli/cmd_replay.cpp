@@ -106,6 +106,26 @@ void print_stats(const ReplayStats& r, std::size_t vertices) {
   std::cout << j.dump(2) << "\n";
 }
 
+// A tip finite as a double may not be as the float the brush takes (a pose of 1e300, or a mesh_from_tracker
+// that overflows it); the brush would only say "tip is not finite". Said here, before anything is painted or
+// written, with the POSES.csv line.
+void check_tips_fit(const Options& o, const std::vector<tracking::PoseSample>& samples,
+                    const std::vector<std::uint64_t>& lines, const Similarity& mesh_from_tracker) {
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const tracking::PoseSample& s = samples[i];
+    if (s.station != o.station || !s.pressed) continue;
+    const Eigen::Vector3d tip = mesh_from_tracker.apply(s.position);
+    if (tip.allFinite() && tip.cast<float>().allFinite()) continue;
+    char where[160];
+    std::snprintf(where, sizeof where, "tip (%g, %g, %g) is (%g, %g, %g) in mesh coordinates", s.position.x(),
+                  s.position.y(), s.position.z(), tip.x(), tip.y(), tip.z());
+    throw IoError(o.poses,
+                  std::string(where) + ", beyond single precision" +
+                      (o.registration.empty() ? "" : " (through the registration " + o.registration + ")"),
+                  FileLocation{i < lines.size() ? std::optional<std::uint64_t>(lines[i]) : std::nullopt, std::nullopt});
+  }
+}
+
 void check_output_format(const std::string& output) {
   const MeshFormat format = format_from_extension(output);
   if (format != MeshFormat::ply && format != MeshFormat::glb)
@@ -120,9 +140,11 @@ void replay_plain(const Options& o) {
   read_options.progress = &progress;
   Mesh mesh = read_mesh(o.mesh, read_options);
   const bool had_normals = mesh.has_normals();
-  const std::vector<tracking::PoseSample> samples = tracking::read_pose_log(o.poses);
+  std::vector<std::uint64_t> lines;
+  const std::vector<tracking::PoseSample> samples = tracking::read_pose_log(o.poses, &lines);
   Similarity mesh_from_tracker;
   if (!o.registration.empty()) mesh_from_tracker = read_registration(o.registration).mesh_from_tracker;
+  check_tips_fit(o, samples, lines, mesh_from_tracker);
   const paint::Brush brush = paint::read_brush_file(o.brush, bounds(mesh).diagonal());
 
   paint::CanvasOptions canvas_options;
@@ -157,8 +179,10 @@ void replay_project(const Options& o) {
   std::vector<tracking::PoseSample> samples;
   std::optional<RegistrationRecord> registration;
   if (!o.recover_only) {
-    samples = tracking::read_pose_log(o.poses);
+    std::vector<std::uint64_t> lines;
+    samples = tracking::read_pose_log(o.poses, &lines);
     if (!o.registration.empty()) registration = read_registration(o.registration);
+    check_tips_fit(o, samples, lines, registration ? registration->mesh_from_tracker : Similarity{});
   }
   std::error_code error;
   std::unique_ptr<session::Session> s;

@@ -1,6 +1,8 @@
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "cli/commands.h"
 #include "core/errors.h"
@@ -30,8 +32,22 @@ int main(int argc, char** argv) {
 #endif
   try {
     app.parse(argc, argv);
+  } catch (const CLI::RequiredError& e) {
+    // "A subcommand is required" is all CLI11 says for a misspelt command: name it and list the commands.
+    const std::vector<std::string> extras = app.remaining();
+    if (!app.get_subcommands().empty() || extras.empty()) {
+      app.exit(e);
+      return 1;
+    }
+    std::cerr << "scanpaint: unknown command '" << extras.front() << "'; the commands are:";
+    for (const CLI::App* sub : app.get_subcommands({})) std::cerr << " " << sub->get_name();
+    std::cerr << "\nRun with --help for more information.\n";
+    return 1;
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version are "errors" of code 0. Every real one, a usage error included, exits 1 as the
+    // README promises, not with CLI11's own codes (104-108 and so on).
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 1;
   } catch (const scanpaint::IoError& e) {
     std::cerr << "scanpaint: error: " << e.what() << "\n";
     return 1;

@@ -84,8 +84,10 @@ std::string header(bool with_station) {
 
 }  // namespace
 
-std::vector<PoseSample> parse_pose_log(std::string_view text, const std::filesystem::path& name) {
+std::vector<PoseSample> parse_pose_log(std::string_view text, const std::filesystem::path& name,
+                                       std::vector<std::uint64_t>* lines) {
   std::vector<PoseSample> samples;
+  if (lines) lines->clear();
   std::uint64_t line_number = 0;
   std::size_t pos = 0;
   std::size_t columns = 0;
@@ -168,14 +170,15 @@ std::vector<PoseSample> parse_pose_log(std::string_view text, const std::filesys
     }
     previous_t = s.t_s;
     samples.push_back(s);
+    if (lines) lines->push_back(line_number);
   }
   return samples;
 }
 
-std::vector<PoseSample> read_pose_log(const std::filesystem::path& path) {
+std::vector<PoseSample> read_pose_log(const std::filesystem::path& path, std::vector<std::uint64_t>* lines) {
   const MappedFile file(path);
   const auto bytes = file.bytes();
-  return parse_pose_log(std::string_view(bytes.data(), bytes.size()), path);
+  return parse_pose_log(std::string_view(bytes.data(), bytes.size()), path, lines);
 }
 
 std::string format_pose_log(std::span<const PoseSample> samples, const PoseLogWriteOptions& options) {

@@ -11,6 +11,7 @@
 // kPoseLogQuaternionTolerance and are normalized on reading.
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <span>
@@ -34,10 +35,13 @@ struct PoseLogWriteOptions {
 
 //! Parses POSES.csv text; `name` is used in messages only. Throws IoError naming the file and line for a bad
 //! header, a wrong column count, an unparsable, infinite or NaN number, a non-unit quaternion, pressed not 0
-//! or 1, a station outside 1..64, or a time earlier than the line before.
-std::vector<PoseSample> parse_pose_log(std::string_view text, const std::filesystem::path& name);
+//! or 1, a station outside 1..64, or a time earlier than the line before. With `lines`, it receives the
+//! 1-based line of each sample (blank lines are skipped, so a sample's line is not its index + 2), for
+//! messages about a sample that only a later step finds unusable.
+std::vector<PoseSample> parse_pose_log(std::string_view text, const std::filesystem::path& name,
+                                       std::vector<std::uint64_t>* lines = nullptr);
 //! Reads and parses the file; throws IoError as parse_pose_log, or when the file cannot be read.
-std::vector<PoseSample> read_pose_log(const std::filesystem::path& path);
+std::vector<PoseSample> read_pose_log(const std::filesystem::path& path, std::vector<std::uint64_t>* lines = nullptr);
 
 //! The CSV text of samples (numbers in shortest round-trip form). Throws InvalidInput for a non-finite value,
 //! a station other than 1 under StationColumn::never, or times that go backwards.

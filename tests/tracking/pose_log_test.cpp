@@ -90,6 +90,14 @@ TEST(PoseLog, AcceptsCrLfBlankLinesAndNearUnitQuaternions) {
   EXPECT_NEAR(samples[0].orientation.norm(), 1.0, 1e-15);
 }
 
+TEST(PoseLog, ReportsTheLineOfEachSample) {
+  const std::string text = "t,x,y,z,qw,qx,qy,qz,pressed\n0,1,2,3,1,0,0,0,0\n\n\n0.1,1,2,3,1,0,0,0,1\r\n0.2,1,2,3,1,0,0,0,1";
+  std::vector<std::uint64_t> lines = {99};
+  const auto samples = parse_pose_log(text, "p.csv", &lines);
+  ASSERT_EQ(samples.size(), 3u);
+  EXPECT_EQ(lines, (std::vector<std::uint64_t>{2, 5, 6}));
+}
+
 TEST(PoseLog, RejectsBadInputNamingFileAndLine) {
   EXPECT_THAT(error_of(""), HasSubstr("poses.csv: line 1: bad header"));
   EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz\n"), HasSubstr("line 1: bad header"));
