@@ -1,9 +1,11 @@
+#include <algorithm>
 #include <csignal>
 #include <iostream>
 #include <memory>
 #include <thread>
 
 #include "cli/commands.h"
+#include "cli/option_checks.h"
 #include "core/errors.h"
 #include "io/mesh_io.h"
 #include "registration/registration_file.h"
@@ -35,8 +37,18 @@ void add_emulate_command(CLI::App& app) {
     bool reference_sensor = false, move_object = false, exit_when_done = false;
   };
   auto o = std::make_shared<Options>();
-  CLI::App* emulate = app.add_subcommand("emulate", "Emulate a tracker device");
-  emulate->require_subcommand(1);
+  CLI::App* emulate = app.add_subcommand("emulate", "Emulate a tracker device (known devices: fastrak)");
+  // The device is checked here rather than by require_subcommand, whose message does not list the devices.
+  emulate->allow_extras();
+  emulate->callback([emulate] {
+    const std::vector<std::string> extras = emulate->remaining();
+    if (!extras.empty()) {
+      const auto device = std::find_if(extras.begin(), extras.end(), [](const std::string& a) { return !a.empty() && a[0] != '-'; });
+      throw InvalidInput("emulate: unknown device '" + (device == extras.end() ? extras.front() : *device) +
+                         "' (known devices: fastrak)");
+    }
+    if (emulate->get_subcommands().empty()) throw InvalidInput("emulate: name a device (known devices: fastrak)");
+  });
   CLI::App* cmd = emulate->add_subcommand(
       "fastrak",
       "A virtual Polhemus FASTRAK on a pseudo-terminal: the object placed in a hidden tracker frame (inches) and a "
@@ -44,40 +56,58 @@ void add_emulate_command(CLI::App& app) {
   cmd->add_option("--object", o->object, "The physical object's mesh")->required();
   cmd->add_option("--link", o->link, "Where to link the pseudo-terminal's slave (the driver's port)")->required();
   cmd->add_option("--truth", o->truth, "Write the hidden placement here (REG.json: mesh_from_tracker)");
-  cmd->add_option("--seed", o->seed, "Seed of the random placement, the noise and the hand");
+  cmd->add_option("--seed", o->seed, "Seed of the random placement, the noise and the hand")->check(unsigned_64());
   cmd->add_option("--placement", o->placement, "Place the object by this REG.json instead of at random");
   cmd->add_option("--mesh-units", o->mesh_units, "Units of the mesh (m, cm, mm, in) when the file does not say");
-  cmd->add_option("--rate", o->rate_hz, "Record rate shared by the active stations (Hz)");
-  cmd->add_option("--noise-in", o->noise_in, "Position noise, RMS per axis (inches)");
-  cmd->add_option("--noise-deg", o->noise_deg, "Orientation noise, RMS per axis (degrees)");
-  cmd->add_option("--baud", o->baud, "Line rate the device is limited by (0: none)");
+  // Every number is checked finite before its range: CLI11's range checks let NaN through.
+  const CLI::Validator finite = finite_number<double>();
+  cmd->add_option("--rate", o->rate_hz, "Record rate shared by the active stations (Hz)")
+      ->check(positive_number());
+  cmd->add_option("--noise-in", o->noise_in, "Position noise, RMS per axis (inches)")
+      ->check(non_negative_number());
+  cmd->add_option("--noise-deg", o->noise_deg, "Orientation noise, RMS per axis (degrees)")
+      ->check(non_negative_number());
+  cmd->add_option("--baud", o->baud, "Line rate the device is limited by (0: none)")->check(non_negative_number());
   cmd->add_option("--faults", o->faults, "Faults: garbage=P,drop=P,truncate=P,error=P (per record), disconnect=T[:D], reset=T (seconds)");
-  auto* scan = cmd->add_option("--scan", o->scan, "Touch N random surface points (registration samples)");
-  cmd->add_option("--lift-fraction", o->lift_fraction, "Share of scan samples taken with the tip lifted");
+  auto* scan = cmd->add_option("--scan", o->scan, "Touch N random surface points (registration samples)")
+                   ->check(unsigned_64());
+  cmd->add_option("--lift-fraction", o->lift_fraction, "Share of scan samples taken with the tip lifted")
+      ->check(finite)
+      ->check(CLI::Range(0.0, 1.0));
   auto* pairs = cmd->add_option("--pairs", o->pairs, "Touch these vertices in turn")->delimiter(',');
-  cmd->add_option("--dwell", o->dwell_s, "Seconds each pair vertex is touched");
+  cmd->add_option("--dwell", o->dwell_s, "Seconds each pair vertex is touched")->check(positive_number());
   auto* strokes = cmd->add_option("--strokes", o->strokes, "Follow these strokes (CSV: stroke,x,y,z in mesh units)");
-  cmd->add_option("--stroke-speed", o->stroke_speed, "Stroke speed (inches per second)");
-  auto* pivot = cmd->add_option("--pivot", o->pivot_s, "Pivot the stylus about a divot for this many seconds");
+  cmd->add_option("--stroke-speed", o->stroke_speed, "Stroke speed (inches per second)")
+      ->check(positive_number());
+  auto* pivot = cmd->add_option("--pivot", o->pivot_s, "Pivot the stylus about a divot for this many seconds")
+                    ->check(positive_number());
   scan->excludes(pairs)->excludes(strokes)->excludes(pivot);
   pairs->excludes(strokes)->excludes(pivot);
   strokes->excludes(pivot);
   cmd->add_flag("--reference-sensor", o->reference_sensor, "A second sensor (station 2) fixed to the object");
   cmd->add_flag("--move-object", o->move_object, "Move the object (with its sensor) now and then");
   cmd->add_option("--tip-offset", o->tip_offset, "Sensor to physical tip, sensor frame, inches (X,Y,Z)")
+      ->check(finite)
       ->delimiter(',')
       ->expected(3);
   cmd->add_option("--factory-tip-offset", o->factory_tip_offset,
                   "The tip offset the device applies at power-up (default: the physical one)")
+      ->check(finite)
       ->delimiter(',')
       ->expected(3);
   cmd->add_option("--distortion", o->distortion, "Field distortion near a point: CX,CY,CZ,RADIUS,STRENGTH (inches)")
+      ->check(finite)
       ->delimiter(',')
       ->expected(5);
-  cmd->add_option("--duration", o->duration_s, "Stop after this many seconds");
+  // Without --duration it runs until interrupted; 0 or less used to mean the same, silently.
+  cmd->add_option("--duration", o->duration_s, "Stop after this many seconds (> 0)")
+      ->check(positive_number());
   cmd->add_flag("--exit-when-done", o->exit_when_done, "Stop once the script has been played");
 
-  cmd->callback([o] {
+  cmd->callback([o, emulate] {
+    // CLI11 runs this before emulate's own callback: refuse stray arguments before running for ever.
+    if (!emulate->remaining().empty())
+      throw InvalidInput("emulate: unexpected argument '" + emulate->remaining().front() + "' before the device");
     Mesh mesh = read_mesh(o->object);
     LengthUnit units = o->mesh_units.empty() ? mesh.units : parse_length_unit(o->mesh_units);
     double inches_per_unit = 0;

@@ -180,6 +180,38 @@ TEST(TrackingCli, EmulateRejectsBadArgumentsWithoutLeavingALink) {
   EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(link)));
 }
 
+// --duration 0 or -1 used to run forever, --pivot -3 and a seed beyond 64 bits were taken, and --rate 0
+// failed later with a message that did not name the option.
+TEST(TrackingCli, EmulateRefusesOutOfRangeOptionsByName) {
+  test::TempDir dir;
+  write_mesh(test::icosphere(1), dir / "ball.ply");
+  const auto link = dir / "fastrak";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--rate", "0"},      {"--rate", "nan"},    {"--duration", "0"},
+      {"--duration", "-1"}, {"--pivot", "-3"},    {"--seed", "18446744073709551616"},
+      {"--seed", "-1"},     {"--noise-in", "-1"}, {"--lift-fraction", "2"}};
+  for (const auto& [option, value] : cases) {
+    const auto r = test::run({test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(),
+                              "--link", link.string(), option, value});
+    EXPECT_EQ(r.exit_code, 1) << option << " " << value << ": " << r.err;
+    EXPECT_THAT(r.err, HasSubstr(option)) << value;
+    EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(link))) << option << " " << value;
+  }
+}
+
+TEST(TrackingCli, EmulateUnknownDeviceListsTheKnownOnes) {
+  test::TempDir dir;
+  write_mesh(test::icosphere(1), dir / "ball.ply");
+  const auto unknown = test::run({test::cli_path(), "emulate", "polaris", "--object", (dir / "ball.ply").string(),
+                                  "--link", (dir / "link").string()});
+  EXPECT_EQ(unknown.exit_code, 1) << unknown.err;
+  EXPECT_THAT(unknown.err, HasSubstr("polaris"));
+  EXPECT_THAT(unknown.err, HasSubstr("fastrak"));
+  const auto none = test::run({test::cli_path(), "emulate"});
+  EXPECT_EQ(none.exit_code, 1) << none.err;
+  EXPECT_THAT(none.err, HasSubstr("fastrak"));
+}
+
 TEST(TrackingCli, EmulateExitsWhenTheScriptIsDone) {
   test::TempDir dir;
   write_mesh(test::icosphere(1), dir / "ball.ply");
