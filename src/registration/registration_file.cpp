@@ -34,6 +34,11 @@ class RecordParser {
     const auto it = root_.find(key);
     return it == root_.end() ? nullptr : &*it;
   }
+  //! NaN when the key is absent or null.
+  double optional_number(std::string_view key) const {
+    const json* value = optional(key);
+    return value && !value->is_null() ? finite_number(key, *value) : std::numeric_limits<double>::quiet_NaN();
+  }
 
   double finite_number(std::string_view key, const json& value) const {
     if (value.is_null()) fail(key, "is null (not a number)");
@@ -87,29 +92,30 @@ class RecordParser {
       }
     }
 
-    record.rms = finite_number("rms", required("rms"));
+    // Only the matrix is required: a REG.json written by another tool may carry no quality report. Absent
+    // (or null) quality values read as unknown: NaN residuals, 0 iterations, not converged, no method.
+    record.rms = optional_number("rms");
     if (record.rms < 0) fail("rms", "is negative");
-    if (const json* rms_mm = optional("rms_mm"); rms_mm && !rms_mm->is_null()) {
-      record.rms_mm = finite_number("rms_mm", *rms_mm);
-      if (record.rms_mm < 0) fail("rms_mm", "is negative");
-    }
-    record.inlier_fraction = finite_number("inlier_fraction", required("inlier_fraction"));
+    record.rms_mm = optional_number("rms_mm");
+    if (record.rms_mm < 0) fail("rms_mm", "is negative");
+    record.inlier_fraction = optional_number("inlier_fraction");
     if (record.inlier_fraction < 0 || record.inlier_fraction > 1) fail("inlier_fraction", "is outside [0, 1]");
 
-    const json& iterations = required("iterations");
-    const double iterations_value = finite_number("iterations", iterations);
-    if (iterations_value < 0 || iterations_value != std::floor(iterations_value) || iterations_value > 1e9) {
-      fail("iterations", "expected a non-negative integer");
+    if (const json* iterations = optional("iterations"); iterations && !iterations->is_null()) {
+      const double iterations_value = finite_number("iterations", *iterations);
+      if (iterations_value < 0 || iterations_value != std::floor(iterations_value) || iterations_value > 1e9) {
+        fail("iterations", "expected a non-negative integer");
+      }
+      record.iterations = static_cast<int>(iterations_value);
     }
-    record.iterations = static_cast<int>(iterations_value);
-
-    const json& converged = required("converged");
-    if (!converged.is_boolean()) fail("converged", "expected true or false");
-    record.converged = converged.get<bool>();
-
-    const json& method = required("method");
-    if (!method.is_string()) fail("method", "expected a string");
-    record.method = method.get<std::string>();
+    if (const json* converged = optional("converged"); converged && !converged->is_null()) {
+      if (!converged->is_boolean()) fail("converged", "expected true or false");
+      record.converged = converged->get<bool>();
+    }
+    if (const json* method = optional("method"); method && !method->is_null()) {
+      if (!method->is_string()) fail("method", "expected a string");
+      record.method = method->get<std::string>();
+    }
 
     if (const json* timings = optional("timings_ms")) {
       if (!timings->is_object()) fail("timings_ms", "expected an object of numbers");
@@ -124,6 +130,15 @@ class RecordParser {
       const double c = finite_number("confidence", *confidence);
       if (c < 0 || c > 1) fail("confidence", "is outside [0, 1]");
       record.confidence = c;
+    }
+    if (const json* ambiguous = optional("ambiguous"); ambiguous && !ambiguous->is_null()) {
+      if (!ambiguous->is_boolean()) fail("ambiguous", "expected true or false");
+      record.ambiguous = ambiguous->get<bool>();
+    }
+    if (const json* rejected = optional("rejected_samples"); rejected && !rejected->is_null()) {
+      const double n = finite_number("rejected_samples", *rejected);
+      if (n < 0 || n != std::floor(n) || n > 1e15) fail("rejected_samples", "expected a non-negative integer");
+      record.rejected_samples = static_cast<std::size_t>(n);
     }
     if (const json* warnings = optional("warnings")) {
       if (!warnings->is_array()) fail("warnings", "expected an array of strings");
@@ -149,9 +164,9 @@ std::string registration_to_json(const RegistrationRecord& record) {
   for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
   root["mesh_from_tracker"] = rows;
   root["scale"] = record.mesh_from_tracker.scale;
-  root["rms"] = record.rms;
+  root["rms"] = number_or_null(record.rms);
   root["rms_mm"] = number_or_null(record.rms_mm);
-  root["inlier_fraction"] = record.inlier_fraction;
+  root["inlier_fraction"] = number_or_null(record.inlier_fraction);
   root["iterations"] = record.iterations;
   root["converged"] = record.converged;
   root["method"] = record.method;
@@ -161,6 +176,8 @@ std::string registration_to_json(const RegistrationRecord& record) {
   root["tracker_units"] = std::string(to_string(record.tracker_units));
   root["mesh_units"] = std::string(to_string(record.mesh_units));
   root["confidence"] = record.confidence ? json(*record.confidence) : json(nullptr);
+  root["ambiguous"] = record.ambiguous;
+  root["rejected_samples"] = record.rejected_samples;
   root["warnings"] = record.warnings;
   return root.dump(2) + "\n";
 }

@@ -127,10 +127,8 @@ TEST(RegistrationFile, AcceptsSixteenNumbersAndOptionalKeysMissing) {
 }
 
 TEST(RegistrationFile, ErrorsNameTheFileAndTheKey) {
-  for (const char* key : {"mesh_from_tracker", "rms", "inlier_fraction", "iterations", "converged", "method"}) {
-    expect_error_naming(without(key), std::string("missing key '") + key + "'");
-    expect_error_naming(with(key, nullptr), key);
-  }
+  expect_error_naming(without("mesh_from_tracker"), "missing key 'mesh_from_tracker'");
+  expect_error_naming(with("mesh_from_tracker", nullptr), "mesh_from_tracker");
   expect_error_naming(with("rms", "small"), "rms");
   expect_error_naming(with("rms", -1.0), "rms");
   expect_error_naming(with("inlier_fraction", 1.5), "inlier_fraction");
@@ -157,6 +155,52 @@ TEST(RegistrationFile, ErrorsNameTheFileAndTheKey) {
   expect_error_naming(with("mesh_from_tracker", nlohmann::json{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 1, 1}}),
                       "last row");
   expect_error_naming("[1, 2, 3]", "object");
+}
+
+// A REG.json from another tool: the matrix and nothing else. It reads, the quality is unknown, and it
+// round-trips (the unknown values are written as null and read back as unknown).
+TEST(RegistrationFile, JustTheMatrixIsEnough) {
+  const Similarity truth = sample_record().mesh_from_tracker;
+  nlohmann::json j;
+  const Eigen::Matrix4d m = truth.matrix();
+  for (int r = 0; r < 4; ++r) j["mesh_from_tracker"].push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  const RegistrationRecord r = parse_registration_json(j.dump(), "REG.json");
+  EXPECT_LT((r.mesh_from_tracker.matrix() - m).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_NEAR(r.mesh_from_tracker.scale, 0.0254, 1e-12);
+  EXPECT_TRUE(std::isnan(r.rms));
+  EXPECT_TRUE(std::isnan(r.rms_mm));
+  EXPECT_TRUE(std::isnan(r.inlier_fraction));
+  EXPECT_EQ(r.iterations, 0);
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(r.method, "");
+  EXPECT_FALSE(r.confidence);
+
+  const RegistrationRecord back = parse_registration_json(registration_to_json(r), "again.json");
+  EXPECT_LT((back.mesh_from_tracker.matrix() - m).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_TRUE(std::isnan(back.rms));
+  EXPECT_TRUE(std::isnan(back.inlier_fraction));
+  EXPECT_EQ(back.method, r.method);
+}
+
+TEST(RegistrationFile, EachQualityFieldIsOptional) {
+  const RegistrationRecord full = sample_record();
+  for (const char* key : {"rms", "rms_mm", "inlier_fraction", "iterations", "converged", "method", "scale",
+                          "timings_ms", "tracker_units", "mesh_units", "confidence", "warnings"}) {
+    for (const bool as_null : {false, true}) {
+      const std::string text = as_null ? with(key, nullptr) : without(key);
+      if (as_null && std::string(key) == "scale") continue;  // a null scale is a mistyped value
+      if (as_null && (std::string(key) == "timings_ms" || std::string(key) == "tracker_units" ||
+                      std::string(key) == "mesh_units" || std::string(key) == "warnings"))
+        continue;  // these are typed containers and names: null is mistyped there
+      RegistrationRecord r;
+      ASSERT_NO_THROW(r = parse_registration_json(text, "REG.json")) << key << (as_null ? " null" : " missing");
+      EXPECT_LT((r.mesh_from_tracker.matrix() - full.mesh_from_tracker.matrix()).cwiseAbs().maxCoeff(), 1e-12) << key;
+    }
+  }
+  EXPECT_TRUE(std::isnan(parse_registration_json(without("rms"), "REG.json").rms));
+  EXPECT_EQ(parse_registration_json(without("rms"), "REG.json").inlier_fraction, full.inlier_fraction);
+  EXPECT_EQ(parse_registration_json(without("method"), "REG.json").method, "");
+  EXPECT_EQ(parse_registration_json(without("iterations"), "REG.json").iterations, 0);
 }
 
 TEST(RegistrationFile, MalformedJsonNamesTheLine) {
