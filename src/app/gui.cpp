@@ -220,6 +220,17 @@ void Gui::draw_menu(Painter& painter) {
     ImGui::MenuItem("Sensor samples", nullptr, &painter.show_samples);
     ImGui::MenuItem("Brush volume", nullptr, &painter.show_brush);
     if (ImGui::MenuItem("Frame the mesh", "F")) painter.frame_mesh();
+    if (ImGui::BeginMenu("Up axis")) {
+      for (const render::UpAxis axis : render::kAllUpAxes) {
+        std::string label(render::up_axis_name(axis));
+        if (label.front() != '-') label.insert(0, "+");
+        label[1] = static_cast<char>(label[1] - 'a' + 'A');
+        if (axis == render::UpAxis::pos_y) label += " (glTF)";
+        if (axis == render::UpAxis::pos_z) label += " (many scanners, CAD)";
+        if (ImGui::MenuItem(label.c_str(), nullptr, painter.up_axis() == axis)) painter.set_up_axis(axis);
+      }
+      ImGui::EndMenu();
+    }
     ImGui::EndMenu();
   }
   ImGui::TextDisabled("%s%s", painter.has_mesh() ? painter.path().filename().string().c_str() : "no mesh",

@@ -275,6 +275,7 @@ bool Painter::adopt(std::unique_ptr<session::Session> session, const Progress* p
   stylus_pose_.reset();
   total_samples_ = 0;
   sync_.mark_all();
+  camera_.up = render::parse_up_axis(session_->project().view.up_axis).value_or(render::UpAxis::pos_y);
   frame_mesh();
   messages_.info("opened " + path_.string() + ": " + std::to_string(mesh_->vertex_count()) + " vertices, " +
                  std::to_string(mesh_->face_count()) + " triangles");
@@ -938,6 +939,15 @@ bool Painter::set_registration(const Similarity& mesh_from_tracker) {
 
 void Painter::frame_mesh() {
   if (mesh_) camera_.frame(bounds(*mesh_));
+}
+
+void Painter::set_up_axis(render::UpAxis axis) {
+  camera_.up = axis;
+  if (!session_) return;
+  session::ViewSettings& view = session_->project().view;
+  if (view.up_axis == render::up_axis_name(axis)) return;
+  view.up_axis = std::string(render::up_axis_name(axis));
+  settings_changed();
 }
 
 float Painter::mean_edge_pixels() const { return mean_edge_ * camera_.pixels_per_unit_at_target(height_); }

@@ -224,6 +224,10 @@ class Painter {
   render::OrbitCamera& camera() { return camera_; }
   const render::OrbitCamera& camera() const { return camera_; }
   void frame_mesh();
+  //! The mesh axis drawn up (View > Up axis), kept in the project (journaled like any setting) and restored
+  //! when it opens; a project from before the setting existed opens with +Y.
+  render::UpAxis up_axis() const { return camera_.up; }
+  void set_up_axis(render::UpAxis axis);
   //! Set by Ctrl+O; the window opens its file dialog and clears it.
   bool open_dialog_requested = false;
   //! A mesh the panels or a drop asked to open; the window opens it between frames, showing progress.

@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "cli/commands.h"
+#include "cli/option_checks.h"
 #include "cli/progress_bar.h"
 #include "core/errors.h"
 #include "io/mesh_io.h"
@@ -26,7 +27,7 @@ std::filesystem::path numbered(const std::filesystem::path& path, int index) {
 
 void add_render_command(CLI::App& app) {
   struct Options {
-    std::string mesh, output;
+    std::string mesh, output, up = "y";
     render::SnapshotOptions snapshot;
     int turntable = 0;
   };
@@ -36,14 +37,26 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("-o,--output", options->output, "Output PNG (with --turntable: OUT_000.png, ...)")->required();
   cmd->add_option("--width", options->snapshot.width, "Image width in pixels")->check(CLI::Range(1, 16384));
   cmd->add_option("--height", options->snapshot.height, "Image height in pixels")->check(CLI::Range(1, 16384));
-  cmd->add_option("--azimuth", options->snapshot.azimuth_deg, "Camera azimuth in degrees about +Y (0: from +Z)");
+  // Every float option is checked finite first: CLI::Range and CLI::PositiveNumber let NaN through.
+  cmd->add_option("--up", options->up, "The mesh axis drawn up: x, y, z, -x, -y or -z (glTF: y; many scanners: z)")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            return render::parse_up_axis(text) ? "" : "'" + text + "' is not an axis: x, y, z, -x, -y or -z";
+          },
+          "AXIS", "axis"));
+  cmd->add_option("--azimuth", options->snapshot.azimuth_deg,
+                  "Camera azimuth in degrees about the up axis (0: the front, +Z with Y up, -Y with Z up)")
+      ->check(finite_number<float>());
   cmd->add_option("--elevation", options->snapshot.elevation_deg, "Camera elevation in degrees")
+      ->check(finite_number<float>())
       ->check(CLI::Range(-89.0, 89.0));
   cmd->add_option("--scale", options->snapshot.display_scale, "Display scale of the mesh")
+      ->check(finite_number<float>())
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--wireframe", options->snapshot.wireframe, "Draw the triangle edges");
   cmd->add_option("--turntable", options->turntable, "Render N images around the mesh")->check(CLI::Range(1, 3600));
   cmd->callback([options] {
+    options->snapshot.up = *render::parse_up_axis(options->up);  // checked by the option's validator
     const std::filesystem::path output = options->output;
     if (output.extension() != ".png" && output.extension() != ".PNG")
       throw InvalidInput("output " + output.string() + " must end in .png");

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
 
 #include "core/errors.h"
 
@@ -10,6 +11,42 @@ namespace scanpaint::render {
 
 namespace {
 constexpr float kDegToRad = std::numbers::pi_v<float> / 180.0f;
+}
+
+std::string_view up_axis_name(UpAxis axis) {
+  switch (axis) {
+    case UpAxis::pos_x: return "x";
+    case UpAxis::neg_x: return "-x";
+    case UpAxis::pos_y: return "y";
+    case UpAxis::neg_y: return "-y";
+    case UpAxis::pos_z: return "z";
+    case UpAxis::neg_z: return "-z";
+  }
+  return "y";
+}
+
+std::optional<UpAxis> parse_up_axis(std::string_view name) {
+  std::string lower;
+  for (const char c : name) lower += (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c;
+  if (!lower.empty() && lower.front() == '+') lower.erase(0, 1);
+  for (const UpAxis axis : kAllUpAxes)
+    if (lower == up_axis_name(axis)) return axis;
+  return std::nullopt;
+}
+
+Eigen::Matrix3f mesh_from_y_up(UpAxis axis) {
+  // Columns: where the canonical x (screen right at azimuth 0), y (up) and z (towards the eye) go; each a
+  // proper rotation (determinant +1).
+  Eigen::Matrix3f m;
+  switch (axis) {
+    case UpAxis::pos_y: m = Eigen::Matrix3f::Identity(); break;
+    case UpAxis::neg_y: m << 1, 0, 0, 0, -1, 0, 0, 0, -1; break;
+    case UpAxis::pos_z: m << 1, 0, 0, 0, 0, -1, 0, 1, 0; break;
+    case UpAxis::neg_z: m << 1, 0, 0, 0, 0, 1, 0, -1, 0; break;
+    case UpAxis::pos_x: m << 0, 1, 0, -1, 0, 0, 0, 0, 1; break;
+    case UpAxis::neg_x: m << 0, -1, 0, 1, 0, 0, 0, 0, 1; break;
+  }
+  return m;
 }
 
 void OrbitCamera::frame(const Aabb& box) {
@@ -26,7 +63,8 @@ void OrbitCamera::frame(const Aabb& box) {
 Vec3f OrbitCamera::eye() const {
   const float el = std::clamp(elevation_deg, -89.0f, 89.0f) * kDegToRad;
   const float az = azimuth_deg * kDegToRad;
-  return target + distance * Vec3f(std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az));
+  return target +
+         distance * (mesh_from_y_up(up) * Vec3f(std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az)));
 }
 
 Eigen::Matrix4f OrbitCamera::model() const {
@@ -41,7 +79,7 @@ Eigen::Matrix4f OrbitCamera::model() const {
 Eigen::Matrix4f OrbitCamera::view() const {
   const Vec3f e = eye();
   const Vec3f f = (target - e).normalized();
-  const Vec3f s = f.cross(Vec3f::UnitY()).normalized();
+  const Vec3f s = f.cross(mesh_from_y_up(up).col(1)).normalized();
   const Vec3f u = s.cross(f);
   Eigen::Matrix4f v = Eigen::Matrix4f::Identity();
   v.block<1, 3>(0, 0) = s.transpose();
@@ -74,10 +112,10 @@ void OrbitCamera::orbit(float dx_px, float dy_px) {
 void OrbitCamera::pan(float dx_px, float dy_px, int viewport_height_px) {
   const Eigen::Matrix4f v = view();
   const Vec3f right = v.block<1, 3>(0, 0).transpose();
-  const Vec3f up = v.block<1, 3>(1, 0).transpose();
+  const Vec3f screen_up = v.block<1, 3>(1, 0).transpose();
   const float world_per_px =
       2.0f * distance * std::tan(0.5f * fov_y_deg * kDegToRad) / static_cast<float>(std::max(viewport_height_px, 1));
-  target += world_per_px * (-dx_px * right + dy_px * up);
+  target += world_per_px * (-dx_px * right + dy_px * screen_up);
 }
 
 void OrbitCamera::zoom(float steps) { distance = std::max(distance * std::exp(-steps / 8.0f), 1e-6f); }

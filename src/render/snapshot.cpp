@@ -1,6 +1,8 @@
 #include "render/snapshot.h"
 
+#include <cmath>
 #include <string>
+#include <utility>
 
 #include "core/errors.h"
 
@@ -12,6 +14,11 @@ void check_size(const SnapshotOptions& options) {
   if (options.width <= 0 || options.height <= 0 || options.width > kMaxSide || options.height > kMaxSide)
     throw InvalidInput("image size " + std::to_string(options.width) + "x" + std::to_string(options.height) +
                        " must be between 1 and " + std::to_string(kMaxSide) + " on each side");
+  // A NaN angle or scale draws nothing at all: refuse it rather than write a blank image.
+  for (const auto& [name, value] : {std::pair{"azimuth", options.azimuth_deg}, std::pair{"elevation", options.elevation_deg},
+                                    std::pair{"display scale", options.display_scale}}) {
+    if (!std::isfinite(value)) throw InvalidInput(std::string("view ") + name + " " + std::to_string(value) + " is not finite");
+  }
 }
 }  // namespace
 
@@ -27,6 +34,7 @@ FrameDesc frame_for(const OrbitCamera& camera, int width, int height) {
 
 OrbitCamera camera_for(const Mesh& mesh, const SnapshotOptions& options) {
   OrbitCamera camera;
+  camera.up = options.up;
   camera.frame(bounds(mesh));
   camera.azimuth_deg = options.azimuth_deg;
   camera.elevation_deg = options.elevation_deg;

@@ -14,6 +14,8 @@ struct SnapshotOptions {
   float azimuth_deg = 0.0f;
   float elevation_deg = 15.0f;
   float display_scale = 1.0f;
+  //! The mesh axis drawn up; azimuth turns about it.
+  UpAxis up = UpAxis::pos_y;
   bool wireframe = false;
   Rgba8 background{40, 44, 52, 255};
 };

@@ -192,6 +192,27 @@ TrackerSettings tracker_from_json(const json& j, const MetaReader& m) {
   return t;
 }
 
+// The render module's names (render/camera.h), repeated here because session/ is below render/.
+bool is_up_axis_name(const std::string& name) {
+  for (const char* axis : {"x", "-x", "y", "-y", "z", "-z"})
+    if (name == axis) return true;
+  return false;
+}
+
+json view_to_json(const ViewSettings& v) {
+  if (!is_up_axis_name(v.up_axis)) throw InvalidInput("view setting up_axis \"" + v.up_axis + "\" is not x, y, z, -x, -y or -z");
+  return {{"up", v.up_axis}};
+}
+
+ViewSettings view_from_json(const json& object, const MetaReader& m) {
+  ViewSettings v;
+  const auto it = object.find("view");
+  if (it == object.end()) return v;  // written before the key existed: +Y up
+  v.up_axis = m.string(m.field(*it, "up", "view."), "view.up");
+  if (!is_up_axis_name(v.up_axis)) m.fail("view.up", "must be x, y, z, -x, -y or -z, got \"" + v.up_axis + "\"");
+  return v;
+}
+
 // BRUSH.json has no keys for the channels yet, so a project stores them beside it.
 json brush_to_project_json(const paint::Brush& brush) {
   paint::Brush colour_only = brush;
@@ -211,7 +232,8 @@ json settings_to_json(const Project& p) {
   return {{"registration", p.registration ? json::parse(registration_to_json(*p.registration)) : json(nullptr)},
           {"brushes", brushes},
           {"active_brush", p.active_brush},
-          {"tracker", tracker_to_json(p.tracker)}};
+          {"tracker", tracker_to_json(p.tracker)},
+          {"view", view_to_json(p.view)}};
 }
 
 std::string encode_meta(const Project& p) {
@@ -269,10 +291,12 @@ void settings_from_json(const json& object, const MetaReader& m, Project& p) {
   if (!brushes.empty() ? active >= brushes.size() : active != 0)
     m.fail("active_brush", std::to_string(active) + " out of range (" + std::to_string(brushes.size()) + " brushes)");
   TrackerSettings tracker = tracker_from_json(m.field(object, "tracker", ""), m);
+  ViewSettings view = view_from_json(object, m);
   p.registration = std::move(registration);
   p.brushes = std::move(brushes);
   p.active_brush = active;
   p.tracker = std::move(tracker);
+  p.view = std::move(view);
 }
 
 void decode_meta(std::string_view text, const std::filesystem::path& name, std::uint64_t offset, Project& p,

@@ -9,7 +9,7 @@
 //                         "faces": n},
 //                "registration": REG.json object or null,
 //                "brushes": [BRUSH.json objects, each with "channels": {"color", "specular", "shininess"}],
-//                "active_brush": i, "tracker": {see TrackerSettings}}
+//                "active_brush": i, "tracker": {see TrackerSettings}, "view": {see ViewSettings}}
 //   MESH  the painted mesh in full (session/mesh_codec.h): positions (displaced ones included), triangles
 //         (after any topology change), normals, colours, coefficients, units
 // Unknown chunks are skipped (a later version may add some). The mesh is stored whole rather than as edits
@@ -69,6 +69,13 @@ struct TrackerSettings {
   VirtualFastrakSettings virtual_fastrak;
 };
 
+//! The painter's view, as its View menu sets it. META key "view" (added within version 2: a file without it
+//! reads with these defaults, and older builds skip it).
+struct ViewSettings {
+  //! The mesh axis drawn up: "x", "-x", "y", "-y", "z" or "-z" (render/camera.h's up_axis_name).
+  std::string up_axis = "y";
+};
+
 struct Project {
   //! Random, made when the project is created; journals carry it.
   std::uint64_t id = 0;
@@ -82,6 +89,7 @@ struct Project {
   std::vector<paint::Brush> brushes;
   std::size_t active_brush = 0;
   TrackerSettings tracker;
+  ViewSettings view;
 };
 
 //! A new project from a mesh file: reads it (io/mesh_io.h), records its path, size and hash, and gives it a

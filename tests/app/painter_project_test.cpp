@@ -242,6 +242,47 @@ TEST(PainterProject, RegistrationAndTrackerSettingsAreJournaledAndRecovered) {
   EXPECT_TRUE(scene.painter.save());
 }
 
+TEST(PainterProject, TheUpAxisIsKeptInTheProjectAndRecoveredFromTheJournal) {
+  test::TempDir dir;
+  write_mesh(facing_grid(), dir / "grid.ply");
+  {
+    Scene scene;
+    ASSERT_TRUE(scene.painter.open(dir / "grid.ply"));
+    EXPECT_EQ(scene.painter.up_axis(), render::UpAxis::pos_y) << "a new project is +Y up, as glTF";
+    scene.painter.set_up_axis(render::UpAxis::pos_z);
+    EXPECT_EQ(scene.painter.camera().up, render::UpAxis::pos_z);
+    EXPECT_TRUE(scene.painter.modified());
+    ASSERT_TRUE(scene.painter.save());
+  }
+  {
+    Scene scene;
+    ASSERT_TRUE(scene.painter.open(dir / "grid.scanpaint"));
+    EXPECT_FALSE(scene.painter.recovery_offer());
+    EXPECT_EQ(scene.painter.up_axis(), render::UpAxis::pos_z) << "saved and reopened";
+    EXPECT_EQ(session::load_project(dir / "grid.scanpaint").view.up_axis, "z");
+    scene.painter.set_up_axis(render::UpAxis::neg_x);
+  }  // no save: the change is only in the journal
+  Scene scene;
+  ASSERT_TRUE(scene.painter.open(dir / "grid.scanpaint"));
+  ASSERT_TRUE(scene.painter.recovery_offer());
+  ASSERT_TRUE(scene.painter.recover(session::Recovery::replay));
+  EXPECT_EQ(scene.painter.up_axis(), render::UpAxis::neg_x) << "recovered from the journal";
+}
+
+// A project written before the up axis was kept (the version-1 seed) opens with +Y up.
+TEST(PainterProject, AnOldProjectOpensWithYUp) {
+  test::TempDir dir;
+  const auto seed = std::filesystem::path(SCANPAINT_SOURCE_DIR) / "fuzz" / "corpus" / "project" / "full-v1.scanpaint";
+  ASSERT_TRUE(std::filesystem::exists(seed)) << seed;
+  EXPECT_EQ(read_bytes(seed).find("\"view\""), std::string::npos) << "the seed predates the view key";
+  std::filesystem::copy_file(seed, dir / "old.scanpaint");
+  EXPECT_EQ(session::load_project(dir / "old.scanpaint").view.up_axis, "y");
+  Scene scene;
+  scene.painter.camera().up = render::UpAxis::neg_z;  // left from some earlier document
+  ASSERT_TRUE(scene.painter.open(dir / "old.scanpaint"));
+  EXPECT_EQ(scene.painter.up_axis(), render::UpAxis::pos_y);
+}
+
 TEST(PainterProject, ASaveIntoADirectoryThatBecameReadOnlyShowsAnErrorAndLosesNothing) {
   test::TempDir dir;
   write_mesh(facing_grid(), dir / "grid.ply");

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iterator>
 
 #include "core/errors.h"
 
@@ -113,6 +114,55 @@ TEST(OrbitCamera, OrbitPanZoom) {
   EXPECT_NEAR(after->x() - before->x(), 30, 0.01f);
   c.zoom(8);
   EXPECT_NEAR(c.distance, 2 / std::exp(1.0f), 1e-5f);
+}
+
+TEST(UpAxis, NamesRoundTripAndEachIsARotationWithThatAxisUp) {
+  const Vec3f expected_up[] = {Vec3f::UnitX(), -Vec3f::UnitX(), Vec3f::UnitY(),
+                               -Vec3f::UnitY(), Vec3f::UnitZ(), -Vec3f::UnitZ()};
+  for (std::size_t i = 0; i < std::size(kAllUpAxes); ++i) {
+    const UpAxis axis = kAllUpAxes[i];
+    EXPECT_EQ(parse_up_axis(up_axis_name(axis)), axis);
+    const Eigen::Matrix3f m = mesh_from_y_up(axis);
+    EXPECT_NEAR(m.determinant(), 1.0f, 1e-6f) << up_axis_name(axis);
+    EXPECT_TRUE((m.transpose() * m).isIdentity(1e-6f)) << up_axis_name(axis);
+    EXPECT_EQ(m.col(1), expected_up[i]) << up_axis_name(axis);
+  }
+  EXPECT_EQ(parse_up_axis("+Z"), UpAxis::pos_z);
+  EXPECT_EQ(parse_up_axis("-X"), UpAxis::neg_x);
+  EXPECT_FALSE(parse_up_axis("w"));
+  EXPECT_FALSE(parse_up_axis(""));
+  EXPECT_FALSE(parse_up_axis("--z"));
+}
+
+TEST(UpAxis, TheUpAxisPointsUpOnScreenFromEveryAzimuth) {
+  for (const UpAxis axis : kAllUpAxes) {
+    const Vec3f up = mesh_from_y_up(axis).col(1);
+    for (const float azimuth : {0.0f, 70.0f, 200.0f}) {
+      OrbitCamera c;
+      c.up = axis;
+      c.target = Vec3f(0.5f, -1, 2);
+      c.distance = 4;
+      c.azimuth_deg = azimuth;
+      c.elevation_deg = 20;
+      // The eye is raised along the up axis, and the view's up row is the axis seen from there.
+      EXPECT_NEAR((c.eye() - c.target).normalized().dot(up), std::sin(20.0f * 3.14159265f / 180), 1e-5f);
+      const Vec3f view_up = c.view().block<1, 3>(1, 0).transpose();
+      EXPECT_GT(view_up.dot(up), 0.9f) << up_axis_name(axis);
+      const auto above = c.project(c.target + 0.2f * up, 400, 300);
+      ASSERT_TRUE(above);
+      EXPECT_NEAR(above->x(), 200.0f, 1e-2f) << up_axis_name(axis) << " " << azimuth;
+      EXPECT_LT(above->y(), 150.0f - 5.0f) << up_axis_name(axis) << " " << azimuth;
+    }
+  }
+}
+
+TEST(UpAxis, ZUpFrontViewLooksAlongPlusY) {
+  OrbitCamera c;
+  c.up = UpAxis::pos_z;
+  c.distance = 2;
+  EXPECT_NEAR((c.eye() - Vec3f(0, -2, 0)).norm(), 0, 1e-5f);
+  c.azimuth_deg = 90;  // turns the eye towards +X, as with +Y up
+  EXPECT_NEAR((c.eye() - Vec3f(2, 0, 0)).norm(), 0, 1e-5f);
 }
 
 }  // namespace

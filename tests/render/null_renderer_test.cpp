@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/errors.h"
 #include "render/snapshot.h"
 #include "support/test_meshes.h"
@@ -65,6 +67,24 @@ TEST(NullRenderer, SnapshotAndTurntableDrawEachFrame) {
   EXPECT_THROW(render_snapshot(r, mesh, options), InvalidInput);
   options.width = 10;
   EXPECT_THROW(render_turntable(r, mesh, options, 0), InvalidInput);
+}
+
+TEST(Snapshot, RefusesNonFiniteViewParameters) {
+  const Mesh mesh = test::tetrahedron();
+  NullRenderer r;
+  for (const float bad : {std::nanf(""), INFINITY}) {
+    SnapshotOptions options;
+    options.width = options.height = 8;
+    options.azimuth_deg = bad;
+    EXPECT_THROW(render_snapshot(r, mesh, options), InvalidInput);
+    options.azimuth_deg = 0;
+    options.elevation_deg = bad;
+    EXPECT_THROW(render_turntable(r, mesh, options, 2), InvalidInput);
+    options.elevation_deg = 0;
+    options.display_scale = bad;
+    EXPECT_THROW(render_snapshot(r, mesh, options), InvalidInput);
+  }
+  EXPECT_EQ(r.counters().frames, 0u);
 }
 
 }  // namespace

@@ -1,11 +1,15 @@
 // `scanpaint render` end to end: a mesh file in, PNG files out, checked at known pixels.
 #include <gtest/gtest.h>
 
+#include <gmock/gmock.h>
+
+#include <algorithm>
 #include <cstdlib>
 #include <string>
 
 #include "io/mesh_io.h"
 #include "render/image.h"
+#include "support/run.h"
 #include "support/temp_dir.h"
 #include "support/test_meshes.h"
 
@@ -61,6 +65,67 @@ TEST(RenderCommand, BadInputExitsNonZeroWithoutOutput) {
   EXPECT_NE(run("render " + (dir / "ball.ply").string() + " -o " + (dir / "x.jpg").string()), 0);
   EXPECT_NE(run("render " + (dir / "ball.ply").string() + " -o " + (dir / "x.png").string() + " --width 0"), 0);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
+}
+
+
+// The extent of the pixels that are not background.
+struct Extent {
+  int width = 0, height = 0;
+};
+Extent drawn_extent(const RgbaImage& image) {
+  int x0 = image.width, y0 = image.height, x1 = -1, y1 = -1;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x)
+      if (!(image.at(x, y) == Rgba8{40, 44, 52, 255})) {
+        x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+      }
+  return x1 < 0 ? Extent{} : Extent{x1 - x0 + 1, y1 - y0 + 1};
+}
+
+// A Z-up scan (a post five times as tall along Z as it is wide) was drawn lying down: render assumed +Y.
+TEST(RenderCommand, UpAxisStandsAZUpMeshUpright) {
+  test::TempDir dir;
+  Mesh post = test::icosphere(2);
+  for (Vec3f& p : post.positions) p = Vec3f(0.2f * p.x(), 0.2f * p.y(), p.z());
+  write_mesh(post, dir / "post.ply");
+  const auto render_with = [&](const std::vector<std::string>& extra, const std::string& name) {
+    std::vector<std::string> argv = {test::cli_path(),  "render",    (dir / "post.ply").string(), "-o",
+                                     (dir / name).string(), "--width", "120", "--height", "120",
+                                     "--azimuth",       "90",        "--elevation",          "0"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    const auto r = test::run(argv);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return r.exit_code == 0 ? drawn_extent(read_image(dir / name)) : Extent{};
+  };
+  const Extent lying = render_with({}, "y.png");
+  EXPECT_GT(lying.width, 2 * lying.height) << lying.width << "x" << lying.height;
+  const Extent upright = render_with({"--up", "z"}, "z.png");
+  EXPECT_GT(upright.height, 2 * upright.width) << upright.width << "x" << upright.height;
+  const Extent upside_down = render_with({"--up=-z"}, "minus_z.png");
+  EXPECT_GT(upside_down.height, 2 * upside_down.width) << upside_down.width << "x" << upside_down.height;
+
+  const auto bad = test::run({test::cli_path(), "render", (dir / "post.ply").string(), "-o",
+                              (dir / "w.png").string(), "--up", "w"});
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_THAT(bad.err, ::testing::HasSubstr("--up"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "w.png"));
+}
+
+// CLI::Range and CLI::PositiveNumber let NaN through, and a float takes 1e300 as infinity: each used to
+// write a blank PNG with exit 0.
+TEST(RenderCommand, NonFiniteViewParametersAreRefusedByName) {
+  test::TempDir dir;
+  write_mesh(test::icosphere(1), dir / "ball.ply");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--azimuth", "nan"}, {"--azimuth", "inf"},   {"--azimuth", "1e300"}, {"--elevation", "nan"},
+      {"--elevation", "-inf"}, {"--scale", "nan"}, {"--scale", "inf"}};
+  for (const auto& [option, value] : cases) {
+    const auto r = test::run({test::cli_path(), "render", (dir / "ball.ply").string(), "-o",
+                              (dir / "x.png").string(), "--width", "16", "--height", "16", option, value});
+    EXPECT_EQ(r.exit_code, 1) << option << " " << value << ": " << r.err;
+    EXPECT_THAT(r.err, ::testing::HasSubstr(option)) << value;
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.png")) << option << " " << value;
+  }
 }
 
 }  // namespace
