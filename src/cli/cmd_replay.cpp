@@ -38,6 +38,7 @@ struct Options {
   bool discard = false;
   bool realtime = false;
   bool echo_samples = false;
+  bool weld = false;
 };
 
 // What painting the log did, for --stats.
@@ -82,7 +83,12 @@ ReplayStats paint_log(const Options& o, const std::vector<tracking::PoseSample>&
       const paint::ChangeSet& changes = paint_sample(pose);
       const auto t_end = std::chrono::steady_clock::now();
       r.sample_ms.push_back(std::chrono::duration<double, std::milli>(t_end - t_start).count());
-      for (const std::uint32_t v : changes.vertices) r.painted[v] = 1;
+      // The displacement brush and refinement append vertices: the flags grow with the mesh (indexing past
+      // the count at the start corrupted the heap).
+      for (const std::uint32_t v : changes.vertices) {
+        if (v >= r.painted.size()) r.painted.resize(std::size_t{v} + 1, 0);
+        r.painted[v] = 1;
+      }
     }
     // Painted (and, with a project, journaled): what a watcher may count on.
     if (o.echo_samples) {
@@ -138,6 +144,7 @@ void replay_plain(const Options& o) {
   TerminalProgress progress;
   ReadOptions read_options;
   read_options.progress = &progress;
+  read_options.weld = o.weld;
   Mesh mesh = read_mesh(o.mesh, read_options);
   const bool had_normals = mesh.has_normals();
   std::vector<std::uint64_t> lines;
@@ -192,6 +199,7 @@ void replay_project(const Options& o) {
     if (o.mesh.empty())
       throw InvalidInput("replay: --project " + o.project + " does not exist: give --mesh to make it");
     session::Project project = session::new_project(o.mesh);
+    if (o.weld) weld_by_position(project.mesh);  // the project keeps the welded mesh; the source hash stays
     brush = paint::read_brush_file(o.brush, bounds(project.mesh).diagonal());
     s = session::Session::create(std::move(project), o.project, options);
     say << "new project " << o.project << " from " << o.mesh << "\n";
@@ -260,6 +268,9 @@ void add_replay_command(CLI::App& app) {
                 "With --project: set an interrupted run's journal aside instead of recovering it");
 #endif
   cmd->add_flag("--realtime", o->realtime, "Paint at the pace of the log's timestamps, as it was recorded");
+  cmd->add_flag("--weld", o->weld,
+                "Merge --mesh's vertices at exactly the same position (renumbers vertices; for GLB that splits "
+                "corners)");
   cmd->add_flag("--echo-samples", o->echo_samples,
                 "Print `sample N` (N: the row in the log) once each sample is painted (and journaled)");
   cmd->callback([o] {

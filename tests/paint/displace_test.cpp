@@ -12,6 +12,7 @@
 #include "core/errors.h"
 #include "core/topology.h"
 #include "geometry_checks.h"
+#include "io/mesh_io.h"
 #include "paint/canvas.h"
 #include "spatial/triangle_distance.h"
 #include "support/test_meshes.h"
@@ -247,6 +248,109 @@ TEST(Displace, GlueFindsTheTrueClosestPointOfTheDisplacedMesh) {
     ++checked;
   }
   EXPECT_EQ(checked, 300);
+}
+
+// Ten one-sample pull strokes at the same point of the glmark2 bunny, with the edge bound at 1.5 mean edges so
+// that every stroke splits: the case that corrupted the heap in `scanpaint replay` (its per-vertex flags, not
+// the canvas; see ReplayCli.RepeatedDisplacementWithSplittingKeepsTheHeap). The canvas's index must match a
+// rebuilt one, the topology keep its shape, and undo restore the input bit for bit.
+TEST(Displace, RepeatedPullsAtOnePointOfTheBunnyKeepTheHeapAndIndexSound) {
+  Mesh mesh = read_mesh(scanpaint::test::glmark2_bunny_path());
+  if (!mesh.has_normals()) compute_vertex_normals(mesh);
+  double total = 0;
+  std::size_t edges = 0;
+  for (const Triangle& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      total += (mesh.positions[t[k]] - mesh.positions[t[(k + 1) % 3]]).cast<double>().norm();
+      ++edges;
+    }
+  const auto mean_edge = static_cast<float>(total / static_cast<double>(edges));
+  const float radius = 0.03f * bounds(mesh).diagonal();
+  Brush brush = displace_brush(radius, radius / 8.0f, 1, 1.5f * mean_edge);
+  brush.filter.falloff = Falloff::smooth;
+  Canvas canvas(mesh, brush);
+  const Mesh before = mesh;
+  const std::size_t original = mesh.vertex_count();
+  for (const std::uint32_t seed_vertex : {0u, 1000u, 17000u}) {
+    const Vec3f tip = before.positions[seed_vertex];
+    const Vec3f inward = -before.normals[seed_vertex].normalized();
+    for (int stroke = 0; stroke < 10; ++stroke) {
+      canvas.begin_stroke();
+      canvas.paint(BrushPose::pointing(tip, inward));
+      canvas.end_stroke();
+    }
+    test::expect_index_matches_rebuilt(canvas, seed_vertex, /*check_rays=*/false);
+    const TopologyReport after = analyze_topology(mesh, build_topology(mesh));
+    const TopologyReport start = analyze_topology(before, build_topology(before));
+    EXPECT_EQ(after.nonmanifold_edges, start.nonmanifold_edges);
+    EXPECT_EQ(after.boundary_edges, start.boundary_edges);
+    EXPECT_EQ(after.degenerate_faces, start.degenerate_faces);
+  }
+  EXPECT_GT(mesh.vertex_count(), original + 200);
+  while (canvas.can_undo()) canvas.undo();
+  expect_bitwise_equal(mesh, before);
+}
+
+// Displacement with `visible` occlusion tests its rays against the faces near the brush (no commit of the
+// ray index each sample). Two stacked planes: the lower one lies inside the brush but behind the upper one, so
+// occlusion must keep it still while the upper one is pulled and split; and the result must be bit for bit
+// the one the whole-mesh ray index gives.
+TEST(Displace, VisibleOcclusionNearTheBrushEqualsTheWholeMeshIndex) {
+  const auto stacked = [] {
+    Mesh upper = scanpaint::test::grid_plane(24, 24, 0.05f);
+    const Mesh lower = scanpaint::test::grid_plane(24, 24, 0.05f, Vec3f(0, 0, -0.08f));
+    const auto offset = static_cast<std::uint32_t>(upper.vertex_count());
+    upper.positions.insert(upper.positions.end(), lower.positions.begin(), lower.positions.end());
+    for (Triangle t : lower.triangles) {
+      for (std::uint32_t& v : t) v += offset;
+      upper.triangles.push_back(t);
+    }
+    compute_vertex_normals(upper);
+    return upper;
+  };
+  Mesh local_mesh = stacked(), global_mesh = stacked();
+  const std::size_t upper_vertices = local_mesh.vertex_count() / 2;
+  // The tip stays well above the rising surface, so the lower plane stays hidden all along.
+  Brush brush = displace_brush(0.32f, 0.004f, 1, 0.06f);
+  brush.occlusion = Occlusion::visible;
+  Canvas local(local_mesh, brush);
+  CanvasOptions whole;
+  whole.local_displacement_occlusion = false;
+  Canvas global(global_mesh, brush, whole);
+  const Mesh before = local_mesh;
+  std::size_t splits = 0;
+  for (int i = 0; i < 60; ++i) {
+    const BrushPose pose =
+        BrushPose::pointing(Vec3f(0.3f + 0.01f * static_cast<float>(i), 0.6f, 0.2f), Vec3f(0.1f, 0.05f, -1.0f).normalized());
+    if (i == 30) {
+      local.end_stroke();
+      global.end_stroke();
+    }
+    local.paint(pose);
+    global.paint(pose);
+    splits += local.last_stats().splits;
+    ASSERT_TRUE(test::same_bytes(local_mesh.positions, global_mesh.positions)) << "sample " << i;
+    ASSERT_TRUE(local_mesh.triangles == global_mesh.triangles) << "sample " << i;
+  }
+  EXPECT_GT(splits, 50u);
+  expect_bitwise_equal(local_mesh, global_mesh);
+  // The upper plane rose; the lower one, inside the brush but hidden, never moved.
+  float top = 0;
+  for (std::size_t v = 0; v < upper_vertices; ++v) top = std::max(top, local_mesh.positions[v].z());
+  EXPECT_GT(top, 0.02f);
+  EXPECT_LT(top, 0.15f);
+  for (std::size_t v = upper_vertices; v < before.vertex_count(); ++v)
+    ASSERT_TRUE(same(local_mesh.positions[v], before.positions[v])) << "hidden vertex " << v << " moved";
+  // Without the occlusion test the lower plane is pulled too (so the test above is not vacuous).
+  Mesh open = stacked();
+  brush.occlusion = Occlusion::facing;
+  Canvas facing(open, brush);
+  for (int i = 0; i < 5; ++i) facing.paint(BrushPose::pointing(Vec3f(0.6f, 0.6f, 0.2f), Vec3f(0, 0, -1)));
+  std::size_t lower_moved = 0;
+  for (std::size_t v = upper_vertices; v < before.vertex_count(); ++v)
+    lower_moved += same(open.positions[v], before.positions[v]) ? 0 : 1;
+  EXPECT_GT(lower_moved, 10u);
+  test::expect_index_matches_rebuilt(local, 9, /*check_rays=*/true);
 }
 
 }  // namespace

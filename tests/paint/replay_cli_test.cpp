@@ -198,5 +198,59 @@ TEST_F(ReplayCli, BadInputFailsWithAMessageAndNoOutput) {
   EXPECT_FALSE(std::filesystem::exists(dir / "out.ply"));
 }
 
+// The issue-13 case: on the glmark2 bunny a sphere of 3 % of the diagonal, distance filter, smooth falloff,
+// alpha 1, pulling radius / 8 a sample with edges split past 1.5 mean edges; ten strokes of one pressed sample
+// at the same surface point (brush axis along the inward normal) and one released sample. The replay wrote
+// its per-vertex flags past their end once the strokes appended vertices ("double free or corruption" after
+// the third stroke, exit 134; a heap-buffer-overflow under ASan).
+TEST(ReplayCliDisplacement, RepeatedDisplacementWithSplittingKeepsTheHeap) {
+  scanpaint::test::TempDir dir;
+  Mesh bunny = read_mesh(scanpaint::test::glmark2_bunny_path());
+  if (!bunny.has_normals()) compute_vertex_normals(bunny);
+  double total = 0;
+  std::size_t edges = 0;
+  for (const Triangle& t : bunny.triangles)
+    for (int k = 0; k < 3; ++k) {
+      total += (bunny.positions[t[k]] - bunny.positions[t[(k + 1) % 3]]).cast<double>().norm();
+      ++edges;
+    }
+  const double mean_edge = total / static_cast<double>(edges);
+  const double radius = 0.03 * bounds(bunny).diagonal();
+  char brush[512];
+  std::snprintf(brush, sizeof brush,
+                R"({"shape": "sphere", "radius": %.9g, "filter": "distance", "falloff": "smooth", "alpha": 1,)"
+                R"( "displace": {"amount": %.9g, "direction": "pull", "max_edge_length": %.9g}})",
+                radius, radius / 8, 1.5 * mean_edge);
+  std::ofstream(dir / "BRUSH.json") << brush;
+  const std::uint32_t v = 1000;
+  const Vec3d tip = test::to_d(bunny.positions[v]);
+  const Vec3d inward = -test::to_d(bunny.normals[v]).normalized();
+  std::vector<Sample> samples;
+  for (int stroke = 0; stroke < 10; ++stroke) {
+    samples.push_back({tip, inward, true});
+    samples.push_back({tip + 0.5 * radius * (-inward), inward, false});
+  }
+  write_poses(dir / "POSES.csv", samples, nullptr);
+  const auto r = scanpaint::test::run({scanpaint::test::cli_path(), "replay", "--mesh",
+                                       scanpaint::test::glmark2_bunny_path().string(), "--poses",
+                                       (dir / "POSES.csv").string(), "--brush", (dir / "BRUSH.json").string(), "-o",
+                                       (dir / "out.ply").string(), "--stats"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Mesh out = read_mesh(dir / "out.ply");
+  EXPECT_GT(out.vertex_count(), bunny.vertex_count() + 20) << "the strokes must split edges";
+  const nlohmann::json stats = nlohmann::json::parse(r.out);
+  EXPECT_EQ(stats["strokes"], 10);
+  EXPECT_EQ(stats["pressed_samples"], 10);
+  EXPECT_GT(stats["vertices_painted"].get<std::size_t>(), 100u);
+  // Original vertices keep their indices: those far from the brush are where they were.
+  std::size_t far = 0;
+  for (std::size_t u = 0; u < bunny.vertex_count(); ++u) {
+    if ((test::to_d(bunny.positions[u]) - tip).norm() < 3 * radius) continue;
+    ++far;
+    ASSERT_EQ(out.positions[u], bunny.positions[u]) << u;
+  }
+  EXPECT_GT(far, 30000u);
+}
+
 }  // namespace
 }  // namespace scanpaint::paint
