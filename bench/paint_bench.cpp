@@ -90,9 +90,9 @@ double percentile(std::vector<double> v, double q) {
 
 // Paints `path` sample by sample (a new stroke every `stroke_samples`), one sample per iteration.
 void run_stroke(benchmark::State& state, const Scene& s, const Brush& brush, std::size_t stride,
-                std::size_t stroke_samples = 400) {
+                std::size_t stroke_samples = 400, const CanvasOptions& options = {}) {
   Mesh mesh = s.mesh;
-  Canvas canvas(mesh, brush);
+  Canvas canvas(mesh, brush, options);
   std::vector<double> ms;
   ms.reserve(1 << 16);
   std::size_t i = 0, in_stroke = 0, in_volume = 0, changed = 0, samples = 0, candidates = 0, substeps = 0, rays = 0,
@@ -287,6 +287,25 @@ void BM_DisplaceStrokeGlue(benchmark::State& state) {
   run_stroke(state, s, displace_brush(s, true), 1);
 }
 BENCHMARK(BM_DisplaceStrokeGlue)->Arg(0)->Arg(2)->Unit(benchmark::kMicrosecond)->Iterations(3000);
+
+// The same with `visible` occlusion: Arg 1 is 1 for the rays against the faces near the brush (rebuilt each
+// sample, the default), 0 for the rays against the whole mesh's ray index (its overlay of changed faces
+// committed before each sample, as before).
+void BM_DisplaceStrokeVisible(benchmark::State& state) {
+  const Scene& s = scene(static_cast<int>(state.range(0)));
+  Brush brush = displace_brush(s, false);
+  brush.occlusion = Occlusion::visible;
+  CanvasOptions options;
+  options.local_displacement_occlusion = state.range(1) != 0;
+  run_stroke(state, s, brush, 1, 400, options);
+}
+BENCHMARK(BM_DisplaceStrokeVisible)
+    ->Args({0, 1})
+    ->Args({2, 1})
+    ->Args({0, 0})
+    ->Args({2, 0})
+    ->Unit(benchmark::kMicrosecond)
+    ->Iterations(3000);
 
 void BM_UndoMemoryPerPaintedVertex(benchmark::State& state) {
   const Scene& s = scene(static_cast<int>(state.range(0)));

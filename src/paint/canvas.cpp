@@ -285,7 +285,16 @@ const ChangeSet& Canvas::paint_segment(const BrushPose& from, const BrushPose& t
   }
   if (brush_.displace) {
     weigh_displacement();
-    if (brush_.occlusion == Occlusion::visible) apply_occlusion();
+    if (brush_.occlusion == Occlusion::visible) {
+      // Each displacement sample changes faces; committing the ray index for the next sample's rays would
+      // cost more than the sample (an overlay BVH of every face the stroke touched). The rays test the faces
+      // near the brush instead, which hold every possible blocker.
+      if (options_.local_displacement_occlusion) {
+        apply_local_occlusion();
+      } else {
+        apply_occlusion();
+      }
+    }
     displace();
   } else {
     weigh_paint();
@@ -424,11 +433,45 @@ void Canvas::weigh_paint() {
 }
 
 void Canvas::apply_occlusion() {
+  const SurfaceQuery& query = surface();
+  cast_occlusion_rays(query);
+}
+
+void Canvas::apply_local_occlusion() {
+  // A segment from a governing tip to a vertex in the brush lies inside the (convex) brush volume about that
+  // tip, so within reach() of the tip path from().tip..to().tip; a triangle crossing it has a corner within
+  // reach() + the longest edge of the path. Those corners' faces are every possible blocker.
+  const float bound = (volume_->reach() + longest_edge_) * (1.0f + 1e-4f) + 1e-30f;
+  const Vec3f a = sweep_.from().tip, b = sweep_.to().tip;
+  const Vec3f ab = b - a;
+  const float ab2 = ab.squaredNorm();
+  Aabb box;
+  box.min = a.cwiseMin(b) - Vec3f::Constant(bound);
+  box.max = a.cwiseMax(b) + Vec3f::Constant(bound);
+  const std::uint32_t generation = next_generation();
+  local_faces_.clear();
+  const std::vector<Vec3f>& positions = mesh_.positions;
+  voxels_->for_each_candidate(box, [&](std::uint32_t v) {
+    const Vec3f& p = positions[v];
+    const float s = ab2 > 0.0f ? std::clamp((p - a).dot(ab) / ab2, 0.0f, 1.0f) : 0.0f;
+    if ((p - (a + s * ab)).squaredNorm() > bound * bound) return;
+    for (const std::uint32_t f : topology_->faces(v)) {
+      if (face_stamp_[f] == generation) continue;
+      face_stamp_[f] = generation;
+      local_faces_.push_back(f);
+    }
+  });
+  if (!local_occlusion_) local_occlusion_ = std::make_unique<TriangleSetOcclusion>();
+  local_occlusion_->assign(mesh_, local_faces_);
+  cast_occlusion_rays(*local_occlusion_);
+}
+
+template <class Query>
+void Canvas::cast_occlusion_rays(const Query& query) {
   const std::size_t n = pending_.size();
   blocked_.assign(n, 0);
   const float epsilon = kOcclusionEpsilonEdges * mean_edge_length_;
   const std::vector<Vec3f>& positions = mesh_.positions;
-  const SurfaceQuery& query = surface();
   const auto test = [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
       const InsideVertex& c = inside_[pending_[i].slot];
@@ -496,7 +539,13 @@ void Canvas::collect_triangles(ChangeSet& changes, std::uint32_t generation) {
   }
 }
 
-bool Canvas::can_undo() const { return in_stroke_ ? !stroke_.empty() || history_.can_undo() : history_.can_undo(); }
+bool Canvas::can_undo() const {
+  if (history_.can_undo()) return true;
+  // A stroke in progress is undoable once it painted, moved or split anything (a displacement stroke keeps no
+  // colour records, only geometry).
+  return in_stroke_ && (!stroke_.empty() || !stroke_geometry_.empty() || !stroke_faces_.empty() ||
+                        mesh_.vertex_count() != stroke_vertex_count_ || mesh_.face_count() != stroke_face_count_);
+}
 bool Canvas::can_redo() const { return !in_stroke_ && history_.can_redo(); }
 
 const ChangeSet& Canvas::undo() {

@@ -32,6 +32,7 @@ namespace scanpaint {
 class VoxelHash;
 class SurfaceQuery;
 class EditableTopology;
+class TriangleSetOcclusion;
 }  // namespace scanpaint
 
 namespace scanpaint::paint {
@@ -73,6 +74,10 @@ struct CanvasOptions {
   std::size_t undo_budget_bytes = std::size_t{256} << 20;
   //! Reports the index builds (topology, voxel hash, Embree), which take seconds on huge meshes.
   const Progress* progress = nullptr;
+  //! The displacement brush's `visible` test casts its rays against the faces near the brush (rebuilt each
+  //! sample) rather than the whole mesh's ray index, which would need every changed face committed first.
+  //! Both give the same answer; false is for tests and benchmarks that compare the two.
+  bool local_displacement_occlusion = true;
 };
 
 //! Not thread-safe: one thread paints (the occlusion test fans out over TBB inside paint()).
@@ -185,6 +190,9 @@ class Canvas {
   void seed_from_ray(const BrushPose& pose);
   void weigh_paint();
   void apply_occlusion();
+  void apply_local_occlusion();
+  template <class Query>
+  void cast_occlusion_rays(const Query& query);
   void lay_paint();
   void collect_triangles(ChangeSet& changes, std::uint32_t generation);
   void changes_from_delta(const MeshDelta& delta, bool counts_changed);
@@ -225,6 +233,8 @@ class Canvas {
   //! search of glue: a face closer than d to a point has a corner within d + longest_edge_ of it.
   float longest_edge_ = 0;
   std::unique_ptr<SurfaceQuery> surface_;
+  std::unique_ptr<TriangleSetOcclusion> local_occlusion_;
+  std::vector<std::uint32_t> local_faces_;
 
   // Per-vertex and per-face scratch, allocated once; an entry is current when its stamp is the generation.
   std::vector<std::uint32_t> vertex_stamp_;

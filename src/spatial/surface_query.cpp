@@ -566,6 +566,100 @@ void SurfaceQuery::occluded_many(const Vec3f& from, std::span<const Vec3f> targe
   }
 }
 
+struct TriangleSetOcclusion::Impl {
+  std::shared_ptr<RTCDeviceTy> device = shared_device();
+  RTCScene scene = nullptr;
+  std::size_t faces = 0;
+  std::vector<std::uint32_t> local_of;  // per mesh vertex: its index in the set's vertex buffer, or kNone
+  std::vector<std::uint32_t> used;
+  static constexpr std::uint32_t kNone = ~std::uint32_t{0};
+
+  ~Impl() { release(); }
+  void release() {
+    if (scene) rtcReleaseScene(scene);
+    scene = nullptr;
+    faces = 0;
+  }
+};
+
+TriangleSetOcclusion::TriangleSetOcclusion() : impl_(std::make_unique<Impl>()) {}
+TriangleSetOcclusion::~TriangleSetOcclusion() = default;
+std::size_t TriangleSetOcclusion::size() const { return impl_->faces; }
+
+void TriangleSetOcclusion::assign(const Mesh& mesh, std::span<const std::uint32_t> faces) {
+  Impl& m = *impl_;
+  m.release();
+  if (faces.empty()) return;
+  const std::size_t n = mesh.vertex_count();
+  if (m.local_of.size() < n) m.local_of.resize(n, Impl::kNone);
+  m.used.clear();
+  std::vector<Triangle> local(faces.size());
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    if (faces[i] >= mesh.face_count())
+      throw InvalidInput("TriangleSetOcclusion: face " + std::to_string(faces[i]) + " is out of range");
+    const Triangle& t = mesh.triangles[faces[i]];
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = t[k];
+      if (v >= n) {
+        for (const std::uint32_t u : m.used) m.local_of[u] = Impl::kNone;
+        throw InvalidInput("TriangleSetOcclusion: face " + std::to_string(faces[i]) + " names a missing vertex");
+      }
+      if (m.local_of[v] == Impl::kNone) {
+        m.local_of[v] = static_cast<std::uint32_t>(m.used.size());
+        m.used.push_back(v);
+      }
+      local[i][k] = m.local_of[v];
+    }
+  }
+  for (const std::uint32_t u : m.used) m.local_of[u] = Impl::kNone;
+  RTCDevice dev = m.device.get();
+  RTCGeometry geometry = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+  throw_if_embree_failed(dev, "create a triangle set geometry");
+  auto* vertices = static_cast<float*>(
+      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), m.used.size()));
+  auto* triangles = static_cast<Triangle*>(
+      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, sizeof(Triangle), local.size()));
+  if (rtcGetDeviceError(dev) != RTC_ERROR_NONE || !vertices || !triangles) {
+    rtcReleaseGeometry(geometry);
+    throw ResourceLimit("Embree could not allocate a triangle set of " + std::to_string(faces.size()) + " faces");
+  }
+  for (std::size_t i = 0; i < m.used.size(); ++i) {
+    const Vec3f& p = mesh.positions[m.used[i]];
+    if (!finite(p)) {
+      rtcReleaseGeometry(geometry);
+      throw InvalidInput("TriangleSetOcclusion: vertex " + std::to_string(m.used[i]) + " has a non-finite position");
+    }
+    vertices[3 * i + 0] = p.x();
+    vertices[3 * i + 1] = p.y();
+    vertices[3 * i + 2] = p.z();
+  }
+  std::copy(local.begin(), local.end(), triangles);
+  rtcCommitGeometry(geometry);
+  m.scene = rtcNewScene(dev);
+  // Robust as the mesh's own index: a ray through a shared edge must not slip between triangles.
+  rtcSetSceneFlags(m.scene, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_LOW);
+  rtcAttachGeometry(m.scene, geometry);
+  rtcReleaseGeometry(geometry);  // the scene holds it
+  rtcCommitScene(m.scene);
+  m.faces = faces.size();
+  throw_if_embree_failed(dev, "build a triangle set BVH");
+}
+
+bool TriangleSetOcclusion::occluded(const Vec3f& a, const Vec3f& b, float epsilon) const {
+  require_finite(a, "occlusion segment start");
+  require_finite(b, "occlusion segment end");
+  if (!(epsilon >= 0.0f)) throw InvalidInput("TriangleSetOcclusion: occlusion epsilon must be >= 0 (and not NaN)");
+  const Vec3f d = b - a;
+  const float length = d.norm();
+  if (!impl_->scene || length <= 2.0f * epsilon) return false;
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRay ray = make_ray(a, d / length, epsilon, length - epsilon);
+  rtcOccluded1(impl_->scene, &context, &ray);
+  return ray.tfar < 0.0f;
+}
+
 void SurfaceQuery::update_faces(std::span<const std::uint32_t> faces) { impl_->update_faces(faces); }
 void SurfaceQuery::commit() { impl_->commit(); }
 bool SurfaceQuery::needs_commit() const { return impl_->dirty; }

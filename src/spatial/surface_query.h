@@ -78,4 +78,28 @@ class SurfaceQuery {
   std::unique_ptr<Impl> impl_;
 };
 
+//! Occlusion tests against a small set of a mesh's triangles, rebuilt for every use: the displacement brush's
+//! `visible` test builds one per sample from the faces near the brush (every triangle that could block a
+//! segment inside the brush), so that the mesh's SurfaceQuery need not commit the faces each sample changed.
+//! Answers exactly as a SurfaceQuery of the whole mesh does for segments whose blockers are all in the set
+//! (the same robust ray-triangle test on the same float positions).
+class TriangleSetOcclusion {
+ public:
+  TriangleSetOcclusion();
+  ~TriangleSetOcclusion();
+  TriangleSetOcclusion(const TriangleSetOcclusion&) = delete;
+  TriangleSetOcclusion& operator=(const TriangleSetOcclusion&) = delete;
+
+  //! Replaces the set with these faces of `mesh` at their current positions (copied). Throws InvalidInput for
+  //! a face or vertex index out of range or a non-finite corner.
+  void assign(const Mesh& mesh, std::span<const std::uint32_t> faces);
+  //! As SurfaceQuery::occluded, against the set only. Thread-safe between assigns.
+  bool occluded(const Vec3f& a, const Vec3f& b, float epsilon) const;
+  std::size_t size() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 }  // namespace scanpaint
