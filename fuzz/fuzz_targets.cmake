@@ -1,6 +1,6 @@
 # The fuzz targets and the modules each needs; shared by fuzz/CMakeLists.txt (libFuzzer executables) and
 # tests/session/CMakeLists.txt (corpus replay in the normal build).
-set(SCANPAINT_FUZZ_TARGETS ply obj off stl glb fastrak opentrack pose_log reg_json brush_json journal project)
+set(SCANPAINT_FUZZ_TARGETS ply obj off stl glb fastrak opentrack pose_log reg_json brush_json journal project paint_soak)
 set(SCANPAINT_FUZZ_DEPS_ply core io)
 set(SCANPAINT_FUZZ_DEPS_obj core io)
 set(SCANPAINT_FUZZ_DEPS_off core io)
@@ -13,6 +13,9 @@ set(SCANPAINT_FUZZ_DEPS_reg_json core registration)
 set(SCANPAINT_FUZZ_DEPS_brush_json core paint)
 set(SCANPAINT_FUZZ_DEPS_journal core io session)
 set(SCANPAINT_FUZZ_DEPS_project core io session)
+set(SCANPAINT_FUZZ_DEPS_paint_soak core io paint session)
+# Sources a target compiles beside its own (paths relative to the repository).
+set(SCANPAINT_FUZZ_EXTRA_SOURCES_paint_soak tests/support/test_meshes.cpp)
 
 # Sets out_var to the targets whose modules are part of this build (SCANPAINT_MODULES may be a subset).
 function(scanpaint_available_fuzz_targets out_var)
@@ -38,4 +41,13 @@ function(scanpaint_fuzz_target_libraries name out_var)
     list(APPEND libs scanpaint::${module})
   endforeach()
   set(${out_var} ${libs} PARENT_SCOPE)
+endfunction()
+
+# The extra sources of target `name`, as absolute paths.
+function(scanpaint_fuzz_target_sources name out_var)
+  set(sources "")
+  foreach(source IN LISTS SCANPAINT_FUZZ_EXTRA_SOURCES_${name})
+    list(APPEND sources ${PROJECT_SOURCE_DIR}/${source})
+  endforeach()
+  set(${out_var} ${sources} PARENT_SCOPE)
 endfunction()

@@ -6,6 +6,7 @@ scanpaint_add_test(session
     journal_resize_test.cpp
     journal_test.cpp
     memory_budget_test.cpp
+    paint_soak_test.cpp
     project_test.cpp
     session_test.cpp
   DEPS scanpaint::session scanpaint::io)
@@ -31,9 +32,10 @@ include(${PROJECT_SOURCE_DIR}/fuzz/fuzz_targets.cmake)
 scanpaint_available_fuzz_targets(fuzz_targets)
 foreach(name IN LISTS fuzz_targets)
   scanpaint_fuzz_target_libraries(${name} libs)
-  add_executable(fuzz_replay_${name} ${PROJECT_SOURCE_DIR}/fuzz/targets/${name}.cpp ${PROJECT_SOURCE_DIR}/fuzz/replay_main.cpp)
+  scanpaint_fuzz_target_sources(${name} extra)
+  add_executable(fuzz_replay_${name} ${PROJECT_SOURCE_DIR}/fuzz/targets/${name}.cpp ${PROJECT_SOURCE_DIR}/fuzz/replay_main.cpp ${extra})
   target_link_libraries(fuzz_replay_${name} PRIVATE ${libs})
-  target_include_directories(fuzz_replay_${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_include_directories(fuzz_replay_${name} PRIVATE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)
   scanpaint_target_defaults(fuzz_replay_${name})
   add_test(NAME fuzz_replay.${name}
            COMMAND fuzz_replay_${name} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${name} ${PROJECT_SOURCE_DIR}/fuzz/regressions/${name})
