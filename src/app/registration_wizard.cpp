@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "core/errors.h"
 #include "registration/coarse_alignment.h"
 #include "registration/horn.h"
+#include "registration/sample_screening.h"
 
 namespace scanpaint::app {
 
@@ -37,6 +39,7 @@ const Registrar& RegistrationWizard::registrar() {
 }
 
 void RegistrationWizard::reset() {
+  pending_ambiguous_.reset();
   step_ = WizardStep::collect;
   samples_.clear();
   pairs_.clear();
@@ -97,6 +100,7 @@ void split_pairs(const std::vector<CorrespondencePair>& pairs, std::vector<Vec3d
 }  // namespace
 
 void RegistrationWizard::rough_align() {
+  pending_ambiguous_.reset();
   std::vector<Vec3d> tracker, mesh;
   split_pairs(pairs_, tracker, mesh);
   mesh_from_tracker_ =
@@ -107,6 +111,7 @@ void RegistrationWizard::rough_align() {
 }
 
 void RegistrationWizard::horn_align() {
+  pending_ambiguous_.reset();
   std::vector<Vec3d> tracker, mesh;
   split_pairs(pairs_, tracker, mesh);
   mesh_from_tracker_ = horn_similarity(tracker, mesh);
@@ -164,6 +169,7 @@ void RegistrationWizard::after_refinement(const IcpResult& result, const std::st
 }
 
 void RegistrationWizard::run_icp() {
+  pending_ambiguous_.reset();
   if (samples_.size() < 3)
     throw InvalidInput("ICP needs at least 3 samples, there are " + std::to_string(samples_.size()));
   const auto t0 = std::chrono::steady_clock::now();
@@ -173,19 +179,61 @@ void RegistrationWizard::run_icp() {
   after_refinement(result, pairs_.empty() ? "hand+icp" : "pairs+icp", ms);
 }
 
-void RegistrationWizard::run_auto(double mesh_units_per_tracker_unit) {
+void RegistrationWizard::run_auto(double mesh_units_per_tracker_unit, bool accept_ambiguous) {
   if (!(mesh_units_per_tracker_unit > 0) || !std::isfinite(mesh_units_per_tracker_unit))
     throw InvalidInput("automatic alignment needs a positive scale (mesh units per tracker unit), got " +
                        std::to_string(mesh_units_per_tracker_unit));
+  pending_ambiguous_.reset();
   const auto t0 = std::chrono::steady_clock::now();
-  const CoarseResult coarse = coarse_align(registrar(), samples_, mesh_units_per_tracker_unit);
-  const IcpResult result = registrar().icp(samples_, coarse.mesh_from_tracker, {}, &residuals_);
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const ScreenedSamples screened = screen_samples(samples_);
+  // The tracker's units are not known here, so neither is its noise: only the relative thickness test of
+  // coarse_align applies to flat sample sets.
+  const CoarseResult coarse = coarse_align(registrar(), screened.kept, mesh_units_per_tracker_unit);
+  PendingAuto found;
+  found.kept_index = screened.kept_index;
+  found.coarse = coarse.mesh_from_tracker;
+  found.confidence = coarse.confidence;
+  found.ambiguous = coarse.ambiguous;
+  found.rejected = screened.rejected();
+  found.warnings = screened.warnings;
+  found.warnings.insert(found.warnings.end(), coarse.warnings.begin(), coarse.warnings.end());
+  found.elapsed_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  found.sample_count = samples_.size();
+  if (coarse.ambiguous && !accept_ambiguous) {
+    pending_ambiguous_ = std::move(found);
+    throw AmbiguousAlignment(ambiguity_message(coarse) + ", or accept the best guess; nothing was applied");
+  }
+  apply_auto(found);
+}
+
+void RegistrationWizard::accept_ambiguous() {
+  if (!pending_ambiguous_) throw InvalidInput("there is no ambiguous automatic alignment to accept");
+  if (pending_ambiguous_->sample_count != samples_.size()) {
+    pending_ambiguous_.reset();
+    throw InvalidInput("the samples changed since the ambiguous automatic alignment: run Auto again");
+  }
+  const PendingAuto pending = std::move(*pending_ambiguous_);
+  pending_ambiguous_.reset();
+  apply_auto(pending);
+}
+
+void RegistrationWizard::apply_auto(const PendingAuto& pending) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<Vec3d> kept;
+  kept.reserve(pending.kept_index.size());
+  for (const std::size_t i : pending.kept_index) kept.push_back(samples_[i]);
+  std::vector<double> kept_residuals;
+  const IcpResult result = registrar().icp(kept, pending.coarse, {}, &kept_residuals);
+  // Residuals per sample as collected: the left-out ones are shown as rejected.
+  residuals_.assign(samples_.size(), std::numeric_limits<double>::infinity());
+  for (std::size_t k = 0; k < pending.kept_index.size(); ++k) residuals_[pending.kept_index[k]] = kept_residuals[k];
+  const double ms = pending.elapsed_ms +
+                    std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   after_refinement(result, "auto+icp", ms);
-  record_->confidence = coarse.confidence;
-  record_->warnings = coarse.warnings;
-  if (coarse.ambiguous)
-    record_->warnings.emplace_back("the alignment is ambiguous (a symmetric object?): give correspondence pairs");
+  record_->confidence = pending.confidence;
+  record_->ambiguous = pending.ambiguous;
+  record_->rejected_samples = pending.rejected;
+  record_->warnings = pending.warnings;
 }
 
 std::vector<Vec3f> RegistrationWizard::samples_in_mesh() const {
@@ -230,6 +278,7 @@ void RegistrationWizard::save(const std::filesystem::path& path, LengthUnit trac
 void RegistrationWizard::load(const std::filesystem::path& path) { set_record(read_registration(path)); }
 
 void RegistrationWizard::set_record(RegistrationRecord record) {
+  pending_ambiguous_.reset();
   mesh_from_tracker_ = record.mesh_from_tracker;
   has_alignment_ = true;
   residuals_.clear();

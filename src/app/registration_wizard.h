@@ -63,9 +63,18 @@ class RegistrationWizard {
   // Step 5.
   //! ICP from the current alignment. Throws InvalidInput for fewer than 3 samples.
   void run_icp();
-  //! Alignment with no pairs: coarse search then ICP. The scale is mesh units per tracker unit; throws
-  //! InvalidInput when it is not positive or there are fewer than 10 samples.
-  void run_auto(double mesh_units_per_tracker_unit);
+  //! Alignment with no pairs: coarse search then ICP, on the samples left after screening (non-finite and
+  //! far-off samples are left out and said so in the record's warnings). The scale is mesh units per
+  //! tracker unit; throws InvalidInput when it is not positive, or when the samples are too few or lie at
+  //! one point, on a line or in a plane. When two or more clearly different orientations fit about equally
+  //! well (a symmetric object) nothing is applied and AmbiguousAlignment is thrown, unless accept_ambiguous:
+  //! the result waits in pending_ambiguous() until accept_ambiguous() applies it or pairs are used.
+  void run_auto(double mesh_units_per_tracker_unit, bool accept_ambiguous = false);
+  //! The ambiguous automatic alignment that was refused, if any (cleared by any other alignment).
+  bool has_pending_ambiguous() const { return pending_ambiguous_.has_value(); }
+  //! Applies the refused ambiguous alignment (its best guess, then ICP); the record says ambiguous with its
+  //! confidence. Throws InvalidInput when there is none.
+  void accept_ambiguous();
 
   //! The current alignment (identity until something set it).
   const Similarity& mesh_from_tracker() const { return mesh_from_tracker_; }
@@ -94,6 +103,8 @@ class RegistrationWizard {
   const Registrar& registrar();
   Vec3d samples_centroid_mesh() const;
   void after_refinement(const IcpResult& result, const std::string& method, double elapsed_ms);
+  struct PendingAuto;
+  void apply_auto(const PendingAuto& pending);
 
   const Mesh& mesh_;
   std::unique_ptr<Registrar> registrar_;
@@ -106,6 +117,17 @@ class RegistrationWizard {
   std::optional<RegistrationRecord> record_;
   std::vector<double> residuals_;
   double inlier_distance_ = 0;
+  struct PendingAuto {
+    std::vector<std::size_t> kept_index;  //!< samples used (after screening)
+    Similarity coarse;
+    double confidence = 0;
+    bool ambiguous = false;
+    std::size_t rejected = 0;
+    std::vector<std::string> warnings;
+    double elapsed_ms = 0;
+    std::size_t sample_count = 0;  //!< samples_.size() when it was found
+  };
+  std::optional<PendingAuto> pending_ambiguous_;
 };
 
 }  // namespace scanpaint::app

@@ -17,6 +17,7 @@ void add_register_command(CLI::App& app) {
     std::string mesh, samples, pairs, output;
     std::string tracker_units = "in";
     std::string mesh_units;
+    bool accept_ambiguous = false;
   };
   auto options = std::make_shared<Options>();
   CLI::App* cmd =
@@ -34,6 +35,9 @@ void add_register_command(CLI::App& app) {
   cmd->add_option("--mesh-units", options->mesh_units, "Units of the mesh (default: the file's, when it says)")
       ->check(CLI::IsMember(units));
   cmd->add_option("-o,--output", options->output, "REG.json to write")->required();
+  cmd->add_flag("--accept-ambiguous", options->accept_ambiguous,
+                "Without pairs, write the best guess even when several orientations fit about equally well (a "
+                "symmetric object); REG.json then says ambiguous, with the confidence");
   cmd->callback([options] {
     const auto now = [] { return std::chrono::steady_clock::now(); };
     const auto ms_since = [&](std::chrono::steady_clock::time_point t) {
@@ -77,7 +81,14 @@ void add_register_command(CLI::App& app) {
     const auto index_start = now();
     const Registrar registrar(mesh);
     const double index_ms = ms_since(index_start);
-    RegistrationRecord record = register_samples(registrar, samples, pairs, register_options);
+    register_options.accept_ambiguous = options->accept_ambiguous;
+    RegistrationRecord record;
+    try {
+      record = register_samples(registrar, samples, pairs, register_options);
+    } catch (const AmbiguousAlignment& e) {
+      throw AmbiguousAlignment(std::string(e.what()) + " (--pairs), or pass --accept-ambiguous to write the best "
+                               "guess; nothing was written");
+    }
     record.timings_ms["index"] = index_ms;
     write_registration(record, options->output);
 
@@ -88,6 +99,8 @@ void add_register_command(CLI::App& app) {
     std::cout << ", inliers " << 100.0 * record.inlier_fraction << "%, " << record.iterations << " iterations"
               << (record.converged ? "" : " (not converged)");
     if (record.confidence) std::cout << ", confidence " << *record.confidence;
+    if (record.ambiguous) std::cout << " (ambiguous: the best guess, accepted)";
+    if (record.rejected_samples > 0) std::cout << ", " << record.rejected_samples << " samples left out";
     std::cout << "; wrote " << options->output << "\n";
     for (const std::string& warning : record.warnings) std::cerr << "scanpaint: warning: " << warning << "\n";
   });

@@ -77,14 +77,7 @@ void sort_and_dedupe(std::vector<Candidate>& candidates, const Vec3d& sample_cen
   candidates = std::move(distinct);
 }
 
-void validate(std::span<const Vec3d> samples, double scale, const CoarseOptions& options) {
-  if (samples.size() < 10) {
-    throw InvalidInput("automatic alignment needs at least 10 samples, got " + std::to_string(samples.size()));
-  }
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    if (!samples[i].allFinite())
-      throw InvalidInput("automatic alignment: sample " + std::to_string(i) + " is not finite");
-  }
+void validate(double scale, const CoarseOptions& options) {
   if (!(scale > 0) || !std::isfinite(scale)) {
     throw InvalidInput("automatic alignment needs a positive finite scale (mesh units per tracker unit), got " +
                        std::to_string(scale));
@@ -126,9 +119,21 @@ std::vector<Eigen::Quaterniond> spread_rotations(int count) {
   return out;
 }
 
-CoarseResult coarse_align(const Registrar& registrar, std::span<const Vec3d> samples, double scale,
+std::string ambiguity_message(const CoarseResult& result) {
+  return "automatic alignment is ambiguous: " + std::to_string(std::max(result.equally_good, 2)) +
+         " clearly different orientations fit about equally well (trimmed residual " +
+         format_number(result.runner_up_trimmed_rms) + " vs " + format_number(result.trimmed_rms) +
+         " tracker units, confidence " + format_number(result.confidence) +
+         "); the object may be symmetric: give correspondence pairs";
+}
+
+CoarseResult coarse_align(const Registrar& registrar, std::span<const Vec3d> all_samples, double scale,
                           const CoarseOptions& options) {
-  validate(samples, scale, options);
+  validate(scale, options);
+  const ScreenedSamples screened = screen_samples(all_samples, options.screening);
+  const std::span<const Vec3d> samples(screened.kept);
+  const double noise_axis = options.expected_noise_tracker > 0 ? options.expected_noise_tracker / std::sqrt(3.0) : 0.0;
+  require_spread_samples(samples, 10, true, 2.0 * noise_axis, "automatic alignment", options.min_thickness_relative);
   const double diagonal = registrar.diagonal();
 
   Vec3d centroid = Vec3d::Zero();
@@ -165,13 +170,20 @@ CoarseResult coarse_align(const Registrar& registrar, std::span<const Vec3d> sam
   }
   CoarseResult result;
   result.candidates = static_cast<int>(candidates.size());
+  result.rejected_samples = screened.rejected();
+  result.warnings = screened.warnings;
 
   const double rotation_rad = options.distinct_rotation_deg * std::numbers::pi / 180.0;
   const double translation = options.distinct_translation_relative * diagonal;
-  const auto refine = [&](std::vector<Candidate>& set, std::span<const Vec3d> points, const IcpOptions& icp_options) {
+  // The rounds run against the surface summary (a fixed-size point sample of the surface: their cost does
+  // not grow with the mesh); the few polished poses against the triangles themselves, which also gives
+  // the exact residuals the ranking and the ambiguity test rest on.
+  const auto refine = [&](std::vector<Candidate>& set, std::span<const Vec3d> points, const IcpOptions& icp_options,
+                          bool on_summary) {
     const auto one = [&](std::size_t i) {
       std::vector<double> distances;
-      const IcpResult r = registrar.icp(points, set[i].transform, icp_options, &distances);
+      const IcpResult r = on_summary ? registrar.icp_on_summary(points, set[i].transform, icp_options, &distances)
+                                     : registrar.icp(points, set[i].transform, icp_options, &distances);
       set[i].transform = r.mesh_from_tracker;
       set[i].score = trimmed_rms(distances, options.trim_fraction) / r.mesh_from_tracker.scale;
     };
@@ -191,7 +203,7 @@ CoarseResult coarse_align(const Registrar& registrar, std::span<const Vec3d> sam
   const int total_steps = options.rounds + 1;
   for (int round = 0; round < options.rounds; ++round) {
     report(options.progress, "automatic alignment", static_cast<double>(round) / total_steps);
-    refine(candidates, subset, short_icp);
+    refine(candidates, subset, short_icp, true);
     sort_and_dedupe(candidates, centroid, rotation_rad, translation);
     if (round + 1 < options.rounds) {
       const std::size_t keep = std::max(options.keep_at_least, (candidates.size() + 1) / 2);
@@ -210,12 +222,12 @@ CoarseResult coarse_align(const Registrar& registrar, std::span<const Vec3d> sam
       candidates.begin(),
       candidates.begin() + static_cast<std::ptrdiff_t>(std::min(options.polish_count, candidates.size())));
   std::size_t next = polished.size();
-  refine(polished, polish_subset, polish);
+  refine(polished, polish_subset, polish, false);
   sort_and_dedupe(polished, centroid, rotation_rad, translation);
   // Polishing can merge poses; keep going down the list until there is a runner-up to compare with.
   while (polished.size() < 2 && next < candidates.size()) {
     std::vector<Candidate> extra{candidates[next++]};
-    refine(extra, polish_subset, polish);
+    refine(extra, polish_subset, polish, false);
     polished.push_back(extra.front());
     sort_and_dedupe(polished, centroid, rotation_rad, translation);
   }
@@ -228,20 +240,23 @@ CoarseResult coarse_align(const Registrar& registrar, std::span<const Vec3d> sam
     result.runner_up = polished[1].transform;
     result.runner_up_trimmed_rms = polished[1].score;
   }
-  const double r1 = std::max(best.score, 1e-300);
+  // Residuals below the tracker's own noise (per axis, the residual of a perfect fit) cannot tell poses
+  // apart: exact samples of a faceted cylinder fit the best pose to 1e-5 and a turned one to the facets'
+  // chord error, both far below what a real tracker resolves.
+  const double noise_floor = options.expected_noise_tracker > 0 ? options.expected_noise_tracker / std::sqrt(3.0) : 0.0;
+  const double r1 = std::max({best.score, noise_floor, 1e-300});
   const double r2 = result.runner_up_trimmed_rms;
   const double separation = std::isfinite(r2) ? std::clamp(1.0 - (r1 / r2) * (r1 / r2), 0.0, 1.0) : 1.0;
   const double fit =
       options.expected_noise_tracker > 0 ? std::min(1.0, 3.0 * options.expected_noise_tracker / r1) : 1.0;
   result.confidence = std::isfinite(best.score) ? separation * fit : 0.0;
   result.ambiguous = std::isfinite(r2) && r2 < options.ambiguity_ratio * r1;
+  result.equally_good = static_cast<int>(std::count_if(polished.begin(), polished.end(), [&](const Candidate& c) {
+    return std::isfinite(c.score) && c.score < options.ambiguity_ratio * r1;
+  }));
 
   if (result.ambiguous) {
-    result.warnings.push_back(
-        "automatic alignment is ambiguous: a second orientation fits almost as well (trimmed "
-        "residual " +
-        format_number(r2) + " vs " + format_number(best.score) +
-        " tracker units); the object may be symmetric: give correspondence pairs");
+    result.warnings.push_back(ambiguity_message(result));
   } else if (result.confidence < options.low_confidence) {
     result.warnings.push_back("automatic alignment has low confidence (" + format_number(result.confidence) +
                               "): give correspondence pairs");

@@ -7,7 +7,12 @@
 // halving), and the best few distinct poses are polished on a larger subset and ranked by trimmed residual.
 //
 // When the runner-up is nearly as good as the best (a symmetric object) the result is flagged ambiguous
-// and the confidence is low: the caller should ask for correspondence pairs rather than trust a guess.
+// and the confidence is low: the caller should ask for correspondence pairs rather than trust a guess
+// (register_samples and the wizard refuse it unless told to accept it).
+//
+// Before any step the samples are screened (sample_screening.h): non-finite samples and samples far from
+// every other are left out and counted, and samples spanning no volume (a point, a line, a plane) are
+// refused: without pairs the orientation cannot be found from them.
 
 #include <cstdint>
 #include <limits>
@@ -16,9 +21,11 @@
 #include <string>
 #include <vector>
 
+#include "core/errors.h"
 #include "core/progress.h"
 #include "core/transform.h"
 #include "registration/icp.h"
+#include "registration/sample_screening.h"
 
 namespace scanpaint {
 
@@ -38,7 +45,8 @@ struct CoarseOptions {
   int polish_iterations = 8;
   //! The trimmed residual is the RMS of the best trim_fraction of the sample distances.
   double trim_fraction = 0.85;
-  //! Ambiguous when the runner-up's trimmed residual is within this factor of the best one.
+  //! Ambiguous when the runner-up's trimmed residual is within this factor of the best one (or of the
+  //! per-axis tracker noise, expected_noise_tracker / sqrt 3, when that is larger).
   double ambiguity_ratio = 1.5;
   //! Poses closer than this (rotation, and translation as a fraction of the mesh diagonal) are the same.
   double distinct_rotation_deg = 10.0;
@@ -49,6 +57,11 @@ struct CoarseOptions {
   double low_confidence = 0.5;
   //! The given scale is only an estimate: let the polishing ICP refine it.
   bool refine_scale = false;
+  //! Samples thinner than this fraction of their extent (RMS, along the principal axes) across their
+  //! thinnest direction span no volume and are refused; so are samples thinner than twice the per-axis
+  //! tracker noise (expected_noise_tracker / sqrt 3), when that is known.
+  double min_thickness_relative = 0.01;
+  ScreeningOptions screening;
   std::uint64_t seed = 1;
   bool parallel = true;
   const Progress* progress = nullptr;
@@ -64,7 +77,11 @@ struct CoarseResult {
   //! In [0, 1]: separation from the runner-up times fit against the expected noise.
   double confidence = 0;
   bool ambiguous = false;
+  //! Distinct poses (best included) whose residual is within ambiguity_ratio of the best one.
+  int equally_good = 1;
   int candidates = 0;
+  //! Samples left out by the screening (non-finite, or far from every other); said in warnings too.
+  std::size_t rejected_samples = 0;
   std::vector<std::string> warnings;
 };
 
@@ -72,8 +89,20 @@ struct CoarseResult {
 //! quaternions. Deterministic.
 std::vector<Eigen::Quaterniond> spread_rotations(int count);
 
-//! Throws InvalidInput for fewer than 10 samples, a non-finite sample, or a scale that is not positive and
-//! finite (scale = mesh units per tracker unit).
+//! Automatic alignment refused for ambiguity: two or more clearly different orientations fit about equally
+//! well. Thrown by register_samples and the wizard unless the caller accepts the best guess.
+class AmbiguousAlignment : public InvalidInput {
+ public:
+  using InvalidInput::InvalidInput;
+};
+
+//! The message for an ambiguous result: names the ambiguity, the residuals and the confidence, and asks for
+//! correspondence pairs.
+std::string ambiguity_message(const CoarseResult& result);
+
+//! Throws InvalidInput for a scale that is not positive and finite (scale = mesh units per tracker unit),
+//! and, after screening, for fewer than 10 samples or samples at one point, on a line or in a plane.
+//! Non-finite and far-off samples are left out (result.rejected_samples, warnings), not thrown.
 CoarseResult coarse_align(const Registrar& registrar, std::span<const Vec3d> samples_tracker, double scale,
                           const CoarseOptions& options = {});
 

@@ -200,8 +200,14 @@ class CorrespondenceFinder {
       bound = std::min(bound, prior * (1.0f + 1e-5f) + 1e-30f);
     }
     const SurfaceQuery& surface = registrar_.surface();
-    const bool cache =
-        margin > 0 && caches_at(margin, registrar_.diagonal()) && last_face_[i] != kNoFace && std::isfinite(bound);
+    // On a dense mesh (tens of millions of triangles) the faces within d + 2m are far more than a cache
+    // holds: gathering them would cost more than the bounded query it was meant to save. The disc of that
+    // radius on the surface, over the mean triangle area, estimates their number.
+    const float radius = bound + 2.0f * margin;
+    const bool few_enough =
+        3.14159265f * radius * radius <= static_cast<float>(kCacheCapacity * registrar_.mean_triangle_area());
+    const bool cache = margin > 0 && caches_at(margin, registrar_.diagonal()) && last_face_[i] != kNoFace &&
+                       std::isfinite(bound) && few_enough;
     if (cache) {
       // One traversal gathers every face within bound + 2m with its distance: the closest one, and the
       // cache around it (kept sorted by distance).
@@ -456,6 +462,41 @@ void Registrar::compute_surface_data() {
   }
   if (!(area_sum > 0)) throw InvalidInput("registration mesh has no triangle of positive area");
   diagonal_ = box.diagonal();
+  std::size_t positive = 0;
+  for (const Vec3f& normal : face_normals_) positive += normal.squaredNorm() > 0 ? 1 : 0;
+  mean_triangle_area_ = area_sum / static_cast<double>(std::max<std::size_t>(positive, 1));
+
+  // The surface summary: walk the faces accumulating area and drop a point every area_sum / N, at a
+  // pseudo-random place (a hash of its number, so the summary is deterministic) in the current triangle.
+  summary_points_.clear();
+  summary_normals_.clear();
+  summary_points_.reserve(kSummaryPoints);
+  summary_normals_.reserve(kSummaryPoints);
+  const double step = area_sum / static_cast<double>(kSummaryPoints);
+  double next = 0.5 * step, accumulated = 0;
+  const auto unit_hash = [](std::uint64_t x) {  // splitmix64, to [0, 1)
+    x += 0x9e3779b97f4a7c15ULL;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+    x ^= x >> 31;
+    return static_cast<double>(x >> 11) * 0x1.0p-53;
+  };
+  for (std::size_t f = 0; f < mesh_.triangles.size() && summary_points_.size() < kSummaryPoints; ++f) {
+    if (face_normals_[f].squaredNorm() == 0) continue;
+    const Triangle& t = mesh_.triangles[f];
+    const Vec3d a = mesh_.positions[t[0]].cast<double>();
+    const Vec3d b = mesh_.positions[t[1]].cast<double>();
+    const Vec3d c = mesh_.positions[t[2]].cast<double>();
+    accumulated += 0.5 * (b - a).cross(c - a).norm();
+    while (next <= accumulated && summary_points_.size() < kSummaryPoints) {
+      const std::uint64_t k = summary_points_.size();
+      const double r1 = std::sqrt(unit_hash(2 * k)), r2 = unit_hash(2 * k + 1);
+      summary_points_.push_back(((1 - r1) * a + r1 * (1 - r2) * b + r1 * r2 * c).cast<float>());
+      summary_normals_.push_back(face_normals_[f]);
+      next += step;
+    }
+  }
+  summary_index_ = PointIndex(summary_points_);
   surface_centroid_ = first / area_sum;
   surface_covariance_ = second / area_sum - surface_centroid_ * surface_centroid_.transpose();
 }
@@ -581,6 +622,74 @@ IcpResult Registrar::icp(std::span<const Vec3d> samples, const Similarity& initi
     for (std::size_t i = 0; i < samples.size(); ++i) (*distances)[i] = pairs[i].distance;
   }
   report(options.progress, "icp", 1.0);
+  result.rms_mesh = stats.rms;
+  result.rms = stats.rms / result.mesh_from_tracker.scale;
+  result.inlier_distance = stats.cutoff;
+  result.inlier_fraction = static_cast<double>(stats.inliers) / static_cast<double>(samples.size());
+  return result;
+}
+
+IcpResult Registrar::icp_on_summary(std::span<const Vec3d> samples, const Similarity& initial,
+                                    const IcpOptions& options, std::vector<double>* distances) const {
+  validate_samples(samples, initial);
+  validate_options(options);
+  const double diagonal = diagonal_;
+  std::vector<Correspondence> pairs(samples.size());
+  std::vector<double> scratch;
+  std::vector<Vec3d> from, to;
+  std::vector<double> weights;
+  const float max_distance = static_cast<float>(std::min(options.max_correspondence_distance, 1e30));
+  const auto find = [&](const Similarity& transform) {
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      Correspondence& c = pairs[i];
+      c.sample_mesh = transform.apply(samples[i]);
+      const PointIndex::Nearest hit = summary_index_.nearest(c.sample_mesh.cast<float>());
+      c.surface = summary_points_[hit.index].cast<double>();
+      c.normal = summary_normals_[hit.index].cast<double>();
+      c.distance = (c.sample_mesh - c.surface).norm();
+      c.valid = std::isfinite(c.distance) && c.distance <= max_distance;
+    }
+  };
+  IcpResult result;
+  result.mesh_from_tracker = initial;
+  result.mesh_from_tracker.rotation.normalize();
+  RobustStats stats;
+  for (int iteration = 0; iteration < options.convergence.max_iterations; ++iteration) {
+    find(result.mesh_from_tracker);
+    stats = robust_stats(pairs, options, diagonal, scratch);
+    std::optional<Similarity> step =
+        options.metric == IcpMetric::point_to_plane
+            ? point_to_plane_step(pairs, stats.cutoff, options, options.estimate_scale)
+            : point_to_point_step(pairs, stats.cutoff, options.estimate_scale, from, to, weights);
+    if (!step) break;
+    const double new_scale = step->scale * result.mesh_from_tracker.scale;
+    const double clamped = std::clamp(new_scale, initial.scale / (1.0 + options.max_scale_change),
+                                      initial.scale * (1.0 + options.max_scale_change));
+    Vec3d centroid = Vec3d::Zero();
+    for (const Correspondence& c : pairs) centroid += c.sample_mesh;
+    centroid /= static_cast<double>(pairs.size());
+    if (clamped != new_scale) {  // rescale about the samples' centroid, as icp() does
+      const Vec3d image = step->apply(centroid);
+      step->scale *= clamped / new_scale;
+      step->translation = image - step->scale * (step->rotation * centroid);
+    }
+    result.mesh_from_tracker = *step * result.mesh_from_tracker;
+    result.mesh_from_tracker.rotation.normalize();
+    ++result.iterations;
+    const double angle = step->rotation.angularDistance(Eigen::Quaterniond::Identity());
+    if (angle <= options.convergence.rotation_rad &&
+        (step->apply(centroid) - centroid).norm() <= options.convergence.translation_relative * diagonal &&
+        std::abs(step->scale - 1.0) <= options.convergence.scale_relative) {
+      result.converged = true;
+      break;
+    }
+  }
+  find(result.mesh_from_tracker);
+  stats = robust_stats(pairs, options, diagonal, scratch);
+  if (distances) {
+    distances->resize(samples.size());
+    for (std::size_t i = 0; i < samples.size(); ++i) (*distances)[i] = pairs[i].valid ? pairs[i].distance : std::numeric_limits<double>::infinity();
+  }
   result.rms_mesh = stats.rms;
   result.rms = stats.rms / result.mesh_from_tracker.scale;
   result.inlier_distance = stats.cutoff;

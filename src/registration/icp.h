@@ -21,6 +21,7 @@
 #include "core/mesh.h"
 #include "core/progress.h"
 #include "core/transform.h"
+#include "registration/point_index.h"
 #include "spatial/surface_query.h"
 
 namespace scanpaint {
@@ -97,6 +98,14 @@ class Registrar {
   IcpResult icp(std::span<const Vec3d> samples_tracker, const Similarity& initial, const IcpOptions& options = {},
                 std::vector<double>* distances = nullptr) const;
 
+  //! ICP against the surface summary (see summary_points) instead of the triangles: each sample pairs with
+  //! the nearest summary point and that point's face normal. Its cost does not depend on the mesh's size,
+  //! its accuracy is that of the summary's spacing: for the broad search of automatic alignment, to be
+  //! finished by icp(). Runs max_iterations (or until the steps are below the convergence thresholds);
+  //! distances as icp(), to the summary points. Throws as icp().
+  IcpResult icp_on_summary(std::span<const Vec3d> samples_tracker, const Similarity& initial,
+                           const IcpOptions& options = {}, std::vector<double>* distances = nullptr) const;
+
   //! Quick re-registration after the object was nudged: ICP from the last accepted transform (see
   //! set_current). Updates the current transform to the result. Throws InvalidInput when there is no
   //! current transform, or as icp().
@@ -116,6 +125,14 @@ class Registrar {
   //! Area-weighted centroid and second central moment (covariance) of the surface.
   const Vec3d& surface_centroid() const { return surface_centroid_; }
   const Eigen::Matrix3d& surface_covariance() const { return surface_covariance_; }
+  //! Points of the surface summary: kSummaryPoints spread by area (systematic sampling along the faces,
+  //! one point per 1/kSummaryPoints of the area, at a pseudo-random place in its triangle; a small triangle
+  //! may get none, a large one several), with the unit normal of the triangle each lies on.
+  static constexpr std::size_t kSummaryPoints = 16384;
+  std::span<const Vec3f> summary_points() const { return summary_points_; }
+  std::span<const Vec3f> summary_normals() const { return summary_normals_; }
+  //! Mean area of the triangles of positive area (mesh units squared).
+  double mean_triangle_area() const { return mean_triangle_area_; }
 
  private:
   void compute_surface_data();
@@ -126,6 +143,10 @@ class Registrar {
   float diagonal_ = 0;
   Vec3d surface_centroid_ = Vec3d::Zero();
   Eigen::Matrix3d surface_covariance_ = Eigen::Matrix3d::Zero();
+  double mean_triangle_area_ = 0;
+  std::vector<Vec3f> summary_points_;
+  std::vector<Vec3f> summary_normals_;
+  PointIndex summary_index_;
   std::optional<Similarity> current_;
 };
 

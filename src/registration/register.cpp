@@ -29,13 +29,25 @@ std::optional<double> scale_from_units(LengthUnit tracker_units, LengthUnit mesh
   return *tracker / *mesh;
 }
 
-RegistrationRecord register_samples(const Registrar& registrar, std::span<const Vec3d> samples,
+RegistrationRecord register_samples(const Registrar& registrar, std::span<const Vec3d> all_samples,
                                     std::span<const CorrespondencePair> pairs, const RegisterOptions& options) {
   RegistrationRecord record;
   record.tracker_units = options.tracker_units;
   record.mesh_units = options.mesh_units;
   record.timings_ms = {{"pairs", 0.0}, {"coarse", 0.0}, {"icp", 0.0}};
   const std::optional<double> unit_scale = scale_from_units(options.tracker_units, options.mesh_units);
+
+  // Before any step: a glitch must not steer (or slow) anything below.
+  const ScreenedSamples screened = screen_samples(all_samples, options.screening);
+  const std::span<const Vec3d> samples(screened.kept);
+  record.rejected_samples = screened.rejected();
+  record.warnings = screened.warnings;
+  // Twice the tracker's per-axis noise, in tracker units, when the units are known: samples no thicker
+  // than that are flat as far as the tracker can tell.
+  double noise_floor = 0;
+  if (const auto metres = metres_per_unit(options.tracker_units)) {
+    noise_floor = 2.0 * options.quality.tracker_noise_mm / (1000.0 * *metres) / std::sqrt(3.0);
+  }
   Similarity initial;
 
   if (!pairs.empty()) {
@@ -53,6 +65,10 @@ RegistrationRecord register_samples(const Registrar& registrar, std::span<const 
       out << "the pairs give a scale of " << initial.scale << " mesh units per tracker unit, but the units ("
           << to_string(options.tracker_units) << " to " << to_string(options.mesh_units) << ") say " << *unit_scale;
       record.warnings.push_back(out.str());
+    }
+    if (samples.size() >= 3) {
+      // A flat patch is fine for ICP once the pairs fixed the orientation; a point or a line is not.
+      require_spread_samples(samples, 3, false, noise_floor, "registration", options.coarse.min_thickness_relative);
     }
     if (samples.size() < 3) {
       // Pairs alone: the residual is that of the pairs themselves.
@@ -76,9 +92,11 @@ RegistrationRecord register_samples(const Registrar& registrar, std::span<const 
     }
     record.method = "pairs+icp";
   } else {
-    if (samples.size() < 3) {
-      throw InvalidInput("registration needs correspondence pairs or at least 3 samples (got " +
-                         std::to_string(samples.size()) + " samples and no pairs)");
+    if (samples.size() < 10) {
+      throw InvalidInput("registration without correspondence pairs needs at least 10 samples (got " +
+                         std::to_string(samples.size()) +
+                         (screened.rejected() ? " usable of " + std::to_string(all_samples.size()) : std::string()) +
+                         "); give pairs (--pairs) or collect samples");
     }
     if (!unit_scale) {
       throw InvalidInput("no correspondence pairs were given and the " +
@@ -95,6 +113,8 @@ RegistrationRecord register_samples(const Registrar& registrar, std::span<const 
     }
     const CoarseResult found = coarse_align(registrar, samples, *unit_scale, coarse);
     record.timings_ms["coarse"] = watch.elapsed_ms();
+    if (found.ambiguous && !options.accept_ambiguous) throw AmbiguousAlignment(ambiguity_message(found));
+    record.ambiguous = found.ambiguous;
     initial = found.mesh_from_tracker;
     record.confidence = found.confidence;
     record.warnings.insert(record.warnings.end(), found.warnings.begin(), found.warnings.end());

@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "core/errors.h"
+#include "registration/coarse_alignment.h"
 #include "support/temp_dir.h"
 #include "support/test_meshes.h"
 
@@ -147,6 +150,94 @@ TEST_F(WizardTest, AutoNeedsNoPairs) {
   EXPECT_LT(wizard_.mesh_from_tracker().rotation.angularDistance(hidden_truth().rotation), 1e-3);
   EXPECT_EQ(wizard_.record()->method, "auto+icp");
   EXPECT_TRUE(wizard_.record()->confidence);
+}
+
+TEST_F(WizardTest, AutoLeavesOutWildSamples) {
+  collect(300);
+  wizard_.add_sample(Vec3d(1e30, -1e30, 5));
+  wizard_.add_sample(Vec3d(3e6, 0, 0));
+  wizard_.add_sample(Vec3d(std::numeric_limits<double>::quiet_NaN(), 0, 0));  // dropped on entry
+  ASSERT_EQ(wizard_.samples().size(), 302u);
+  wizard_.run_auto(hidden_truth().scale);
+  EXPECT_LT(wizard_.mesh_from_tracker().rotation.angularDistance(hidden_truth().rotation), 1e-3);
+  EXPECT_EQ(wizard_.record()->rejected_samples, 2u);
+  bool said = false;
+  for (const std::string& w : wizard_.record()->warnings) said |= w.find("far from every other") != std::string::npos;
+  EXPECT_TRUE(said);
+  ASSERT_EQ(wizard_.residuals().size(), 302u);
+  EXPECT_TRUE(std::isinf(wizard_.residuals()[300]));
+  EXPECT_TRUE(std::isinf(wizard_.residuals()[301]));
+  const std::vector<Rgba8> colours = wizard_.sample_colors();
+  EXPECT_EQ(colours[300], (Rgba8{128, 128, 128, 255}));
+}
+
+// A closed cylinder about +Z: every turn about its axis maps it onto itself.
+Mesh cylinder() {
+  Mesh m;
+  const int segments = 64, rings = 16;
+  for (int ring = 0; ring <= rings; ++ring)
+    for (int k = 0; k < segments; ++k) {
+      const double a = 2.0 * 3.14159265358979 * k / segments;
+      m.positions.emplace_back(static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)),
+                               -1.5f + 3.0f * static_cast<float>(ring) / rings);
+    }
+  const auto v = [&](int ring, int k) { return static_cast<std::uint32_t>(ring * segments + k % segments); };
+  for (int ring = 0; ring < rings; ++ring)
+    for (int k = 0; k < segments; ++k) {
+      m.triangles.push_back({v(ring, k), v(ring, k + 1), v(ring + 1, k + 1)});
+      m.triangles.push_back({v(ring, k), v(ring + 1, k + 1), v(ring + 1, k)});
+    }
+  const auto bottom = static_cast<std::uint32_t>(m.positions.size());
+  m.positions.emplace_back(0.0f, 0.0f, -1.5f);
+  m.positions.emplace_back(0.0f, 0.0f, 1.5f);
+  for (int k = 0; k < segments; ++k) {
+    m.triangles.push_back({bottom, v(0, k + 1), v(0, k)});
+    m.triangles.push_back({bottom + 1, v(rings, k), v(rings, k + 1)});
+  }
+  compute_vertex_normals(m);
+  return m;
+}
+
+TEST(WizardAmbiguity, AmbiguousAutoIsRefusedUntilAccepted) {
+  const Mesh mesh = cylinder();
+  RegistrationWizard wizard(mesh);
+  const Similarity to_tracker = hidden_truth().inverse();
+  std::mt19937 rng(8);
+  std::uniform_int_distribution<std::size_t> pick(0, mesh.vertex_count() - 1);
+  for (int i = 0; i < 600; ++i) wizard.add_sample(to_tracker.apply(mesh.positions[pick(rng)].cast<double>()));
+  try {
+    wizard.run_auto(hidden_truth().scale);
+    ADD_FAILURE() << "applied an ambiguous alignment";
+  } catch (const AmbiguousAlignment& e) {
+    EXPECT_NE(std::string(e.what()).find("ambiguous"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("pairs"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("accept"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(wizard.has_alignment());
+  EXPECT_FALSE(wizard.record());
+  EXPECT_NE(wizard.step(), WizardStep::done);
+  ASSERT_TRUE(wizard.has_pending_ambiguous());
+  wizard.accept_ambiguous();
+  EXPECT_FALSE(wizard.has_pending_ambiguous());
+  ASSERT_TRUE(wizard.record());
+  EXPECT_TRUE(wizard.record()->ambiguous);
+  ASSERT_TRUE(wizard.record()->confidence);
+  EXPECT_LT(*wizard.record()->confidence, 0.5);
+  // One of the poses that fit: the samples lie on the surface.
+  EXPECT_LT(wizard.record()->rms, 1e-3);
+  EXPECT_THROW(wizard.accept_ambiguous(), InvalidInput);
+  // Accepting up front applies the guess at once.
+  RegistrationWizard eager(mesh);
+  for (const Vec3d& s : wizard.samples()) eager.add_sample(s);
+  eager.run_auto(hidden_truth().scale, true);
+  EXPECT_TRUE(eager.record()->ambiguous);
+}
+
+TEST_F(WizardTest, UnambiguousAutoIsApplied) {
+  collect(300);
+  EXPECT_NO_THROW(wizard_.run_auto(hidden_truth().scale));
+  EXPECT_FALSE(wizard_.has_pending_ambiguous());
+  EXPECT_FALSE(wizard_.record()->ambiguous);
 }
 
 TEST_F(WizardTest, SaveAndLoadTheRegistration) {

@@ -4,8 +4,11 @@ scanpaint_add_test(registration
     horn_test.cpp
     icp_test.cpp
     pairs_csv_test.cpp
+    point_index_test.cpp
+    register_robustness_test.cpp
     register_test.cpp
     registration_file_test.cpp
+    sample_screening_test.cpp
     synthetic_case.cpp
   DEPS scanpaint::registration scanpaint::io nlohmann_json::nlohmann_json)
 # cmd_register_test runs the built `scanpaint register`.

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "core/sampling.h"
 #include "io/mesh_io.h"
 #include "registration/registration_file.h"
 #include "support/run.h"
@@ -156,6 +157,63 @@ TEST_F(CliRegister, BadArgumentsAndFilesFail) {
   r = run({cli_path(), "register", "--mesh", path("bunny.ply"), "--samples", path("samples.ply")});
   EXPECT_NE(r.exit_code, 0) << "-o is required";
   EXPECT_FALSE(std::filesystem::exists(path("REG.json")));
+}
+
+// A cylinder has no one orientation: without pairs the command refuses, says why and what to do, and
+// writes nothing; --accept-ambiguous writes the best guess, marked ambiguous with its confidence.
+TEST_F(CliRegister, SymmetricObjectIsRefusedUnlessAccepted) {
+  write_mesh(test::closed_cylinder(96, 24, 0.05f, 0.15f), dir_ / "cylinder.ply");
+  const Mesh cylinder = test::closed_cylinder(96, 24, 0.05f, 0.15f);
+  Similarity tracker_from_mesh;
+  tracker_from_mesh.scale = 1.0 / 0.0254;
+  tracker_from_mesh.rotation = test::random_rotation(61);
+  tracker_from_mesh.translation = Vec3d(10, 5, -20);
+  Mesh cloud;
+  for (const SurfacePoint& p : sample_surface(cylinder, 2000, 62))
+    cloud.positions.push_back(tracker_from_mesh.apply(p.position).cast<float>());
+  write_mesh(cloud, dir_ / "cylinder_samples.ply");
+  const auto refused = run({cli_path(), "register", "--mesh", path("cylinder.ply"), "--samples",
+                            path("cylinder_samples.ply"), "-o", path("CYL.json")});
+  EXPECT_NE(refused.exit_code, 0) << refused.out;
+  EXPECT_NE(refused.err.find("ambiguous"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("pairs"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("--accept-ambiguous"), std::string::npos) << refused.err;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "CYL.json"));
+
+  const auto accepted = run({cli_path(), "register", "--mesh", path("cylinder.ply"), "--samples",
+                             path("cylinder_samples.ply"), "--accept-ambiguous", "-o", path("CYL.json")});
+  ASSERT_EQ(accepted.exit_code, 0) << accepted.err;
+  const RegistrationRecord r = read_registration(path("CYL.json"));
+  EXPECT_TRUE(r.ambiguous);
+  ASSERT_TRUE(r.confidence);
+  EXPECT_LT(*r.confidence, 0.5);
+}
+
+// A tracker glitch among the samples: left out, counted in REG.json, and the registration is right.
+TEST_F(CliRegister, WildSampleIsLeftOutAndCounted) {
+  Mesh cloud;
+  for (const Vec3d& p : case_.samples_tracker) cloud.positions.push_back(p.cast<float>());
+  cloud.positions.insert(cloud.positions.begin() + 1000, Vec3f(1e30f, -1e30f, 1e30f));
+  write_mesh(cloud, dir_ / "wild.ply");
+  const auto r = run({cli_path(), "register", "--mesh", path("bunny.ply"), "--samples", path("wild.ply"), "--pairs",
+                      path("pairs.csv"), "-o", path("WILD.json")});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("far from every other"), std::string::npos) << r.err;
+  const RegistrationRecord reg = read_registration(path("WILD.json"));
+  EXPECT_EQ(reg.rejected_samples, 1u);
+  EXPECT_TRUE(test::within_tolerance(test::registration_error(case_, reg.mesh_from_tracker)));
+}
+
+// Samples of one straight stroke: an error naming the problem, and no REG.json.
+TEST_F(CliRegister, CollinearSamplesAreAnError) {
+  Mesh cloud;
+  for (int i = 0; i < 100; ++i) cloud.positions.push_back(Vec3f(1, 2, 3) + 0.05f * static_cast<float>(i) * Vec3f(1, 0, 0));
+  write_mesh(cloud, dir_ / "line.ply");
+  const auto r = run({cli_path(), "register", "--mesh", path("bunny.ply"), "--samples", path("line.ply"), "-o",
+                      path("LINE.json")});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("on a line"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "LINE.json"));
 }
 
 }  // namespace

@@ -123,4 +123,53 @@ bool within_tolerance(const RegistrationError& e) {
   return e.rotation_deg <= 0.1 && e.scale_relative <= 0.002 && e.mean_displacement_relative <= 0.0007;
 }
 
+Mesh closed_cylinder(int segments, int rings, float radius, float height) {
+  Mesh mesh;
+  const auto ring_vertex = [&](int ring, int k) { return static_cast<std::uint32_t>(ring * segments + (k % segments)); };
+  for (int ring = 0; ring <= rings; ++ring) {
+    const float z = -0.5f * height + height * static_cast<float>(ring) / static_cast<float>(rings);
+    for (int k = 0; k < segments; ++k) {
+      const double a = 2.0 * 3.14159265358979323846 * k / segments;
+      mesh.positions.emplace_back(radius * static_cast<float>(std::cos(a)), radius * static_cast<float>(std::sin(a)), z);
+    }
+  }
+  for (int ring = 0; ring < rings; ++ring) {
+    for (int k = 0; k < segments; ++k) {
+      const std::uint32_t a = ring_vertex(ring, k), b = ring_vertex(ring, k + 1);
+      const std::uint32_t c = ring_vertex(ring + 1, k + 1), d = ring_vertex(ring + 1, k);
+      mesh.triangles.push_back({a, b, c});
+      mesh.triangles.push_back({a, c, d});
+    }
+  }
+  const auto bottom = static_cast<std::uint32_t>(mesh.positions.size());
+  mesh.positions.emplace_back(0.0f, 0.0f, -0.5f * height);
+  const auto top = static_cast<std::uint32_t>(mesh.positions.size());
+  mesh.positions.emplace_back(0.0f, 0.0f, 0.5f * height);
+  for (int k = 0; k < segments; ++k) {
+    mesh.triangles.push_back({bottom, ring_vertex(0, k + 1), ring_vertex(0, k)});
+    mesh.triangles.push_back({top, ring_vertex(rings, k), ring_vertex(rings, k + 1)});
+  }
+  mesh.units = LengthUnit::m;
+  return mesh;
+}
+
+std::vector<std::size_t> add_wild_samples(std::vector<Vec3d>& samples, std::size_t count, double distance,
+                                          std::uint64_t seed) {
+  Vec3d centroid = Vec3d::Zero();
+  for (const Vec3d& s : samples) centroid += s;
+  centroid /= static_cast<double>(samples.size());
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<std::size_t> where;
+  for (std::size_t i = 0; i < count; ++i) {
+    const Vec3d direction = Vec3d(normal(rng), normal(rng), normal(rng)).normalized();
+    std::uniform_int_distribution<std::size_t> at(0, samples.size());
+    const std::size_t k = at(rng);
+    samples.insert(samples.begin() + static_cast<std::ptrdiff_t>(k), centroid + distance * direction);
+    for (std::size_t& w : where) w += w >= k ? 1 : 0;
+    where.push_back(k);
+  }
+  return where;
+}
+
 }  // namespace scanpaint::test

@@ -62,4 +62,13 @@ bool within_tolerance(const RegistrationError& e);
 
 Eigen::Quaterniond random_rotation(std::uint64_t seed);
 
+//! A closed cylinder about +Z (caps fanned from their centres), `segments` around, `rings` along, centred
+//! at the origin. Symmetric under every turn about its axis and a half-turn about any diameter.
+Mesh closed_cylinder(int segments, int rings, float radius, float height);
+
+//! `count` wild samples (tracker glitches) at `distance` from the samples' centroid in random directions,
+//! put at random positions among the samples; returns the positions (indices) they took.
+std::vector<std::size_t> add_wild_samples(std::vector<Vec3d>& samples, std::size_t count, double distance,
+                                          std::uint64_t seed);
+
 }  // namespace scanpaint::test
