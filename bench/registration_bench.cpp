@@ -8,6 +8,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <map>
 #include <filesystem>
@@ -15,6 +17,7 @@
 #include <random>
 
 #include "core/sampling.h"
+#include "core/subdivide.h"
 #include "io/mesh_io.h"
 #include "registration/coarse_alignment.h"
 #include "registration/horn.h"
@@ -146,6 +149,69 @@ void BM_RegisterAuto(benchmark::State& state) {
   state.counters["confidence"] = r.confidence.value_or(0.0);
 }
 BENCHMARK(BM_RegisterAuto)->Arg(7)->Arg(8)->Arg(9)->ArgName("seed")->Unit(benchmark::kMillisecond);
+
+// Automatic alignment (coarse search + the final ICP, as register() runs them) against the bunny
+// subdivided 1→4 `levels` times (69k, 278k, 1.1M, 4.4M, 17.8M triangles), with the same 3,000 samples: the
+// search runs on the fixed-size surface summary, so only the polish and the final ICP touch the
+// triangles, through the logarithmic closest-point query. The Registrar (BVH and summary: once per mesh)
+// is built outside the timed loop; its build time is reported as a counter.
+struct Subdivided {
+  Mesh mesh;
+  std::unique_ptr<Registrar> registrar;
+  double build_ms = 0;
+};
+
+const Subdivided& subdivided(int levels) {
+  static std::map<int, std::unique_ptr<Subdivided>> meshes;
+  auto& slot = meshes[levels];
+  if (!slot) {
+    meshes.clear();  // one large mesh in memory at a time
+    auto& fresh = meshes[levels];
+    fresh = std::make_unique<Subdivided>();
+    fresh->mesh = subdivide_midpoint(bunny().mesh, levels);
+    const auto t0 = std::chrono::steady_clock::now();
+    fresh->registrar = std::make_unique<Registrar>(fresh->mesh);
+    fresh->build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return *fresh;
+  }
+  return *slot;
+}
+
+void BM_AutoAlignMeshSize(benchmark::State& state) {
+  const Subdivided& s = subdivided(static_cast<int>(state.range(0)));
+  const test::SyntheticCase& c = the_case();
+  CoarseOptions options;
+  options.expected_noise_tracker = 0.03;
+  IcpOptions final_icp;
+  final_icp.estimate_scale = false;
+  IcpResult r;
+  CoarseResult coarse;
+  for (auto _ : state) {
+    coarse = coarse_align(*s.registrar, c.samples_tracker, 0.0254, options);
+    r = s.registrar->icp(c.samples_tracker, coarse.mesh_from_tracker, final_icp);
+  }
+  report_error(state, c, r.mesh_from_tracker);
+  state.counters["confidence"] = coarse.confidence;
+  state.counters["triangles"] = static_cast<double>(s.mesh.face_count());
+  state.counters["registrar_build_ms"] = s.build_ms;
+}
+BENCHMARK(BM_AutoAlignMeshSize)->DenseRange(0, 4)->ArgName("levels")->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// Wild samples (1% at 1e30 in, a tracker glitch) cost nothing: the same alignment as the clean run.
+void BM_RegisterAutoWildSamples(benchmark::State& state) {
+  const test::SyntheticCase& c = the_case();
+  std::vector<Vec3d> samples = c.samples_tracker;
+  const double distance = state.range(0) == 0 ? 0.0 : std::pow(10.0, static_cast<double>(state.range(0)));
+  if (distance > 0) test::add_wild_samples(samples, samples.size() / 100, distance, 5);
+  RegisterOptions options;
+  options.mesh_units = LengthUnit::m;
+  RegistrationRecord r;
+  for (auto _ : state) r = register_samples(registrar(), samples, {}, options);
+  report_error(state, c, r.mesh_from_tracker);
+  state.counters["rejected"] = static_cast<double>(r.rejected_samples);
+  state.SetLabel(distance > 0 ? "1% of the samples wild" : "clean");
+}
+BENCHMARK(BM_RegisterAutoWildSamples)->Arg(0)->Arg(1)->Arg(6)->Arg(30)->ArgName("log10_in")->Unit(benchmark::kMillisecond);
 
 // The object was nudged (slid 1.5 in and turned 10 degrees about its middle): re-registration from the
 // previous transform.
