@@ -10,6 +10,7 @@ foreach(name IN LISTS available)
   add_executable(fuzz_${name} targets/${name}.cpp ${extra})
   target_link_libraries(fuzz_${name} PRIVATE ${libs})
   target_include_directories(fuzz_${name} PRIVATE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(fuzz_${name} PRIVATE SCANPAINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # tests/support
   scanpaint_target_defaults(fuzz_${name})
   target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)

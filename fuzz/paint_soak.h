@@ -105,9 +105,19 @@ bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 
+// Lighting coefficients appear (all default) when a brush first paints them and stay through undo: a mesh
+// without them equals one whose coefficients are all the default.
+inline bool same_materials(const Mesh& a, const Mesh& b) {
+  const auto all_default = [](const Mesh& m) {
+    return std::all_of(m.materials.begin(), m.materials.end(), [](const Material& x) { return x == kDefaultMaterial; });
+  };
+  if (a.materials.empty() != b.materials.empty()) return a.materials.empty() ? all_default(b) : all_default(a);
+  return same_bytes(a.materials, b.materials);
+}
+
 inline bool same_mesh(const Mesh& a, const Mesh& b) {
   return same_bytes(a.positions, b.positions) && same_bytes(a.normals, b.normals) &&
-         same_bytes(a.colors, b.colors) && same_bytes(a.materials, b.materials) && a.triangles == b.triangles;
+         same_bytes(a.colors, b.colors) && same_materials(a, b) && a.triangles == b.triangles;
 }
 
 inline std::string mesh_difference(const Mesh& a, const Mesh& b) {
@@ -117,7 +127,7 @@ inline std::string mesh_difference(const Mesh& a, const Mesh& b) {
   if (!same_bytes(a.positions, b.positions)) return "positions differ";
   if (!same_bytes(a.normals, b.normals)) return "normals differ";
   if (!same_bytes(a.colors, b.colors)) return "colours differ";
-  if (!same_bytes(a.materials, b.materials)) return "materials differ";
+  if (!same_materials(a, b)) return "materials differ";
   if (a.triangles != b.triangles) return "triangles differ";
   return "equal";
 }

@@ -36,6 +36,7 @@ foreach(name IN LISTS fuzz_targets)
   add_executable(fuzz_replay_${name} ${PROJECT_SOURCE_DIR}/fuzz/targets/${name}.cpp ${PROJECT_SOURCE_DIR}/fuzz/replay_main.cpp ${extra})
   target_link_libraries(fuzz_replay_${name} PRIVATE ${libs})
   target_include_directories(fuzz_replay_${name} PRIVATE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(fuzz_replay_${name} PRIVATE SCANPAINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # tests/support
   scanpaint_target_defaults(fuzz_replay_${name})
   add_test(NAME fuzz_replay.${name}
            COMMAND fuzz_replay_${name} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${name} ${PROJECT_SOURCE_DIR}/fuzz/regressions/${name})

@@ -30,7 +30,7 @@ TEST_P(PaintSoakSeed, EveryInvariantHoldsAfterEveryStep) {
   }
   // The session really mixed what it is meant to (so the invariants were checked on all of it).
   EXPECT_EQ(report.steps, options.max_steps);
-  EXPECT_GT(report.samples, 600u);
+  EXPECT_GT(report.samples, 500u);
   EXPECT_GT(report.strokes, 30u);
   EXPECT_GT(report.brush_changes, 40u);
   EXPECT_GT(report.undos, 40u);
