@@ -38,10 +38,11 @@ endfunction()
 
 # For targets with many sources (the libraries, the test runners, the command line); a one- or two-file
 # target would spend more on its precompiled header than it saves. TEST adds the GoogleTest headers.
+# EXTRA adds headers that most of the target's files include (the command line's CLI11 and JSON).
 function(scanpaint_precompile_headers target)
-  cmake_parse_arguments(ARG "TEST" "" "" ${ARGN})
+  cmake_parse_arguments(ARG "TEST" "" "EXTRA" ${ARGN})
   if(SCANPAINT_PCH)
-    set(headers ${SCANPAINT_PCH_HEADERS})
+    set(headers ${SCANPAINT_PCH_HEADERS} ${ARG_EXTRA})
     if(ARG_TEST)
       list(APPEND headers ${SCANPAINT_TEST_PCH_HEADERS})
     endif()

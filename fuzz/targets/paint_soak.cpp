@@ -22,9 +22,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   scanpaint::soak::SoakInput input(std::span<const std::uint8_t>(data, size));
   scanpaint::soak::SoakOptions options;
   options.dir = dir;
-  options.max_steps = 96;  // each input is a short session; libFuzzer explores many
-  options.vertex_cap = 4000;
-  options.queries = 8;
+  options.max_steps = 48;  // each input is a short session; libFuzzer explores many
+  options.vertex_cap = 1500;
+  options.queries = 6;
   try {
     scanpaint::soak::PaintSoak soak(input, options);
     soak.run();

@@ -571,7 +571,8 @@ void Gui::draw_file_dialog(Painter& painter) {
   if (!ImGui::BeginPopupModal("Choose a file", &dialog_open_)) return;
   ImGui::TextWrapped("%s", dialog_dir_.string().c_str());
   if (ImGui::Button("up")) dialog_dir_ = dialog_dir_.parent_path();
-  ImGui::BeginChild("entries", ImVec2(0, -60), true);
+  const bool opening_mesh = dialog_purpose_ == DialogPurpose::open_mesh;
+  ImGui::BeginChild("entries", ImVec2(0, opening_mesh ? -88 : -60), true);
   std::vector<std::filesystem::directory_entry> entries;
   std::error_code ec;
   for (const auto& e :
@@ -595,6 +596,10 @@ void Gui::draw_file_dialog(Painter& painter) {
   ImGui::EndChild();
   if (enter) dialog_dir_ = *enter;
   ImGui::InputText("file", &dialog_name_);
+  if (opening_mesh) {
+    ImGui::Checkbox("weld vertices at equal positions (renumbers them; for GLB that splits corners)",
+                    &painter.weld_on_open);
+  }
   const bool accept = ImGui::Button("OK");
   ImGui::SameLine();
   if (ImGui::Button("Cancel")) {

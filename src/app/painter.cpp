@@ -201,6 +201,7 @@ bool Painter::create_project(const std::filesystem::path& mesh_path, const std::
   session::Project p;
   if (!guarded("open", [&] {
         p = session::new_project(mesh_path);
+        if (weld_on_open) weld_by_position(p.mesh);
         check_paintable(p.mesh, mesh_path);
       }))
     return false;

@@ -232,6 +232,9 @@ class Painter {
   bool open_dialog_requested = false;
   //! A mesh the panels or a drop asked to open; the window opens it between frames, showing progress.
   std::optional<std::filesystem::path> pending_open;
+  //! Weld a mesh's vertices at equal positions when it is opened as a new project (the open dialog's
+  //! checkbox, `paint --weld`); an existing project opens as saved.
+  bool weld_on_open = false;
   bool wireframe = false;
   bool show_samples = true;
   bool show_brush = true;

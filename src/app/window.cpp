@@ -260,6 +260,7 @@ int run_window(const WindowOptions& options) {
     ImGui_ImplOpenGL3_Init("#version 330 core");
 
     WindowProgress progress(window, renderer);
+    painter.weld_on_open = options.weld;
     if (options.mesh && !options.fresh_project) painter.pending_open = *options.mesh;
     bool create_fresh = options.mesh && options.fresh_project;
     auto last = std::chrono::steady_clock::now();

@@ -23,6 +23,8 @@ struct WindowOptions {
   std::optional<std::filesystem::path> fresh_project;
   //! Events to replay (input_script.h), one per frame, after the mesh is shown.
   std::optional<std::filesystem::path> input_script;
+  //! Weld the mesh's vertices at equal positions when it opens as a new project (Painter::weld_on_open).
+  bool weld = false;
   //! Draw the panels (off: only the 3D view).
   bool show_ui = true;
   //! Wait for the display's refresh between frames.

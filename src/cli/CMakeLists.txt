@@ -5,7 +5,8 @@ add_executable(scanpaint
   cmd_info.cpp)
 target_link_libraries(scanpaint PRIVATE scanpaint::core scanpaint::io CLI11::CLI11 nlohmann_json::nlohmann_json)
 scanpaint_target_defaults(scanpaint)
-scanpaint_precompile_headers(scanpaint)
+# Every command includes CLI11 (through commands.h) and most write JSON: parsing them was most of each compile.
+scanpaint_precompile_headers(scanpaint EXTRA <CLI/CLI.hpp> <nlohmann/json.hpp>)
 
 # The commands of each further module, present when that module is part of the build (SCANPAINT_MODULES).
 # main.cpp registers them under SCANPAINT_HAVE_<MODULE>.

@@ -23,6 +23,9 @@ void add_paint_command(CLI::App& app) {
   cmd->add_option("--play", options->input_script, "Replay input events from a script (see app/input_script.h)");
   cmd->add_flag("--no-ui", options->no_ui, "Hide the panels (only the 3D view)");
   cmd->add_flag("--no-vsync", options->no_vsync, "Do not wait for the display refresh");
+  cmd->add_flag("--weld", options->window.weld,
+                "Merge the mesh's vertices at exactly the same position when it opens as a new project "
+                "(renumbers vertices; for GLB that splits corners)");
   cmd->callback([options] {
     if (!options->mesh.empty()) options->window.mesh = options->mesh;
     if (!options->input_script.empty()) options->window.input_script = options->input_script;

@@ -246,6 +246,11 @@ std::string encode_meta(const Project& p) {
                   {"source_bytes", p.mesh_source_bytes},
                   {"vertices", p.mesh.vertex_count()},
                   {"faces", p.mesh.face_count()}};
+  // Optional (added within version 2): a project without it has no shift, and older builds skip it.
+  if (p.mesh.global_shift != Vec3d::Zero()) {
+    if (!p.mesh.global_shift.allFinite()) throw InvalidInput("project: the mesh's global shift is not finite");
+    meta["mesh"]["global_shift"] = {p.mesh.global_shift.x(), p.mesh.global_shift.y(), p.mesh.global_shift.z()};
+  }
   return meta.dump(2);
 }
 
@@ -324,6 +329,10 @@ void decode_meta(std::string_view text, const std::filesystem::path& name, std::
   p.mesh_source_bytes = m.count(m.field(mesh, "source_bytes", "mesh."), "mesh.source_bytes");
   vertices = m.count(m.field(mesh, "vertices", "mesh."), "mesh.vertices");
   faces = m.count(m.field(mesh, "faces", "mesh."), "mesh.faces");
+  if (const auto shift = mesh.find("global_shift"); shift != mesh.end()) {
+    if (!shift->is_array() || shift->size() != 3) m.fail("mesh.global_shift", "must be an array of 3 numbers");
+    for (int k = 0; k < 3; ++k) p.mesh.global_shift[k] = m.number((*shift)[k], "mesh.global_shift");
+  }
 
   settings_from_json(meta, m, p);
 }

@@ -95,6 +95,20 @@ TEST(Project, RoundTripKeepsEverything) {
   EXPECT_EQ(encode_project(q), encode_project(p));
 }
 
+// A survey-scale mesh's global shift (Mesh::global_shift) is kept, to double precision; a project without
+// one (every project written before the key existed) reads with zero shift and writes no key.
+TEST(Project, KeepsTheMeshGlobalShift) {
+  Project p = sample_project();
+  EXPECT_EQ(encode_project(p).find("global_shift"), std::string::npos);
+  EXPECT_EQ(decode_project(encode_project(p), "p.scanpaint").mesh.global_shift, Vec3d::Zero());
+  p.mesh.global_shift = Vec3d(500000, 4500001, 123.25);
+  const Project q = decode_project(encode_project(p), "p.scanpaint");
+  EXPECT_EQ(q.mesh.global_shift, p.mesh.global_shift);
+  EXPECT_EQ(encode_project(q), encode_project(p));
+  p.mesh.global_shift.x() = 0.1 + 1e6;  // not a short decimal: still exact
+  EXPECT_EQ(decode_project(encode_project(p), "p.scanpaint").mesh.global_shift, p.mesh.global_shift);
+}
+
 TEST(Project, NewProjectRecordsTheSourceAndItsHash) {
   scanpaint::test::TempDir dir;
   Mesh mesh = scanpaint::test::icosphere(1);
