@@ -83,7 +83,9 @@ void validate_delta(const Mesh& mesh, const MeshDelta& delta) {
     require(delta.tail.positions.size() == added, "appended positions missing");
     require(delta.tail.normals.size() == (mesh.has_normals() ? added : 0), "appended normals do not match the mesh");
     require(delta.tail.colors.size() == (mesh.has_colors() ? added : 0), "appended colours do not match the mesh");
-    require(delta.tail.materials.size() == (mesh.has_materials() ? added : 0),
+    // Lighting coefficients may have appeared since the tail was cut (a brush that paints them): a tail
+    // without them gets the defaults the other vertices got then (swap_delta).
+    require(delta.tail.materials.size() == (mesh.has_materials() ? added : 0) || delta.tail.materials.empty(),
             "appended materials do not match the mesh");
   } else {
     require(delta.tail.positions.empty() && delta.tail.normals.empty() && delta.tail.colors.empty() &&
@@ -120,6 +122,8 @@ void swap_delta(Mesh& mesh, MeshDelta& delta) {
 
   if (delta.vertex_count != vertices) {
     const bool had_normals = mesh.has_normals(), had_colors = mesh.has_colors(), had_materials = mesh.has_materials();
+    if (!truncate_vertices && had_materials && delta.tail.materials.empty())
+      delta.tail.materials.assign(delta.vertex_count - vertices, kDefaultMaterial);
     exchange_tail(mesh.positions, delta.tail.positions, delta.vertex_count, truncate_vertices);
     if (had_normals) exchange_tail(mesh.normals, delta.tail.normals, delta.vertex_count, truncate_vertices);
     if (had_colors) exchange_tail(mesh.colors, delta.tail.colors, delta.vertex_count, truncate_vertices);

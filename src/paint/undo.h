@@ -49,7 +49,9 @@ struct MeshDelta {
 //! Throws InvalidInput, naming the problem, when swap_delta(mesh, delta) would be refused.
 void validate_delta(const Mesh& mesh, const MeshDelta& delta);
 
-//! Exchanges the delta's values with the mesh's (sparse entries, then the tail). Throws InvalidInput, leaving
+//! Exchanges the delta's values with the mesh's (sparse entries, then the tail). A tail cut before the mesh
+//! had lighting coefficients appends its vertices with the default coefficients (what every vertex got when
+//! they appeared). Throws InvalidInput, leaving
 //! both untouched, when an entry's index is out of range of the smaller side or the arrays disagree in size.
 void swap_delta(Mesh& mesh, MeshDelta& delta);
 

@@ -353,5 +353,38 @@ TEST(Displace, VisibleOcclusionNearTheBrushEqualsTheWholeMeshIndex) {
   test::expect_index_matches_rebuilt(local, 9, /*check_rays=*/true);
 }
 
+// Found by the paint soak: a displacement stroke that split edges, undone; then a brush that paints lighting
+// coefficients gives the mesh their arrays; redo appended the split vertices from a tail without coefficients
+// and was refused ("undo delta: appended materials do not match the mesh"). They now get the defaults.
+TEST(Displace, RedoAfterCoefficientsAppearedAppendsDefaultCoefficients) {
+  Mesh mesh = scanpaint::test::icosphere(3);
+  Brush brush = displace_brush(0.5f, 0.04f, 1, 0.2f);
+  brush.occlusion = Occlusion::none;
+  Canvas canvas(mesh, brush);
+  ASSERT_FALSE(mesh.has_materials());
+  pull_cap(canvas, 20);
+  const Mesh pulled = mesh;
+  ASSERT_GT(pulled.vertex_count(), scanpaint::test::icosphere(3).vertex_count());
+  canvas.undo();
+  Brush gloss;
+  gloss.shape.radius = 0.3f;
+  gloss.channels.color = false;
+  gloss.channels.specular = true;
+  canvas.set_brush(gloss);
+  ASSERT_TRUE(mesh.has_materials());
+  ASSERT_NO_THROW(canvas.redo());
+  ASSERT_EQ(mesh.vertex_count(), pulled.vertex_count());
+  ASSERT_EQ(mesh.materials.size(), mesh.vertex_count());
+  for (const Material& m : mesh.materials) EXPECT_EQ(m, kDefaultMaterial);
+  EXPECT_TRUE(test::same_bytes(mesh.positions, pulled.positions));
+  EXPECT_TRUE(mesh.triangles == pulled.triangles);
+  canvas.paint(BrushPose::pointing(Vec3f(0, 0, 1.6f), Vec3f(0, 0, -1)));
+  canvas.end_stroke();
+  canvas.undo();
+  canvas.undo();
+  EXPECT_EQ(mesh.vertex_count(), scanpaint::test::icosphere(3).vertex_count());
+  test::expect_index_matches_rebuilt(canvas, 11, /*check_rays=*/false);
+}
+
 }  // namespace
 }  // namespace scanpaint::paint
