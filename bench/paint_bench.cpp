@@ -96,7 +96,7 @@ void run_stroke(benchmark::State& state, const Scene& s, const Brush& brush, std
   std::vector<double> ms;
   ms.reserve(1 << 16);
   std::size_t i = 0, in_stroke = 0, in_volume = 0, changed = 0, samples = 0, candidates = 0, substeps = 0, rays = 0,
-              splits = 0;
+              splits = 0, occlusion_faces = 0;
   for (auto _ : state) {
     if (in_stroke == stroke_samples) {
       state.PauseTiming();
@@ -119,6 +119,7 @@ void run_stroke(benchmark::State& state, const Scene& s, const Brush& brush, std
     substeps += static_cast<std::size_t>(canvas.last_stats().substeps);
     rays += canvas.last_stats().rays;
     splits += canvas.last_stats().splits;
+    occlusion_faces += canvas.last_stats().occlusion_faces;
   }
   state.counters["median_ms"] = percentile(ms, 0.5);
   state.counters["p99_ms"] = percentile(ms, 0.99);
@@ -129,6 +130,8 @@ void run_stroke(benchmark::State& state, const Scene& s, const Brush& brush, std
   state.counters["rays"] = static_cast<double>(rays) / static_cast<double>(samples);
   state.counters["triangles"] = static_cast<double>(mesh.face_count());
   state.counters["splits"] = static_cast<double>(splits) / static_cast<double>(samples);
+  if (occlusion_faces > 0)
+    state.counters["occlusion_faces"] = static_cast<double>(occlusion_faces) / static_cast<double>(samples);
 }
 
 Brush sphere(float radius, Fill fill, Occlusion occlusion) {

@@ -448,6 +448,21 @@ void Canvas::apply_local_occlusion() {
   Aabb box;
   box.min = a.cwiseMin(b) - Vec3f::Constant(bound);
   box.max = a.cwiseMax(b) + Vec3f::Constant(bound);
+  // A blocker also meets the box of the segments themselves (the tips and the vertices to test), which keeps
+  // only the faces really near them.
+  if (pending_.empty()) {
+    stats_.occlusion_faces = 0;
+    return;
+  }
+  Vec3f near_min = a.cwiseMin(b), near_max = a.cwiseMax(b);
+  for (const PendingPaint& p : pending_) {
+    const Vec3f& q = mesh_.positions[inside_[p.slot].vertex];
+    near_min = near_min.cwiseMin(q);
+    near_max = near_max.cwiseMax(q);
+  }
+  const Vec3f slack = Vec3f::Constant(1e-5f * (near_max - near_min).norm() + 1e-30f);
+  near_min -= slack;
+  near_max += slack;
   const std::uint32_t generation = next_generation();
   local_faces_.clear();
   const std::vector<Vec3f>& positions = mesh_.positions;
@@ -458,11 +473,16 @@ void Canvas::apply_local_occlusion() {
     for (const std::uint32_t f : topology_->faces(v)) {
       if (face_stamp_[f] == generation) continue;
       face_stamp_[f] = generation;
+      const Triangle& t = mesh_.triangles[f];
+      const Vec3f lo = positions[t[0]].cwiseMin(positions[t[1]]).cwiseMin(positions[t[2]]);
+      const Vec3f hi = positions[t[0]].cwiseMax(positions[t[1]]).cwiseMax(positions[t[2]]);
+      if ((lo.array() > near_max.array()).any() || (hi.array() < near_min.array()).any()) continue;
       local_faces_.push_back(f);
     }
   });
   if (!local_occlusion_) local_occlusion_ = std::make_unique<TriangleSetOcclusion>();
   local_occlusion_->assign(mesh_, local_faces_);
+  stats_.occlusion_faces = local_faces_.size();
   cast_occlusion_rays(*local_occlusion_);
 }
 

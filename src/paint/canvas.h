@@ -67,6 +67,8 @@ struct SampleStats {
   int substeps = 0;         //!< of the sweep (0: exact capsule or a single pose)
   std::size_t moved = 0;    //!< vertices displaced (displacement brush)
   std::size_t splits = 0;   //!< edges split (displacement brush, refinement)
+  //! Faces the displacement brush's visible test built its local index of (every possible blocker).
+  std::size_t occlusion_faces = 0;
 };
 
 struct CanvasOptions {

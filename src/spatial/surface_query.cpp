@@ -566,8 +566,23 @@ void SurfaceQuery::occluded_many(const Vec3f& from, std::span<const Vec3f> targe
   }
 }
 
+// Triangle sets are small and rebuilt every use: one build thread, so no parallel start-up per build.
+std::shared_ptr<RTCDeviceTy> small_build_device() {
+  static std::mutex mutex;
+  static std::weak_ptr<RTCDeviceTy> cached;
+  const std::lock_guard lock(mutex);
+  if (auto device = cached.lock()) return device;
+  RTCDevice raw = rtcNewDevice("threads=1");
+  if (!raw) {
+    throw std::runtime_error("Embree could not create a device: " + embree_error_name(rtcGetDeviceError(nullptr)));
+  }
+  std::shared_ptr<RTCDeviceTy> device(raw, [](RTCDevice d) { rtcReleaseDevice(d); });
+  cached = device;
+  return device;
+}
+
 struct TriangleSetOcclusion::Impl {
-  std::shared_ptr<RTCDeviceTy> device = shared_device();
+  std::shared_ptr<RTCDeviceTy> device = small_build_device();
   RTCScene scene = nullptr;
   std::size_t faces = 0;
   std::vector<std::uint32_t> local_of;  // per mesh vertex: its index in the set's vertex buffer, or kNone
