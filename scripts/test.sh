@@ -14,7 +14,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 build=build/asan
-options=(-DCMAKE_BUILD_TYPE=Release -DSCANPAINT_SANITIZE=ON)
+# Only what the tests run: the benchmarks are not built under the sanitizers (they are measured in Release,
+# docs/benchmarks.md, and `bash scripts/test.sh --release` still compiles them).
+options=(-DCMAKE_BUILD_TYPE=Release -DSCANPAINT_SANITIZE=ON -DSCANPAINT_BUILD_BENCH=OFF)
 timeout=1800
 case "${1:-}" in
   "") ;;
