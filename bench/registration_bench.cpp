@@ -151,8 +151,8 @@ void BM_RegisterAuto(benchmark::State& state) {
 BENCHMARK(BM_RegisterAuto)->Arg(7)->Arg(8)->Arg(9)->ArgName("seed")->Unit(benchmark::kMillisecond);
 
 // Automatic alignment (coarse search + the final ICP, as register() runs them) against the bunny
-// subdivided 1→4 `levels` times (69k, 278k, 1.1M, 4.4M, 17.8M triangles), with the same 3,000 samples: the
-// search runs on the fixed-size surface summary, so only the polish and the final ICP touch the
+// subdivided 0→4 `levels` times (69k, 278k, 1.1M, 4.4M, 17.8M triangles), with the same 3,000 samples: the
+// search, polish included, runs on the fixed-size surface summary, so only the final ICP touches the
 // triangles, through the logarithmic closest-point query. The Registrar (BVH and summary: once per mesh)
 // is built outside the timed loop; its build time is reported as a counter.
 struct Subdivided {
@@ -186,12 +186,21 @@ void BM_AutoAlignMeshSize(benchmark::State& state) {
   final_icp.estimate_scale = false;
   IcpResult r;
   CoarseResult coarse;
+  double coarse_ms = 0, icp_ms = 0;
   for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
     coarse = coarse_align(*s.registrar, c.samples_tracker, 0.0254, options);
+    const auto t1 = std::chrono::steady_clock::now();
     r = s.registrar->icp(c.samples_tracker, coarse.mesh_from_tracker, final_icp);
+    coarse_ms += std::chrono::duration<double, std::milli>(t1 - t0).count();
+    icp_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
   }
   report_error(state, c, r.mesh_from_tracker);
   state.counters["confidence"] = coarse.confidence;
+  // Wall time of each part per iteration (the main thread's CPU time is what the benchmark's CPU column is).
+  state.counters["coarse_ms"] = coarse_ms / static_cast<double>(state.iterations());
+  state.counters["final_icp_ms"] = icp_ms / static_cast<double>(state.iterations());
+  state.counters["final_icp_iterations"] = r.iterations;
   state.counters["triangles"] = static_cast<double>(s.mesh.face_count());
   state.counters["registrar_build_ms"] = s.build_ms;
 }

@@ -175,15 +175,14 @@ CoarseResult coarse_align(const Registrar& registrar, std::span<const Vec3d> all
 
   const double rotation_rad = options.distinct_rotation_deg * std::numbers::pi / 180.0;
   const double translation = options.distinct_translation_relative * diagonal;
-  // The rounds run against the surface summary (a fixed-size point sample of the surface: their cost does
-  // not grow with the mesh); the few polished poses against the triangles themselves, which also gives
-  // the exact residuals the ranking and the ambiguity test rest on.
-  const auto refine = [&](std::vector<Candidate>& set, std::span<const Vec3d> points, const IcpOptions& icp_options,
-                          bool on_summary) {
+  // Every step runs against the surface summary (a fixed-size point sample of the surface), so none of
+  // them grows with the mesh: the rounds pair samples with summary points, the polish with the summary's
+  // discs (point-to-plane), whose residuals follow the triangles closely enough to rank the poses and tell
+  // an ambiguity; the caller's final ICP on the triangles starts from the best pose, converged already.
+  const auto refine = [&](std::vector<Candidate>& set, std::span<const Vec3d> points, const IcpOptions& icp_options) {
     const auto one = [&](std::size_t i) {
       std::vector<double> distances;
-      const IcpResult r = on_summary ? registrar.icp_on_summary(points, set[i].transform, icp_options, &distances)
-                                     : registrar.icp(points, set[i].transform, icp_options, &distances);
+      const IcpResult r = registrar.icp_on_summary(points, set[i].transform, icp_options, &distances);
       set[i].transform = r.mesh_from_tracker;
       set[i].score = trimmed_rms(distances, options.trim_fraction) / r.mesh_from_tracker.scale;
     };
@@ -203,7 +202,7 @@ CoarseResult coarse_align(const Registrar& registrar, std::span<const Vec3d> all
   const int total_steps = options.rounds + 1;
   for (int round = 0; round < options.rounds; ++round) {
     report(options.progress, "automatic alignment", static_cast<double>(round) / total_steps);
-    refine(candidates, subset, short_icp, true);
+    refine(candidates, subset, short_icp);
     sort_and_dedupe(candidates, centroid, rotation_rad, translation);
     if (round + 1 < options.rounds) {
       const std::size_t keep = std::max(options.keep_at_least, (candidates.size() + 1) / 2);
@@ -222,12 +221,12 @@ CoarseResult coarse_align(const Registrar& registrar, std::span<const Vec3d> all
       candidates.begin(),
       candidates.begin() + static_cast<std::ptrdiff_t>(std::min(options.polish_count, candidates.size())));
   std::size_t next = polished.size();
-  refine(polished, polish_subset, polish, false);
+  refine(polished, polish_subset, polish);
   sort_and_dedupe(polished, centroid, rotation_rad, translation);
   // Polishing can merge poses; keep going down the list until there is a runner-up to compare with.
   while (polished.size() < 2 && next < candidates.size()) {
     std::vector<Candidate> extra{candidates[next++]};
-    refine(extra, polish_subset, polish, false);
+    refine(extra, polish_subset, polish);
     polished.push_back(extra.front());
     sort_and_dedupe(polished, centroid, rotation_rad, translation);
   }

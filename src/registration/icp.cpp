@@ -497,6 +497,7 @@ void Registrar::compute_surface_data() {
     }
   }
   summary_index_ = PointIndex(summary_points_);
+  summary_spacing_ = std::sqrt(step);
   surface_centroid_ = first / area_sum;
   surface_covariance_ = second / area_sum - surface_centroid_ * surface_centroid_.transpose();
 }
@@ -639,6 +640,7 @@ IcpResult Registrar::icp_on_summary(std::span<const Vec3d> samples, const Simila
   std::vector<Vec3d> from, to;
   std::vector<double> weights;
   const float max_distance = static_cast<float>(std::min(options.max_correspondence_distance, 1e30));
+  const bool surfels = options.metric == IcpMetric::point_to_plane;
   const auto find = [&](const Similarity& transform) {
     for (std::size_t i = 0; i < samples.size(); ++i) {
       Correspondence& c = pairs[i];
@@ -646,7 +648,17 @@ IcpResult Registrar::icp_on_summary(std::span<const Vec3d> samples, const Simila
       const PointIndex::Nearest hit = summary_index_.nearest(c.sample_mesh.cast<float>());
       c.surface = summary_points_[hit.index].cast<double>();
       c.normal = summary_normals_[hit.index].cast<double>();
-      c.distance = (c.sample_mesh - c.surface).norm();
+      const Vec3d offset = c.sample_mesh - c.surface;
+      if (surfels) {
+        // The distance to the summary point's disc (its share of the surface, flat): across the disc
+        // it is the height above the tangent plane, the distance to the triangles up to the curvature
+        // over the disc, and not the summary's spacing as the point distance would be.
+        const double height = c.normal.dot(offset);
+        const double beyond = std::max(0.0, (offset - height * c.normal).norm() - summary_spacing_);
+        c.distance = std::sqrt(height * height + beyond * beyond);
+      } else {
+        c.distance = offset.norm();
+      }
       c.valid = std::isfinite(c.distance) && c.distance <= max_distance;
     }
   };

@@ -102,7 +102,9 @@ class Registrar {
   //! the nearest summary point and that point's face normal. Its cost does not depend on the mesh's size,
   //! its accuracy is that of the summary's spacing: for the broad search of automatic alignment, to be
   //! finished by icp(). Runs max_iterations (or until the steps are below the convergence thresholds);
-  //! distances as icp(), to the summary points. Throws as icp().
+  //! distances as icp(), to the summary: point-to-point, the distance to the nearest summary point;
+  //! point-to-plane, to that point's disc (its tangent plane within summary_spacing() of it), which follows
+  //! the triangles up to the curvature across a disc rather than the spacing. Throws as icp().
   IcpResult icp_on_summary(std::span<const Vec3d> samples_tracker, const Similarity& initial,
                            const IcpOptions& options = {}, std::vector<double>* distances = nullptr) const;
 
@@ -131,6 +133,8 @@ class Registrar {
   static constexpr std::size_t kSummaryPoints = 16384;
   std::span<const Vec3f> summary_points() const { return summary_points_; }
   std::span<const Vec3f> summary_normals() const { return summary_normals_; }
+  //! The square root of the surface's area per summary point (mesh units): its typical spacing.
+  double summary_spacing() const { return summary_spacing_; }
   //! Mean area of the triangles of positive area (mesh units squared).
   double mean_triangle_area() const { return mean_triangle_area_; }
 
@@ -147,6 +151,7 @@ class Registrar {
   std::vector<Vec3f> summary_points_;
   std::vector<Vec3f> summary_normals_;
   PointIndex summary_index_;
+  double summary_spacing_ = 0;
   std::optional<Similarity> current_;
 };
 
