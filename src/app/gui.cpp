@@ -437,6 +437,21 @@ void Gui::draw_tracker_panel(Painter& painter, TrackerSession& tracker) {
   ImGui::End();
 }
 
+std::optional<AmbiguityNotice> ambiguity_notice(const RegistrationWizard& wizard) {
+  const std::optional<double> confidence = wizard.pending_ambiguous_confidence();
+  if (!confidence) return std::nullopt;
+  AmbiguityNotice notice;
+  notice.headline = "Ambiguous: nothing was applied.";
+  notice.message = wizard.pending_ambiguous_message() + ".";
+  notice.guidance =
+      "Add pairs: in step 2 click a point on the mesh and touch it with the stylus, three or more times, then "
+      "Horn and ICP.";
+  char label[64];
+  std::snprintf(label, sizeof label, "Accept anyway (confidence %.2f)", *confidence);
+  notice.accept_label = label;
+  return notice;
+}
+
 void Gui::draw_registration_panel(Painter& painter, TrackerSession& tracker) {
   // On the right, below the stats.
   const ImGuiViewport* viewport = ImGui::GetMainViewport();
@@ -489,6 +504,13 @@ void Gui::draw_registration_panel(Painter& painter, TrackerSession& tracker) {
   }
   ImGui::InputFloat("in per mesh unit", &object_size_in_);
   ImGui::TextDisabled("for Auto when the mesh's units are unknown");
+  if (const std::optional<AmbiguityNotice> notice = ambiguity_notice(*wizard)) {
+    // Auto refused a guess (a symmetric object): say why, how to settle it, and let the painter take it.
+    ImGui::TextColored(kWarningColor, "%s", notice->headline.c_str());
+    ImGui::TextWrapped("%s", notice->message.c_str());
+    ImGui::TextWrapped("%s", notice->guidance.c_str());
+    if (ImGui::Button((notice->accept_label + "###accept_ambiguous").c_str())) painter.wizard_accept_ambiguous();
+  }
   if (const auto& r = wizard->record()) {
     ImGui::Text("%s: rms %.4g %s, inliers %.0f%%, %d iterations%s", r->method.c_str(), r->rms,
                 std::string(to_string(painter.tracker_units)).c_str(), 100 * r->inlier_fraction, r->iterations,

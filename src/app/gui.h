@@ -4,6 +4,7 @@
 // would need to see. Needs a current ImGui context between NewFrame() and Render().
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,17 @@
 #include "app/tracker_session.h"
 
 namespace scanpaint::app {
+
+//! What the Registration panel says about an automatic alignment Auto refused as ambiguous: a headline, the
+//! message naming the ambiguity, how to settle it with pairs, and the Accept button's label with the
+//! confidence. nullopt when nothing is pending.
+struct AmbiguityNotice {
+  std::string headline;
+  std::string message;
+  std::string guidance;
+  std::string accept_label;
+};
+std::optional<AmbiguityNotice> ambiguity_notice(const RegistrationWizard& wizard);
 
 class Gui {
  public:

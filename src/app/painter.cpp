@@ -905,6 +905,17 @@ bool Painter::wizard_auto(std::optional<double> mesh_units_per_tracker_unit) {
          });
 }
 
+bool Painter::wizard_accept_ambiguous() {
+  return wizard_ && guarded("accept ambiguous alignment", [&] {
+           wizard_->accept_ambiguous();
+           registration_changed();
+           const RegistrationRecord& r = *wizard_->record();
+           messages_.warning("accepted an ambiguous automatic alignment (confidence " +
+                             std::to_string(r.confidence.value_or(0)) + "): check it, or add pairs and align again");
+           messages_.info("automatic alignment: rms " + std::to_string(r.rms));
+         });
+}
+
 bool Painter::wizard_save(const std::filesystem::path& path) {
   return wizard_ && guarded("save registration", [&] {
            wizard_->save(path, tracker_units, mesh_units);

@@ -212,6 +212,10 @@ class Painter {
   bool wizard_icp();
   //! Auto alignment; the scale from the units of tracker and mesh, else from `mesh_units_per_tracker_unit`.
   bool wizard_auto(std::optional<double> mesh_units_per_tracker_unit = std::nullopt);
+  //! Applies the ambiguous automatic alignment that Auto refused (the wizard's pending one: the best guess,
+  //! then ICP), marked ambiguous with its confidence; journaled as wizard_auto. False, with an error message,
+  //! when there is none or the samples changed since.
+  bool wizard_accept_ambiguous();
   bool wizard_save(const std::filesystem::path& path);
   bool wizard_load(const std::filesystem::path& path);
   //! A known registration (identity: tracker frame = mesh frame), journaled; the wizard is then done.

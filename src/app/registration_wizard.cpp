@@ -194,6 +194,7 @@ void RegistrationWizard::run_auto(double mesh_units_per_tracker_unit, bool accep
   found.coarse = coarse.mesh_from_tracker;
   found.confidence = coarse.confidence;
   found.ambiguous = coarse.ambiguous;
+  if (coarse.ambiguous) found.message = ambiguity_message(coarse);
   found.rejected = screened.rejected();
   found.warnings = screened.warnings;
   found.warnings.insert(found.warnings.end(), coarse.warnings.begin(), coarse.warnings.end());
@@ -204,6 +205,16 @@ void RegistrationWizard::run_auto(double mesh_units_per_tracker_unit, bool accep
     throw AmbiguousAlignment(ambiguity_message(coarse) + ", or accept the best guess; nothing was applied");
   }
   apply_auto(found);
+}
+
+std::optional<double> RegistrationWizard::pending_ambiguous_confidence() const {
+  if (!pending_ambiguous_) return std::nullopt;
+  return pending_ambiguous_->confidence;
+}
+
+const std::string& RegistrationWizard::pending_ambiguous_message() const {
+  static const std::string none;
+  return pending_ambiguous_ ? pending_ambiguous_->message : none;
 }
 
 void RegistrationWizard::accept_ambiguous() {

@@ -72,6 +72,10 @@ class RegistrationWizard {
   void run_auto(double mesh_units_per_tracker_unit, bool accept_ambiguous = false);
   //! The ambiguous automatic alignment that was refused, if any (cleared by any other alignment).
   bool has_pending_ambiguous() const { return pending_ambiguous_.has_value(); }
+  //! The refused alignment's confidence and the message naming the ambiguity (what the panel shows beside
+  //! its Accept button); nullopt when there is none.
+  std::optional<double> pending_ambiguous_confidence() const;
+  const std::string& pending_ambiguous_message() const;
   //! Applies the refused ambiguous alignment (its best guess, then ICP); the record says ambiguous with its
   //! confidence. Throws InvalidInput when there is none.
   void accept_ambiguous();
@@ -122,6 +126,7 @@ class RegistrationWizard {
     Similarity coarse;
     double confidence = 0;
     bool ambiguous = false;
+    std::string message;  //!< ambiguity_message() of the search, when ambiguous
     std::size_t rejected = 0;
     std::vector<std::string> warnings;
     double elapsed_ms = 0;

@@ -6,6 +6,10 @@
 #include <imgui.h>
 #include <imgui_internal.h>
 
+#include <cstdio>
+#include <random>
+#include <string>
+
 #include "render/image.h"
 #include "render/null_renderer.h"
 #include "support/temp_dir.h"
@@ -108,6 +112,59 @@ TEST_F(GuiTest, UnsavedChangesFoundOnOpeningAskForADecision) {
   ASSERT_NE(dialog, nullptr);
   EXPECT_TRUE(dialog->Active);
   EXPECT_FALSE(painter_.recovery_choice) << "nothing is decided until a button is pressed";
+}
+
+// Auto on a cylinder (every turn about its axis fits) refuses to guess; the Registration panel names the
+// ambiguity, says to add pairs, and its Accept button, showing the confidence, applies the guess.
+TEST_F(GuiTest, AnAmbiguousAutoAlignmentIsExplainedAndCanBeAcceptedFromThePanel) {
+  painter_.session_options.journal.sync = false;
+  const Mesh mesh = test::closed_cylinder();
+  ASSERT_TRUE(painter_.set_mesh(mesh, dir_ / "can.ply"));
+  Similarity tracker_from_mesh;
+  tracker_from_mesh.scale = 2.5;
+  tracker_from_mesh.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Vec3d(1, 2, 3).normalized()));
+  tracker_from_mesh.translation = Vec3d(3, -2, 5);
+  std::mt19937 rng(8);
+  std::uniform_int_distribution<std::size_t> pick(0, mesh.vertex_count() - 1);
+  for (int i = 0; i < 600; ++i)
+    painter_.wizard()->add_sample(tracker_from_mesh.apply(mesh.positions[pick(rng)].cast<double>()));
+  EXPECT_FALSE(painter_.wizard_auto(1.0 / tracker_from_mesh.scale)) << "refused, as an error message";
+  ASSERT_TRUE(painter_.wizard()->has_pending_ambiguous());
+  EXPECT_FALSE(painter_.wizard()->has_alignment());
+
+  // What the panel shows (ImGui keeps no text to read back: the panel draws exactly this notice).
+  const std::optional<AmbiguityNotice> notice = ambiguity_notice(*painter_.wizard());
+  ASSERT_TRUE(notice);
+  EXPECT_EQ(notice->headline, "Ambiguous: nothing was applied.");
+  EXPECT_NE(notice->message.find("clearly different orientations fit about equally well"), std::string::npos)
+      << notice->message;
+  EXPECT_EQ(notice->guidance.rfind("Add pairs", 0), 0u) << notice->guidance;
+  char shown[48];
+  std::snprintf(shown, sizeof shown, "Accept anyway (confidence %.2f)", *painter_.wizard()->pending_ambiguous_confidence());
+  EXPECT_EQ(notice->accept_label, shown);
+  EXPECT_LT(*painter_.wizard()->pending_ambiguous_confidence(), 0.5);
+  frame();
+  ImGui::SetWindowSize("Registration", ImVec2(420, 740));  // the button within the window, not clipped
+  frame();
+  EXPECT_FALSE(painter_.wizard()->has_alignment()) << "drawing the panel accepts nothing";
+
+  // Press the button (ImGui's remote activation of the item, processed in the next frame).
+  ImGuiWindow* panel = ImGui::FindWindowByName("Registration");
+  ASSERT_NE(panel, nullptr);
+  ImGui::ActivateItem(ImHashStr("###accept_ambiguous", 0, panel->ID));
+  frame();
+  ASSERT_TRUE(painter_.wizard()->has_alignment());
+  ASSERT_TRUE(painter_.wizard()->record());
+  EXPECT_TRUE(painter_.wizard()->record()->ambiguous);
+  EXPECT_LT(painter_.wizard()->record()->confidence.value_or(1.0), 0.5);
+  EXPECT_LT(painter_.wizard()->record()->rms, 1e-3) << "one of the poses that fit";
+  ASSERT_TRUE(painter_.session()->project().registration);
+  EXPECT_TRUE(painter_.session()->project().registration->ambiguous) << "the project keeps it, marked";
+  EXPECT_FALSE(ambiguity_notice(*painter_.wizard())) << "nothing is pending any more";
+  // Accepting again has nothing to accept: an error message, not a throw.
+  const std::size_t errors = painter_.messages().error_count();
+  EXPECT_FALSE(painter_.wizard_accept_ambiguous());
+  EXPECT_EQ(painter_.messages().error_count(), errors + 1);
 }
 
 }  // namespace

@@ -63,6 +63,32 @@ Mesh grid_plane(int nx, int ny, float h, Vec3f origin) {
   return m;
 }
 
+Mesh closed_cylinder() {
+  Mesh m;
+  const int segments = 64, rings = 16;
+  for (int ring = 0; ring <= rings; ++ring)
+    for (int k = 0; k < segments; ++k) {
+      const double a = 2.0 * std::numbers::pi * k / segments;
+      m.positions.emplace_back(static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)),
+                               -1.5f + 3.0f * static_cast<float>(ring) / rings);
+    }
+  const auto v = [&](int ring, int k) { return static_cast<std::uint32_t>(ring * segments + k % segments); };
+  for (int ring = 0; ring < rings; ++ring)
+    for (int k = 0; k < segments; ++k) {
+      m.triangles.push_back({v(ring, k), v(ring, k + 1), v(ring + 1, k + 1)});
+      m.triangles.push_back({v(ring, k), v(ring + 1, k + 1), v(ring + 1, k)});
+    }
+  const auto bottom = static_cast<std::uint32_t>(m.positions.size());
+  m.positions.emplace_back(0.0f, 0.0f, -1.5f);
+  m.positions.emplace_back(0.0f, 0.0f, 1.5f);
+  for (int k = 0; k < segments; ++k) {
+    m.triangles.push_back({bottom, v(0, k + 1), v(0, k)});
+    m.triangles.push_back({bottom + 1, v(rings, k), v(rings, k + 1)});
+  }
+  compute_vertex_normals(m);
+  return m;
+}
+
 Mesh icosphere(int levels) {
   const float t = (1.0f + std::sqrt(5.0f)) / 2.0f;
   Mesh m;

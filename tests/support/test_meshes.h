@@ -23,6 +23,9 @@ Mesh bowtie_and_fan();
 Mesh grid_plane(int nx, int ny, float h = 1.0f, Vec3f origin = Vec3f::Zero());
 //! Unit-radius icosphere: levels of 1→4 subdivision projected to the sphere (levels 0: 12 vertices).
 Mesh icosphere(int levels);
+//! A closed cylinder about +Z (radius 1, z in [-1.5, 1.5], 64 segments, 16 rings, capped by fans): every
+//! turn about its axis maps it onto itself, the symmetric object automatic alignment must not guess on.
+Mesh closed_cylinder();
 //! Random colours for every vertex.
 void randomize_colors(Mesh& mesh, std::uint32_t seed);
 
