@@ -13,6 +13,7 @@
 #include "core/topology.h"
 #include "geometry_checks.h"
 #include "io/mesh_io.h"
+#include "paint_fixtures.h"
 #include "paint/canvas.h"
 #include "spatial/triangle_distance.h"
 #include "support/test_meshes.h"
@@ -257,14 +258,7 @@ TEST(Displace, GlueFindsTheTrueClosestPointOfTheDisplacedMesh) {
 TEST(Displace, RepeatedPullsAtOnePointOfTheBunnyKeepTheHeapAndIndexSound) {
   Mesh mesh = read_mesh(scanpaint::test::glmark2_bunny_path());
   if (!mesh.has_normals()) compute_vertex_normals(mesh);
-  double total = 0;
-  std::size_t edges = 0;
-  for (const Triangle& t : mesh.triangles)
-    for (int k = 0; k < 3; ++k) {
-      total += (mesh.positions[t[k]] - mesh.positions[t[(k + 1) % 3]]).cast<double>().norm();
-      ++edges;
-    }
-  const auto mean_edge = static_cast<float>(total / static_cast<double>(edges));
+  const auto mean_edge = static_cast<float>(test::mean_edge_length(mesh));
   const float radius = 0.03f * bounds(mesh).diagonal();
   Brush brush = displace_brush(radius, radius / 8.0f, 1, 1.5f * mean_edge);
   brush.filter.falloff = Falloff::smooth;

@@ -16,6 +16,18 @@ using Vec3d = Eigen::Vector3d;
 
 inline Vec3d to_d(const Vec3f& v) { return v.cast<double>(); }
 
+//! The mean length of the triangles' edges (each edge once per triangle using it), in double.
+inline double mean_edge_length(const Mesh& mesh) {
+  double total = 0;
+  std::size_t edges = 0;
+  for (const Triangle& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      total += (to_d(mesh.positions[t[k]]) - to_d(mesh.positions[t[(k + 1) % 3]])).norm();
+      ++edges;
+    }
+  return edges ? total / static_cast<double>(edges) : 0.0;
+}
+
 //! Distance from p to the segment [a, b] and the parameter of the closest point.
 inline double segment_distance(const Vec3d& p, const Vec3d& a, const Vec3d& b, double* s_out = nullptr) {
   const Vec3d ab = b - a;

@@ -207,14 +207,7 @@ TEST(ReplayCliDisplacement, RepeatedDisplacementWithSplittingKeepsTheHeap) {
   scanpaint::test::TempDir dir;
   Mesh bunny = read_mesh(scanpaint::test::glmark2_bunny_path());
   if (!bunny.has_normals()) compute_vertex_normals(bunny);
-  double total = 0;
-  std::size_t edges = 0;
-  for (const Triangle& t : bunny.triangles)
-    for (int k = 0; k < 3; ++k) {
-      total += (bunny.positions[t[k]] - bunny.positions[t[(k + 1) % 3]]).cast<double>().norm();
-      ++edges;
-    }
-  const double mean_edge = total / static_cast<double>(edges);
+  const double mean_edge = test::mean_edge_length(bunny);
   const double radius = 0.03 * bounds(bunny).diagonal();
   char brush[512];
   std::snprintf(brush, sizeof brush,
