@@ -76,7 +76,12 @@ void BrushSweep::assign(const BrushVolume& volume, const BrushPose& from, const 
 
   // Group consecutive stations whose tips stay within one reach, and box each group.
   const float station_spacing = substeps_ > 0 ? segment_length / static_cast<float>(substeps_) : 0.0f;
-  const int group = station_spacing > 0 ? std::max(1, static_cast<int>(reach_ / station_spacing)) : substeps_ + 1;
+  // A sweep that mostly turns has stations far closer than one reach: the ratio can pass any int (found by the
+  // paint soak fuzzer), so it is capped at one group for the whole sweep before the conversion.
+  const int group = station_spacing > 0
+                        ? std::max(1, static_cast<int>(std::min(static_cast<double>(reach_) / station_spacing,
+                                                                static_cast<double>(substeps_) + 1.0)))
+                        : substeps_ + 1;
   for (int start = 0; start <= substeps_; start += group) {
     Aabb box;
     const int end = std::min(substeps_, start + group);  // groups share their end station
