@@ -7,20 +7,14 @@
 #include "core/errors.h"
 #include "core/sampling.h"
 #include "support/test_meshes.h"
+#include "bunny_fixture.h"
 #include "synthetic_case.h"
 
 namespace scanpaint {
 namespace {
 
-const Mesh& bunny() {
-  static const Mesh mesh = test::glmark2_bunny_in_metres(test::glmark2_bunny_path());
-  return mesh;
-}
-
-const Registrar& bunny_registrar() {
-  static const Registrar registrar(bunny());
-  return registrar;
-}
+const Mesh& bunny() { return test::registration_bunny(); }
+const Registrar& bunny_registrar() { return test::registration_bunny_registrar(); }
 
 constexpr double kMetresToInches = 1.0 / 0.0254;
 
