@@ -13,6 +13,7 @@
 #include "io/mesh_io.h"
 #include "paint/brush_file.h"
 #include "paint/canvas.h"
+#include "paint/live_path.h"
 #include "registration/registration_file.h"
 #include "tracking/pose_log.h"
 #ifdef SCANPAINT_HAVE_SESSION
@@ -33,6 +34,9 @@ double percentile(std::vector<double> values, double q) {
 struct Options {
   std::string mesh, poses, registration, brush, output, project;
   int station = 1;
+  //! 0: station 2 when the log holds it (and it is not the stylus).
+  int object_station = 0;
+  bool no_object_station = false;
   bool stats = false;
   bool recover_only = false;
   bool discard = false;
@@ -46,50 +50,53 @@ struct ReplayStats {
   std::vector<double> sample_ms;
   std::vector<std::uint8_t> painted;
   std::size_t station_samples = 0, strokes = 0;
+  std::optional<int> object_station;
+  //! Stylus samples held back because the object's sensor had no fresh sample.
+  std::size_t paused_samples = 0;
 };
 
-// Paints the station's samples of the log through `paint_sample` (a stroke is a run of pressed samples),
-// ending strokes through `end_stroke`. `log_index` of each sample is its row in the log.
+// Paints the stylus station's samples of the log through the live path (a stroke is a run of pressed
+// samples; with an object station, re-expressed relative to its sensor and paused while it has no fresh
+// sample). `paint_sample` paints one pose, `end_stroke` ends a stroke.
 template <typename Paint, typename End>
-ReplayStats paint_log(const Options& o, const std::vector<tracking::PoseSample>& samples,
-                      const Similarity& mesh_from_tracker, std::size_t vertex_count, Paint&& paint_sample,
-                      End&& end_stroke) {
+ReplayStats paint_log(const Options& o, std::optional<int> object_station,
+                      const std::vector<tracking::PoseSample>& samples, const Similarity& mesh_from_tracker,
+                      std::size_t vertex_count, Paint&& paint_sample, End&& end_stroke) {
   ReplayStats r;
   r.painted.assign(vertex_count, 0);
-  const Eigen::Quaterniond rotation = mesh_from_tracker.rotation;
-  bool in_stroke = false;
+  r.object_station = object_station;
+  paint::LiveConfig config;
+  config.stylus_station = o.station;
+  config.reference_station = object_station;
+  paint::LivePath live(config);
+  paint::CallbackSink sink(
+      [&](const paint::BrushPose& pose) {
+        const auto t_start = std::chrono::steady_clock::now();
+        const paint::ChangeSet& changes = paint_sample(pose);
+        const auto t_end = std::chrono::steady_clock::now();
+        r.sample_ms.push_back(std::chrono::duration<double, std::milli>(t_end - t_start).count());
+        // The displacement brush and refinement append vertices: the flags grow with the mesh (indexing past
+        // the count at the start corrupted the heap).
+        for (const std::uint32_t v : changes.vertices) {
+          if (v >= r.painted.size()) r.painted.resize(std::size_t{v} + 1, 0);
+          r.painted[v] = 1;
+        }
+        return true;
+      },
+      [&] { end_stroke(); });
   const auto start = std::chrono::steady_clock::now();
   const double t0 = samples.empty() ? 0.0 : samples.front().t_s;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const tracking::PoseSample& s = samples[i];
-    if (s.station != o.station) continue;
+    if (s.station != o.station) {
+      if (object_station && s.station == *object_station) live.stylus(s);
+      continue;
+    }
     ++r.station_samples;
     if (o.realtime)
       std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                 std::chrono::duration<double>(std::max(0.0, s.t_s - t0))));
-    if (!s.pressed) {
-      end_stroke();
-      in_stroke = false;
-    } else {
-      if (!in_stroke) {
-        end_stroke();
-        ++r.strokes;
-        in_stroke = true;
-      }
-      paint::BrushPose pose;
-      pose.tip = mesh_from_tracker.apply(s.position).cast<float>();
-      pose.orientation = (rotation * s.orientation).normalized().cast<float>();
-      const auto t_start = std::chrono::steady_clock::now();
-      const paint::ChangeSet& changes = paint_sample(pose);
-      const auto t_end = std::chrono::steady_clock::now();
-      r.sample_ms.push_back(std::chrono::duration<double, std::milli>(t_end - t_start).count());
-      // The displacement brush and refinement append vertices: the flags grow with the mesh (indexing past
-      // the count at the start corrupted the heap).
-      for (const std::uint32_t v : changes.vertices) {
-        if (v >= r.painted.size()) r.painted.resize(std::size_t{v} + 1, 0);
-        r.painted[v] = 1;
-      }
-    }
+    live.feed(s, mesh_from_tracker, sink);
     // Painted (and, with a project, journaled): what a watcher may count on.
     if (o.echo_samples) {
       std::printf("sample %zu\n", i);
@@ -97,6 +104,8 @@ ReplayStats paint_log(const Options& o, const std::vector<tracking::PoseSample>&
     }
   }
   end_stroke();
+  r.strokes = live.strokes();
+  r.paused_samples = live.paused_samples();
   return r;
 }
 
@@ -107,6 +116,9 @@ void print_stats(const ReplayStats& r, std::size_t vertices) {
   j["strokes"] = r.strokes;
   j["vertices_painted"] = static_cast<std::size_t>(std::count(r.painted.begin(), r.painted.end(), 1));
   j["vertices"] = vertices;
+  // The station whose sensor the stylus was taken relative to (the moving object), or null.
+  j["object_station"] = r.object_station ? nlohmann::ordered_json(*r.object_station) : nlohmann::ordered_json(nullptr);
+  j["paused_samples"] = r.paused_samples;
   j["paint_ms_median"] = percentile(r.sample_ms, 0.5);
   j["paint_ms_p99"] = percentile(r.sample_ms, 0.99);
   std::cout << j.dump(2) << "\n";
@@ -132,6 +144,29 @@ void check_tips_fit(const Options& o, const std::vector<tracking::PoseSample>& s
   }
 }
 
+// The station of the object's sensor for a replay: none with --no-object-station; --object-station's
+// (another station than the stylus's, present in the log); else station 2 when the log holds it and it is not
+// the stylus's. Said on stderr when chosen automatically.
+std::optional<int> object_station_for(const Options& o, const std::vector<tracking::PoseSample>& samples) {
+  if (o.no_object_station) return std::nullopt;
+  const auto holds = [&](int station) {
+    return std::any_of(samples.begin(), samples.end(), [&](const tracking::PoseSample& s) { return s.station == station; });
+  };
+  if (o.object_station != 0) {
+    const std::string n = std::to_string(o.object_station);
+    if (o.object_station == o.station)
+      throw InvalidInput("replay: --object-station " + n + " is the stylus's station (--station " +
+                         std::to_string(o.station) + "); the object's sensor must be another");
+    if (!holds(o.object_station))
+      throw InvalidInput("replay: --object-station " + n + ": " + o.poses + " holds no sample of station " + n);
+    return o.object_station;
+  }
+  if (o.station == 2 || !holds(2)) return std::nullopt;
+  std::cerr << "replay: painting relative to the object's sensor, station 2 of " << o.poses
+            << " (--no-object-station to ignore it)\n";
+  return 2;
+}
+
 void check_output_format(const std::string& output) {
   const MeshFormat format = format_from_extension(output);
   if (format != MeshFormat::ply && format != MeshFormat::glb)
@@ -152,6 +187,7 @@ void replay_plain(const Options& o) {
   Similarity mesh_from_tracker;
   if (!o.registration.empty()) mesh_from_tracker = read_registration(o.registration).mesh_from_tracker;
   check_tips_fit(o, samples, lines, mesh_from_tracker);
+  const std::optional<int> object_station = object_station_for(o, samples);
   const paint::Brush brush = paint::read_brush_file(o.brush, bounds(mesh).diagonal());
 
   paint::CanvasOptions canvas_options;
@@ -159,7 +195,7 @@ void replay_plain(const Options& o) {
   canvas_options.progress = &progress;
   paint::Canvas canvas(mesh, brush, canvas_options);
   const ReplayStats r = paint_log(
-      o, samples, mesh_from_tracker, mesh.vertex_count(),
+      o, object_station, samples, mesh_from_tracker, mesh.vertex_count(),
       [&](const paint::BrushPose& pose) -> const paint::ChangeSet& { return canvas.paint(pose); },
       [&] { canvas.end_stroke(); });
 
@@ -185,11 +221,13 @@ void replay_project(const Options& o) {
   // Every input is read before anything is written, so that bad input leaves no project behind.
   std::vector<tracking::PoseSample> samples;
   std::optional<RegistrationRecord> registration;
+  std::optional<int> object_station;
   if (!o.recover_only) {
     std::vector<std::uint64_t> lines;
     samples = tracking::read_pose_log(o.poses, &lines);
     if (!o.registration.empty()) registration = read_registration(o.registration);
     check_tips_fit(o, samples, lines, registration ? registration->mesh_from_tracker : Similarity{});
+    object_station = object_station_for(o, samples);
   }
   std::error_code error;
   std::unique_ptr<session::Session> s;
@@ -224,7 +262,7 @@ void replay_project(const Options& o) {
     }
     s->set_brush(*brush);
     const ReplayStats r = paint_log(
-        o, samples, mesh_from_tracker, s->mesh().vertex_count(),
+        o, object_station, samples, mesh_from_tracker, s->mesh().vertex_count(),
         [&](const paint::BrushPose& pose) -> const paint::ChangeSet& { return s->paint(pose); },
         [&] { s->end_stroke(); });
     if (o.stats) print_stats(r, s->mesh().vertex_count());
@@ -256,8 +294,17 @@ void add_replay_command(CLI::App& app) {
                   "Painted mesh (.ply or .glb): same vertices, same order (optional with --project)");
   cmd->add_option("--station", o->station, "Paint with this station's samples of a multi-station log")
       ->check(CLI::Range(1, 64));
+  CLI::Option* object_station =
+      cmd->add_option("--object-station", o->object_station,
+                      "The station of a sensor fixed to the object: the stylus is taken relative to it, so the object "
+                      "may move after registration (default: station 2 when the log holds it)")
+          ->check(CLI::Range(1, 64));
+  cmd->add_flag("--no-object-station", o->no_object_station,
+                "Ignore any object sensor in the log: the stylus as the tracker reported it")
+      ->excludes(object_station);
   cmd->add_flag("--stats", o->stats,
-                "Print one JSON object: samples, strokes, vertices painted, per-sample paint time (ms)");
+                "Print one JSON object: samples, strokes, vertices painted, per-sample paint time (ms), the object "
+                "station used (null for none) and the samples paused for want of its fresh sample");
 #ifdef SCANPAINT_HAVE_SESSION
   cmd->add_option("--project", o->project,
                   "Paint into this project (.scanpaint; made from --mesh when absent), journaling every sample so "

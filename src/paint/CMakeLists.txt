@@ -6,8 +6,9 @@ scanpaint_add_library(paint
     canvas_geometry.cpp
     filter.cpp
     image_texture.cpp
+    live_path.cpp
     solid_texture.cpp
     sweep.cpp
     undo.cpp
-  DEPS scanpaint::core scanpaint::io scanpaint::spatial
+  DEPS scanpaint::core scanpaint::io scanpaint::spatial scanpaint::tracking
   PRIVATE_DEPS nlohmann_json::nlohmann_json TBB::tbb)
