@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -49,12 +50,25 @@ struct HandScript {
   double hover_in = 1.0;
 };
 
+//! A scripted move of the object, its sensor with it: from start_s over duration_s it turns by turn_deg about
+//! `axis` through its centre and shifts by shift_in (tracker frame, inches), easing in and out, then stays.
+struct ObjectMove {
+  double start_s = 0;
+  double duration_s = 1;
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+  double turn_deg = 0;
+  Eigen::Vector3d shift_in = Eigen::Vector3d::Zero();
+};
+
 struct WorldOptions {
   //! The object (with its sensor) jumps to a new random pose every move_interval_s (for pairs: before each
   //! touch, while the tip is lifted). Rotations up to 25 degrees about its centre, shifts up to 2 in.
   bool move_object = false;
   double move_interval_s = 1.5;
   std::uint64_t seed = 1;
+  //! Applied after the random jumps, when set. The hand's script follows the object (it touches the surface
+  //! where the object is at the time).
+  std::optional<ObjectMove> scripted_move;
 };
 
 //! STROKES.csv: a header "stroke,x,y,z", then one point a line in mesh coordinates; consecutive lines with
