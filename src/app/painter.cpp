@@ -270,7 +270,7 @@ bool Painter::adopt(std::unique_ptr<session::Session> session, const Progress* p
   }
   mean_edge_ = mean_edge_length(*mesh_);
   mouse_painting_ = false;
-  tracker_stroke_ = false;
+  live_.stroke_closed();
   plane_dragged_ = false;
   hover_pose_.reset();
   stylus_pose_.reset();
@@ -314,7 +314,7 @@ bool Painter::save() {
       }))
     return false;
   mouse_painting_ = false;
-  tracker_stroke_ = false;
+  live_.stroke_closed();
   modified_ = false;
   messages_.info("saved " + path_.string());
   return true;
@@ -625,21 +625,21 @@ bool Painter::paint_pose(const paint::BrushPose& pose) {
 
 void Painter::end_stroke() {
   mouse_painting_ = false;
-  tracker_stroke_ = false;
+  live_.stroke_closed();
   if (session_) guarded("journal", [&] { session_->end_stroke(); });
 }
 
 bool Painter::undo() {
   if (!can_undo()) return false;
   mouse_painting_ = false;
-  tracker_stroke_ = false;
+  live_.stroke_closed();
   return mesh_change("undo", [&]() -> const paint::ChangeSet& { return session_->undo(); });
 }
 
 bool Painter::redo() {
   if (!can_redo()) return false;
   mouse_painting_ = false;
-  tracker_stroke_ = false;
+  live_.stroke_closed();
   return mesh_change("redo", [&]() -> const paint::ChangeSet& { return session_->redo(); });
 }
 
@@ -803,14 +803,41 @@ void Painter::key(Key key, int modifiers) {
 
 void Painter::tracker_samples(std::span<const tracking::PoseSample> samples) {
   if (!mesh_ || !wizard_) return;
-  for (const tracking::PoseSample& sample : samples) {
-    if (sample.station != 1) continue;
+  paint::CallbackSink sink([this](const paint::BrushPose& pose) { return paint_pose(pose); }, [this] { end_stroke(); });
+  for (const tracking::PoseSample& raw : samples) {
+    const WizardStep step_now = wizard_->step();
+    const bool registration_starts = wizard_->samples().empty() && wizard_->pairs().empty() &&
+                                     !wizard_->pending_tracker_point() && press_count_ == 0;
+    if ((step_now == WizardStep::collect || step_now == WizardStep::pairs) && registration_starts && raw.pressed &&
+        raw.station == live_.config().stylus_station) {
+      // The registration's samples and the paint after it share one anchor: the object's pose as the
+      // registration starts.
+      live_.anchor_to_current();
+    }
+    const paint::LiveStatus pause_before = live_.pause_status();
+    const paint::StylusStep step = live_.stylus(raw);
+    if (live_.pause_status() != pause_before) {
+      // Said once per change, not per sample.
+      if (live_.paused()) {
+        messages_.warning(live_.pause_message());
+      } else {
+        messages_.info("painting resumed: the object's reference sensor reports again");
+      }
+    }
+    if (paint::is_pause(step.status)) {
+      // No registration sample, no paint, no stylus drawn: every frame but the object's would be wrong.
+      live_.paint(step, wizard_->mesh_from_tracker(), sink);
+      stylus_pose_.reset();
+      continue;
+    }
+    if (step.status != paint::LiveStatus::stylus) continue;
+    // The stylus in the tracker frame (anchored to the object's sensor when there is one).
+    const tracking::PoseSample& sample = *step.sample;
     const bool pressed = sample.pressed;
     const bool released = tracker_pressed_ && !pressed;
     tracker_pressed_ = pressed;
-    const WizardStep step = wizard_->step();
-    if (step == WizardStep::collect && pressed) wizard_->add_sample(sample.position);
-    if (step == WizardStep::pairs) {
+    if (step_now == WizardStep::collect && pressed) wizard_->add_sample(sample.position);
+    if (step_now == WizardStep::pairs) {
       // The tracker side of a pair: the mean of the positions while the button was held (the tip rests on
       // the object, so averaging takes out the tracker's noise).
       if (pressed) {
@@ -824,19 +851,27 @@ void Painter::tracker_samples(std::span<const tracking::PoseSample> samples) {
     }
     if (!wizard_->has_alignment()) continue;
     const Similarity& m = wizard_->mesh_from_tracker();
-    const Vec3f tip = m.apply(sample.position).cast<float>();
-    const Eigen::Quaternionf orientation = (m.rotation * sample.orientation).normalized().cast<float>();
-    if (!tip.allFinite() || !orientation.coeffs().allFinite()) continue;
-    stylus_pose_ = paint::BrushPose{tip, orientation};
-    if (tracker_painting && step == WizardStep::done) {
-      if (pressed) {
-        if (!tracker_stroke_) end_stroke();  // a new stroke starts with this sample
-        tracker_stroke_ = paint_pose(*stylus_pose_);
-      } else if (released && tracker_stroke_) {
-        end_stroke();
-      }
+    if (tracker_painting && step_now == WizardStep::done) {
+      const paint::PaintStep painted = live_.paint(step, m, sink);
+      if (painted.pose) stylus_pose_ = painted.pose;
+    } else if (const auto pose = paint::brush_pose(sample, m)) {
+      stylus_pose_ = pose;
     }
   }
+}
+
+bool Painter::set_tracker_stations(int stylus_station, std::optional<int> reference_station) {
+  return guarded("tracker stations", [&] {
+    paint::LiveConfig config = live_.config();
+    config.stylus_station = stylus_station;
+    config.reference_station = reference_station;
+    paint::LivePath live(config);  // throws for unusable stations before anything changes
+    if (live_.in_stroke()) end_stroke();
+    live_ = std::move(live);
+    tracker_pressed_ = false;
+    press_sum_.setZero();
+    press_count_ = 0;
+  });
 }
 
 std::optional<tracking::PoseSample> Painter::tracker_sample_at(float x_px, float y_px, bool pressed) const {

@@ -22,6 +22,7 @@
 #include "core/mesh.h"
 #include "paint/brush.h"
 #include "paint/canvas.h"
+#include "paint/live_path.h"
 #include "render/camera.h"
 #include "render/mesh_sync.h"
 #include "render/renderer.h"
@@ -186,9 +187,18 @@ class Painter {
   void set_tool(Tool tool);
 
   // The tracker. Samples are in the source's units and the tracker frame; the wizard's alignment maps them.
-  //! Feeds a frame's samples: collected as registration samples in step 1, averaged over a button press as
-  //! the tracker side of a pair in step 2, painted with while the button is held once registered.
+  //! Feeds a frame's samples through the live path (paint/live_path.h): collected as registration samples
+  //! in step 1, averaged over a button press as the tracker side of a pair in step 2, painted with while the
+  //! button is held once registered. With a reference station every one of them is taken relative to the
+  //! object's sensor, anchored when the registration starts (its first sample or pair), so the object may
+  //! be moved after registering; while that sensor's sample is missing or stale nothing is collected or
+  //! painted, and a warning says so (live_path().pause_message()).
   void tracker_samples(std::span<const tracking::PoseSample> samples);
+  //! The stylus station (1 by default) and the station of a sensor fixed to the object (none by default:
+  //! the stylus as the tracker reports it). Ends a tracker stroke in progress; the reference is anchored
+  //! anew. False, with an error message, when they are not two different positive stations.
+  bool set_tracker_stations(int stylus_station, std::optional<int> reference_station);
+  const paint::LivePath& live_path() const { return live_; }
   //! Paint with the tracker (once registered) while its button is held.
   bool tracker_painting = true;
   void set_tracker_stats(const TrackerStats& stats) { tracker_stats_ = stats; }
@@ -310,7 +320,8 @@ class Painter {
 
   // Tracker state.
   bool tracker_pressed_ = false;
-  bool tracker_stroke_ = false;
+  //! Samples to brush poses and strokes, through the object's reference sensor when there is one.
+  paint::LivePath live_;
   Vec3d press_sum_ = Vec3d::Zero();
   std::size_t press_count_ = 0;
   std::optional<paint::BrushPose> stylus_pose_;

@@ -4,6 +4,7 @@ scanpaint_add_test(app
     demo_test.cpp
     gui_test.cpp
     input_script_test.cpp
+    painter_object_reference_test.cpp
     painter_project_test.cpp
     painter_test.cpp
     registration_wizard_test.cpp
