@@ -104,6 +104,7 @@ class VirtualWorld {
 
  private:
   RigidPose object_motion(double t_s) const;  // tracker frame, about the object's centre
+  RigidPose random_motion(double t_s) const;  // the move_object jumps alone
   HandState idle(double t_s) const;
   Eigen::Quaterniond holding(const Eigen::Vector3d& direction, double roll_rad) const;
   Eigen::Vector3d vertex_normal(std::uint32_t v) const;
