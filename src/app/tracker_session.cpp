@@ -131,19 +131,21 @@ void TrackerSession::start(const TrackerSettings& settings, const Mesh* mesh) {
         if (!mesh) throw InvalidInput("the virtual Fastrak needs a mesh to play the object: open one first");
         const double inches_per_unit = inches_per_unit_for(*mesh, settings.inches_per_mesh_unit);
         const Similarity placement = tracking::random_placement(*mesh, inches_per_unit, settings.seed);
-        world_ = std::make_shared<const tracking::VirtualWorld>(*mesh, placement, settings.script);
+        world_ = std::make_shared<const tracking::VirtualWorld>(*mesh, placement, settings.script, settings.world);
         device_dir_ = make_device_dir();
         tracking::VirtualFastrakConfig device_config;
         device_config.link = device_dir_ / "fastrak";
         device_config.rate_hz = settings.rate_hz;
         device_config.noise_in = settings.noise_in;
         device_config.seed = settings.seed;
+        device_config.reference_sensor = settings.reference_sensor;
         device_ = std::make_unique<tracking::VirtualFastrak>(world_, device_config);
         device_->start();
         tracking::FastrakConfig config;
         config.port = device_config.link;
         // The emulator needs no pause between initialization commands.
         config.command_pause = std::chrono::milliseconds(0);
+        if (settings.reference_sensor) config.stations = {1, 2};
         source_ = std::make_unique<tracking::FastrakSource>(config);
         virtual_inches_per_unit_ = inches_per_unit;
         break;

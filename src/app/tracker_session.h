@@ -40,6 +40,10 @@ struct TrackerSettings {
   double rate_hz = 120;
   double noise_in = 0.03;
   std::uint64_t seed = 1;
+  //! The virtual Fastrak's second sensor, station 2, fixed to the object (paint/live_path.h takes the stylus
+  //! relative to it), and how its world moves the object (random jumps, a scripted turn and shift).
+  bool reference_sensor = false;
+  tracking::WorldOptions world;
 
   static tracking::HandScript default_script() {
     tracking::HandScript s;

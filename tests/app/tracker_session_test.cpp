@@ -56,6 +56,31 @@ TEST(TrackerSession, VirtualFastrakDeliversSamplesOnTheObject) {
   EXPECT_EQ(session.status_line(), "no tracker");
 }
 
+TEST(TrackerSession, TheVirtualFastraksObjectSensorIsStation2) {
+  const Mesh mesh = test::icosphere(2);
+  TrackerSettings settings;
+  settings.kind = TrackerKind::virtual_fastrak;
+  settings.inches_per_mesh_unit = 3;
+  settings.noise_in = 0;
+  settings.reference_sensor = true;
+  TrackerSession session;
+  session.start(settings, &mesh);
+  const auto samples = poll_until(session, 120);
+  ASSERT_GE(samples.size(), 120u) << session.status_line();
+  // The object does not move in this world: every station-2 sample is its sensor's one pose.
+  const tracking::RigidPose sensor = session.virtual_world()->object_sensor(0.0);
+  std::size_t stylus = 0, reference = 0;
+  for (const auto& s : samples) {
+    if (s.station == 1) ++stylus;
+    if (s.station != 2) continue;
+    ++reference;
+    EXPECT_LT((s.position - sensor.position).norm(), 0.01);
+    EXPECT_LT(s.orientation.angularDistance(sensor.orientation), 0.01);
+  }
+  EXPECT_GT(reference, 30u);
+  EXPECT_GT(stylus, 30u);
+}
+
 TEST(TrackerSession, RecordsToPosesCsv) {
   test::TempDir dir;
   const Mesh mesh = test::icosphere(1);
