@@ -17,6 +17,13 @@ if(NOT SCANPAINT_BUILD_APP)
 endif()
 option(SCANPAINT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SCANPAINT_PCH "Precompile the common standard, Eigen and GoogleTest headers per target (faster builds)" ON)
+# Unity builds: each target's sources compiled a few at a time as one translation unit, so that the headers
+# and the inline and template code they share are parsed and compiled once per batch, not once per file
+# (docs/benchmarks.md, build times). A full build is faster; rebuilding after a one-file change compiles its
+# whole batch, so day-to-day trees may turn it off. The files of one target therefore must not define the
+# same name in their anonymous namespaces.
+option(SCANPAINT_UNITY "Compile each target's sources in unity batches (faster full builds)" ON)
+set(SCANPAINT_UNITY_BATCH_SIZE 8 CACHE STRING "Source files per unity translation unit")
 option(SCANPAINT_BUILD_FUZZERS "Build the libFuzzer targets under fuzz/ (needs clang; see docs/fuzzing.md)" OFF)
 if(SCANPAINT_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

@@ -25,6 +25,12 @@ void resize_huge(std::vector<T>& v, std::size_t n, const T& value = T()) {
   v.resize(n, value);
 }
 
+//! The bytes a vector holds reserved (its capacity, not its size): what it costs in memory.
+template <class T>
+std::size_t capacity_bytes(const std::vector<T>& v) {
+  return v.capacity() * sizeof(T);
+}
+
 //! A vector of n copies of value whose storage asked for huge pages.
 template <class T>
 std::vector<T> make_huge_vector(std::size_t n, const T& value = T()) {

@@ -20,8 +20,8 @@ namespace {
 
 static_assert(std::endian::native == std::endian::little, "binary STL is little-endian; add byte swapping");
 
-constexpr std::size_t kHeaderBytes = 80;
-constexpr std::size_t kPreambleBytes = kHeaderBytes + 4;
+constexpr std::size_t kStlHeaderBytes = 80;
+constexpr std::size_t kPreambleBytes = kStlHeaderBytes + 4;
 constexpr std::size_t kTriangleRecordBytes = 50;
 
 // Open addressing on the position's bits; -0 and +0 weld (they compare equal), NaN never reaches it.
@@ -210,7 +210,7 @@ Mesh read_stl(std::span<const char> bytes, const std::filesystem::path& name, co
   const bool solid = starts_with_solid(bytes);
   if (bytes.size() >= kPreambleBytes) {
     std::uint32_t triangle_count = 0;
-    std::memcpy(&triangle_count, bytes.data() + kHeaderBytes, sizeof triangle_count);
+    std::memcpy(&triangle_count, bytes.data() + kStlHeaderBytes, sizeof triangle_count);
     const std::uint64_t expected = kPreambleBytes + std::uint64_t{triangle_count} * kTriangleRecordBytes;
     // Binary files may also begin with "solid", so the size decides; a text file whose size happens to
     // match is still text.
@@ -223,7 +223,7 @@ Mesh read_stl(std::span<const char> bytes, const std::filesystem::path& name, co
                     problem + "the header declares " + std::to_string(triangle_count) + " triangles (" +
                         std::to_string(expected) + " bytes) but the file has " + std::to_string(bytes.size()) +
                         " bytes",
-                    {{}, kHeaderBytes});
+                    {{}, kStlHeaderBytes});
     }
   } else if (!solid) {
     throw IoError(name,

@@ -15,7 +15,7 @@ namespace {
 
 static_assert(sizeof(Rgba8) == 4, "voxels are copied as packed RGBA8");
 
-constexpr std::string_view kMagic = "SCANPAINT_VOLUME";
+constexpr std::string_view kVolumeMagic = "SCANPAINT_VOLUME";
 // A header longer than this is garbage, not a volume: stop looking for its newline.
 constexpr std::size_t kMaxHeaderBytes = 128;
 
@@ -72,7 +72,7 @@ void check_sizes(const RgbaVolume& v) {
 RgbaVolume parse_volume(std::span<const char> bytes, const std::filesystem::path& name) {
   const std::string_view all(bytes.data(), bytes.size());
   const std::size_t newline = all.substr(0, kMaxHeaderBytes).find('\n');
-  if (all.substr(0, kMagic.size()) != kMagic || (all.size() > kMagic.size() && all[kMagic.size()] != ' '))
+  if (all.substr(0, kVolumeMagic.size()) != kVolumeMagic || (all.size() > kVolumeMagic.size() && all[kVolumeMagic.size()] != ' '))
     fail(name, 0, "not a volume file: it must start with \"SCANPAINT_VOLUME 1 <nx> <ny> <nz> rgba8\"");
   if (newline == std::string_view::npos)
     fail(name, std::min(all.size(), kMaxHeaderBytes), "volume header line has no end (truncated or garbled)");
@@ -114,7 +114,7 @@ RgbaVolume read_volume_file(const std::filesystem::path& path) {
 
 std::vector<char> encode_volume(const RgbaVolume& volume) {
   check_sizes(volume);
-  const std::string header = std::string(kMagic) + " 1 " + std::to_string(volume.nx) + " " + std::to_string(volume.ny) +
+  const std::string header = std::string(kVolumeMagic) + " 1 " + std::to_string(volume.nx) + " " + std::to_string(volume.ny) +
                              " " + std::to_string(volume.nz) + " rgba8\n";
   const char* voxels = reinterpret_cast<const char*>(volume.voxels.data());
   std::vector<char> bytes;

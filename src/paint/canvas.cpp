@@ -12,6 +12,7 @@
 
 #include "core/editable_topology.h"
 #include "core/errors.h"
+#include "core/memory.h"
 #include "core/topology.h"
 #include "core/voxel_hash.h"
 #include "spatial/surface_query.h"
@@ -20,7 +21,6 @@
 namespace scanpaint::paint {
 namespace {
 
-constexpr std::uint32_t kOutside = std::numeric_limits<std::uint32_t>::max();
 // Voxels a third of the brush reach: a sphere's box spans about 7³ voxels, which balances hash look-ups of
 // empty voxels against candidates outside the brush. The hash is rebuilt only when the ideal size leaves
 // [1/2, 2] times the current one, so small brush changes cost nothing.
@@ -32,11 +32,6 @@ constexpr float kOcclusionEpsilonEdges = 0.25f;
 constexpr std::size_t kParallelRays = 128;
 
 bool needs_surface_query(const Brush& brush) { return brush.glue || brush.occlusion == Occlusion::visible; }
-
-template <class T>
-std::size_t bytes_of(const std::vector<T>& v) {
-  return v.capacity() * sizeof(T);
-}
 
 }  // namespace
 
@@ -116,11 +111,11 @@ void Canvas::ensure_surface_query() {
 float Canvas::voxel_size() const { return voxels_->voxel_size(); }
 
 std::size_t Canvas::memory_bytes() const {
-  return topology_->memory_bytes() + voxels_->memory_bytes() + bytes_of(vertex_stamp_) + bytes_of(inside_slot_) +
-         bytes_of(face_stamp_) + bytes_of(stroke_slot_) + bytes_of(inside_) + bytes_of(selected_) + bytes_of(reached_) +
-         bytes_of(queue_) + bytes_of(pending_) + bytes_of(blocked_) + bytes_of(stroke_) + bytes_of(changes_.vertices) +
-         bytes_of(changes_.triangles) + bytes_of(geometry_slot_) + bytes_of(face_slot_) + bytes_of(stroke_geometry_) +
-         bytes_of(stroke_faces_);
+  return topology_->memory_bytes() + voxels_->memory_bytes() + capacity_bytes(vertex_stamp_) + capacity_bytes(inside_slot_) +
+         capacity_bytes(face_stamp_) + capacity_bytes(stroke_slot_) + capacity_bytes(inside_) + capacity_bytes(selected_) + capacity_bytes(reached_) +
+         capacity_bytes(queue_) + capacity_bytes(pending_) + capacity_bytes(blocked_) + capacity_bytes(stroke_) + capacity_bytes(changes_.vertices) +
+         capacity_bytes(changes_.triangles) + capacity_bytes(geometry_slot_) + capacity_bytes(face_slot_) + capacity_bytes(stroke_geometry_) +
+         capacity_bytes(stroke_faces_);
 }
 
 void Canvas::set_brush(const Brush& brush) {

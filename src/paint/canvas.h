@@ -17,6 +17,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
@@ -240,6 +241,8 @@ class Canvas {
 
   // Per-vertex and per-face scratch, allocated once; an entry is current when its stamp is the generation.
   std::vector<std::uint32_t> vertex_stamp_;
+  //! inside_slot_ of a vertex not in the brush.
+  static constexpr std::uint32_t kOutside = std::numeric_limits<std::uint32_t>::max();
   std::vector<std::uint32_t> inside_slot_;  // index into inside_, or kOutside
   std::vector<std::uint32_t> face_stamp_;
   std::vector<std::uint32_t> stroke_slot_;  // sparse set into stroke_: valid when stroke_[slot].vertex == v

@@ -13,7 +13,6 @@
 namespace scanpaint::paint {
 namespace {
 
-constexpr std::uint32_t kOutside = std::numeric_limits<std::uint32_t>::max();
 // Splits per sample are capped so that one sample cannot stall the stroke (or exhaust memory); what is left
 // over is split by the next samples that reach it.
 constexpr std::size_t kMaxDisplaceSplitsPerSample = std::size_t{1} << 14;

@@ -5,14 +5,10 @@
 #include <utility>
 
 #include "core/errors.h"
+#include "core/memory.h"
 
 namespace scanpaint::paint {
 namespace {
-
-template <class T>
-std::size_t bytes_of(const std::vector<T>& v) {
-  return v.capacity() * sizeof(T);
-}
 
 void require(bool condition, const std::string& message) {
   if (!condition) throw InvalidInput("undo delta: " + message);
@@ -53,10 +49,10 @@ bool MeshDelta::is_noop(const Mesh& mesh) const {
 }
 
 std::size_t MeshDelta::memory_bytes() const {
-  return sizeof(MeshDelta) + bytes_of(color_vertices) + bytes_of(colors) + bytes_of(material_vertices) +
-         bytes_of(materials) + bytes_of(geometry_vertices) + bytes_of(positions) + bytes_of(normals) +
-         bytes_of(triangle_faces) + bytes_of(triangles) + bytes_of(tail.positions) + bytes_of(tail.normals) +
-         bytes_of(tail.colors) + bytes_of(tail.materials) + bytes_of(tail.triangles);
+  return sizeof(MeshDelta) + capacity_bytes(color_vertices) + capacity_bytes(colors) + capacity_bytes(material_vertices) +
+         capacity_bytes(materials) + capacity_bytes(geometry_vertices) + capacity_bytes(positions) + capacity_bytes(normals) +
+         capacity_bytes(triangle_faces) + capacity_bytes(triangles) + capacity_bytes(tail.positions) + capacity_bytes(tail.normals) +
+         capacity_bytes(tail.colors) + capacity_bytes(tail.materials) + capacity_bytes(tail.triangles);
 }
 
 void validate_delta(const Mesh& mesh, const MeshDelta& delta) {

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "core/errors.h"
+#include "core/text.h"
 
 namespace scanpaint {
 namespace {
@@ -90,13 +91,6 @@ void validate(double scale, const CoarseOptions& options) {
   if (!(options.trim_fraction > 0 && options.trim_fraction <= 1)) {
     throw InvalidInput("automatic alignment: trim_fraction must be in (0, 1]");
   }
-}
-
-std::string format_number(double x) {
-  std::ostringstream out;
-  out.precision(3);
-  out << x;
-  return out.str();
 }
 
 }  // namespace

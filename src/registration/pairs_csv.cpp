@@ -7,16 +7,11 @@
 #include <string>
 
 #include "core/errors.h"
+#include "core/text.h"
 #include "io/mapped_file.h"
 
 namespace scanpaint {
 namespace {
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
-  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
-  return s;
-}
 
 std::vector<std::string_view> split_fields(std::string_view line) {
   std::vector<std::string_view> fields;

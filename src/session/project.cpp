@@ -21,7 +21,7 @@ namespace {
 
 using nlohmann::json;
 
-constexpr char kMagic[8] = {'S', 'P', 'P', 'R', 'O', 'J', '\r', '\n'};
+constexpr char kProjectMagic[8] = {'S', 'P', 'P', 'R', 'O', 'J', '\r', '\n'};
 constexpr std::uint32_t kMaxChunks = 64;
 
 std::string hex64(std::uint64_t v) {
@@ -346,7 +346,7 @@ std::string encode_project(const Project& project) {
   encode_mesh_arrays(project.mesh, mesh_arrays::all, mesh_writer);
   std::string out;
   ByteWriter w(out);
-  w.put_bytes(kMagic, sizeof kMagic);
+  w.put_bytes(kProjectMagic, sizeof kProjectMagic);
   w.put<std::uint32_t>(kProjectVersion);
   w.put<std::uint32_t>(2);
   put_chunk(w, "META", encode_meta(project));
@@ -356,9 +356,9 @@ std::string encode_project(const Project& project) {
 
 Project decode_project(std::span<const char> bytes, const std::filesystem::path& name) {
   ByteReader in(bytes, name);
-  if (bytes.size() < sizeof kMagic || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0)
+  if (bytes.size() < sizeof kProjectMagic || std::memcmp(bytes.data(), kProjectMagic, sizeof kProjectMagic) != 0)
     throw IoError(name, "not a scanpaint project (no SPPROJ header)", FileLocation{std::nullopt, 0});
-  in.get_bytes(sizeof kMagic, "magic");
+  in.get_bytes(sizeof kProjectMagic, "magic");
   const auto version = in.get<std::uint32_t>("version");
   if (version < kOldestProjectVersion || version > kProjectVersion)
     in.fail("project version " + std::to_string(version) + " (this build reads " +

@@ -6,6 +6,7 @@
 #include <system_error>
 
 #include "core/errors.h"
+#include "core/text.h"
 #include "io/mapped_file.h"
 
 namespace scanpaint::tracking {
@@ -14,12 +15,6 @@ namespace {
 constexpr std::string_view kColumns[] = {"t", "x", "y", "z", "qw", "qx", "qy", "qz", "pressed", "station"};
 constexpr std::size_t kBaseColumns = 9;
 constexpr int kMaxStation = 64;
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
-  return s;
-}
 
 std::string quoted(std::string_view token) {
   std::string out = "'";

@@ -16,12 +16,12 @@
 #include <system_error>
 
 #include "core/errors.h"
+#include "core/units.h"
 
 namespace scanpaint::tracking {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kCmPerInch = 2.54;
 // If nobody reads the line for this long, the device's output is lost rather than queued forever.
 constexpr std::size_t kMaxPendingBytes = 16 * 1024;
@@ -499,7 +499,7 @@ void VirtualFastrak::emit_cycle(Clock::time_point now, bool polled) {
       sensor = object_sensor.position;
     }
     Eigen::Vector3d measured = sensor + config_.noise_in * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
-    const Eigen::Vector3d spin = config_.noise_deg * kDeg * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
+    const Eigen::Vector3d spin = config_.noise_deg * kRadiansPerDegree * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
     Eigen::Quaterniond measured_rotation = rotation;
     if (spin.norm() > 0) measured_rotation = Eigen::Quaterniond(Eigen::AngleAxisd(spin.norm(), spin.normalized())) * rotation;
     if (config_.distortion) {
@@ -508,7 +508,7 @@ void VirtualFastrak::emit_cycle(Clock::time_point now, bool polled) {
       const double w = std::exp(-away.squaredNorm() / (2 * d.radius_in * d.radius_in));
       const Eigen::Vector3d dir = away.norm() > 1e-9 ? Eigen::Vector3d(away.normalized()) : Eigen::Vector3d::UnitX();
       measured += d.strength_in * w * dir;
-      measured_rotation = Eigen::Quaterniond(Eigen::AngleAxisd(d.twist_deg * kDeg * w, Eigen::Vector3d::UnitZ())) * measured_rotation;
+      measured_rotation = Eigen::Quaterniond(Eigen::AngleAxisd(d.twist_deg * kRadiansPerDegree * w, Eigen::Vector3d::UnitZ())) * measured_rotation;
     }
     measured_rotation.normalize();
     e.true_position_in = sensor + rotation * s.tip_offset_in[i];

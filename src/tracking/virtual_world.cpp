@@ -9,12 +9,13 @@
 #include <system_error>
 
 #include "core/errors.h"
+#include "core/text.h"
+#include "core/units.h"
 #include "io/mapped_file.h"
 
 namespace scanpaint::tracking {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kMaxMoveDeg = 25.0;
 constexpr double kMaxShiftIn = 2.0;
 
@@ -33,12 +34,6 @@ Similarity as_similarity(const RigidPose& p) {
   Similarity s;
   s.rotation = p.orientation;
   s.translation = p.position;
-  return s;
-}
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
   return s;
 }
 
@@ -121,7 +116,7 @@ Similarity random_placement(const Mesh& mesh, double inches_per_mesh_unit, std::
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const double distance = 12.0 + 12.0 * u(rng);
-  const double off_axis = 45.0 * kDeg * std::sqrt(u(rng));
+  const double off_axis = 45.0 * kRadiansPerDegree * std::sqrt(u(rng));
   const double around = 2 * std::numbers::pi * u(rng);
   const Eigen::Vector3d direction(std::cos(off_axis), std::sin(off_axis) * std::cos(around), std::sin(off_axis) * std::sin(around));
   Similarity tracker_from_mesh;
@@ -143,6 +138,14 @@ VirtualWorld::VirtualWorld(Mesh mesh, const Similarity& mesh_from_tracker, HandS
                    options_.move_interval_s}) {
     if (!(t > 0) || !std::isfinite(t)) throw InvalidInput("virtual world: times and speeds must be positive");
   }
+  if (const auto& move = options_.scripted_move) {
+    if (!(move->duration_s > 0) || !std::isfinite(move->duration_s) || !std::isfinite(move->start_s) ||
+        !std::isfinite(move->turn_deg) || !move->shift_in.allFinite() || !move->axis.allFinite() ||
+        !(move->axis.norm() > 0)) {
+      throw InvalidInput("virtual world: the object's scripted move needs a finite start, a positive duration, a "
+                         "non-zero axis and a finite turn and shift");
+    }
+  }
   if (!(script_.lift_fraction >= 0 && script_.lift_fraction <= 1)) {
     throw InvalidInput("virtual world: lift fraction must be in [0, 1]");
   }
@@ -160,7 +163,7 @@ VirtualWorld::VirtualWorld(Mesh mesh, const Similarity& mesh_from_tracker, HandS
   std::mt19937_64 rng(options_.seed * 0x9E3779B97F4A7C15ull + 17);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   auto random_tilt = [&](const Eigen::Vector3d& normal) {
-    const double lean = script_.max_tilt_deg * kDeg * u(rng);
+    const double lean = script_.max_tilt_deg * kRadiansPerDegree * u(rng);
     const Eigen::Vector3d p = any_perpendicular(normal);
     const Eigen::Vector3d axis = Eigen::AngleAxisd(2 * std::numbers::pi * u(rng), normal) * p;
     // A lean about a random axis in the tangent plane; the roll about the stylus is chosen per use.
@@ -242,13 +245,26 @@ Eigen::Vector3d VirtualWorld::vertex_normal(std::uint32_t v) const {
 }
 
 RigidPose VirtualWorld::object_motion(double t_s) const {
+  if (!options_.scripted_move) return random_motion(t_s);
+  // The scripted move after the random jumps, about the centre where the jumps left it.
+  const ObjectMove& move = *options_.scripted_move;
+  const double f = std::clamp((t_s - move.start_s) / move.duration_s, 0.0, 1.0);
+  const double eased = f * f * (3 - 2 * f);
+  const RigidPose jumped = random_motion(t_s);
+  const Eigen::Quaterniond turn(Eigen::AngleAxisd(eased * move.turn_deg * std::numbers::pi / 180.0, move.axis.normalized()));
+  const Eigen::Vector3d c = jumped.apply(tracker_from_mesh0_.apply(centre_mesh_));
+  const RigidPose scripted{c + eased * move.shift_in - turn * c, turn};
+  return scripted * jumped;
+}
+
+RigidPose VirtualWorld::random_motion(double t_s) const {
   if (!options_.move_object || t_s < options_.move_interval_s) return {};
   const auto segment = static_cast<std::uint64_t>(std::floor(t_s / options_.move_interval_s));
   std::mt19937_64 rng((options_.seed + 1) * 0xD1B54A32D192ED03ull ^ segment);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::normal_distribution<double> g(0.0, 1.0);
   const Eigen::Vector3d axis = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
-  const Eigen::Quaterniond r(Eigen::AngleAxisd(kMaxMoveDeg * kDeg * u(rng), axis));
+  const Eigen::Quaterniond r(Eigen::AngleAxisd(kMaxMoveDeg * kRadiansPerDegree * u(rng), axis));
   const Eigen::Vector3d shift = kMaxShiftIn * Eigen::Vector3d(u(rng), u(rng), u(rng)) / std::sqrt(3.0);
   const Eigen::Vector3d c = tracker_from_mesh0_.apply(centre_mesh_);
   return {c + shift - r * c, r};
@@ -355,12 +371,12 @@ HandState VirtualWorld::hand(double t_s) const {
     case HandScript::Kind::pivot: {
       const HandState rest = idle(0.0);
       // Swing around the divot through a cone whose opening and roll both vary, so every axis is exercised.
-      const double opening = (20.0 + 15.0 * std::sin(2 * std::numbers::pi * t_s / 2.3)) * kDeg;
+      const double opening = (20.0 + 15.0 * std::sin(2 * std::numbers::pi * t_s / 2.3)) * kRadiansPerDegree;
       const double around = 2 * std::numbers::pi * t_s / 1.7;
       const Eigen::Vector3d d = std::cos(opening) * Eigen::Vector3d::UnitZ() +
                                 std::sin(opening) * (std::cos(around) * Eigen::Vector3d::UnitX() + std::sin(around) * Eigen::Vector3d::UnitY());
       h.tip = rest.tip;
-      h.orientation = holding(d, 60.0 * kDeg * std::sin(2 * std::numbers::pi * t_s / 3.1));
+      h.orientation = holding(d, 60.0 * kRadiansPerDegree * std::sin(2 * std::numbers::pi * t_s / 3.1));
       h.pressed = true;
       return h;
     }

@@ -12,6 +12,7 @@
 #include "app/brush_presets.h"
 #include "app/painter.h"
 #include "core/errors.h"
+#include "grid_scene.h"
 #include "render/image.h"
 #include "render/null_renderer.h"
 #include "support/temp_dir.h"
@@ -20,12 +21,11 @@
 namespace scanpaint::app {
 namespace {
 
-constexpr Rgba8 kWhite{255, 255, 255, 255};
+using test::facing_grid;
+using test::kWhite;
+
 constexpr Rgba8 kInk{20, 30, 200, 255};
 constexpr Rgba8 kGold{230, 190, 40, 255};
-
-// A 2 x 2 grid in z = 0 facing the camera, which looks down -z from +z (azimuth 0, elevation 0).
-Mesh facing_grid() { return test::grid_plane(60, 60, 2.0f / 60, Vec3f(-1, -1, 0)); }
 
 paint::SolidTextureOptions checker(float scale) {
   paint::SolidTextureOptions t;

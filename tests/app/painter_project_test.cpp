@@ -12,6 +12,7 @@
 #include <fstream>
 
 #include "app/painter.h"
+#include "grid_scene.h"
 #include "io/mesh_io.h"
 #include "render/null_renderer.h"
 #include "session/project.h"
@@ -22,11 +23,11 @@
 namespace scanpaint::app {
 namespace {
 
-constexpr Rgba8 kRed{255, 0, 0, 255};
-constexpr Rgba8 kWhite{255, 255, 255, 255};
-constexpr int kSize = 300;
+using test::facing_grid;
+using test::kRed;
+using test::kWhite;
 
-Mesh facing_grid() { return test::grid_plane(60, 60, 2.0f / 60, Vec3f(-1, -1, 0)); }
+constexpr int kSize = 300;
 
 template <class T>
 bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {

@@ -5,6 +5,7 @@
 
 #include <fstream>
 
+#include "grid_scene.h"
 #include "io/mesh_io.h"
 #include "render/null_renderer.h"
 #include "support/temp_dir.h"
@@ -13,11 +14,11 @@
 namespace scanpaint::app {
 namespace {
 
-constexpr Rgba8 kRed{255, 0, 0, 255};
-constexpr Rgba8 kWhite{255, 255, 255, 255};
+using test::facing_grid;
+using test::kRed;
+using test::kWhite;
 
 // A 2 x 2 grid in z = 0 facing the camera, which looks down -z from +z (azimuth 0, elevation 0).
-Mesh facing_grid() { return test::grid_plane(60, 60, 2.0f / 60, Vec3f(-1, -1, 0)); }
 
 class PainterTest : public ::testing::Test {
  protected:

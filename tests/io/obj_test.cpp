@@ -17,11 +17,11 @@
 namespace scanpaint {
 namespace {
 
-Mesh parse(std::string_view text, const std::filesystem::path& name = "test.obj") {
+Mesh obj_parse(std::string_view text, const std::filesystem::path& name = "test.obj") {
   return read_obj(std::span(text.data(), text.size()), name);
 }
 
-std::string write(const Mesh& mesh) {
+std::string obj_write(const Mesh& mesh) {
   MemorySink sink;
   write_obj(mesh, sink);
   return {sink.bytes().begin(), sink.bytes().end()};
@@ -40,7 +40,7 @@ void expect_bitwise_equal_positions(const Mesh& a, const Mesh& b) {
 const std::vector<Triangle> kTwoTriangles = {{0, 1, 2}, {0, 2, 3}};
 
 TEST(Obj, ParsesVerticesAndTriangles) {
-  const Mesh m = parse("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n");
+  const Mesh m = obj_parse("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n");
   ASSERT_EQ(m.vertex_count(), 4u);
   EXPECT_EQ(m.positions[2], Vec3f(1, 1, 0));
   EXPECT_EQ(m.triangles, kTwoTriangles);
@@ -54,14 +54,14 @@ TEST(Obj, AcceptsEveryFaceIndexForm) {
   for (const char* faces : {"f 1 2 3\nf 1 3 4\n", "f 1/1 2/2 3/3\nf 1/4 3/3 4/2\n",
                             "f 1//1 2//2 3//1\nf 1//2 3//2 4//1\n",
                             "f 1/1/1 2/2/2 3/3/1\nf 1/1/2 3/4/2 4/4/1\n", "f 1/1 2//2 3/3/1\nf 1 3/2 4//1\n"}) {
-    const Mesh m = parse(vertices + faces);
+    const Mesh m = obj_parse(vertices + faces);
     EXPECT_EQ(m.vertex_count(), 4u) << faces;  // texture and normal indices never split vertices
     EXPECT_EQ(m.triangles, kTwoTriangles) << faces;
   }
 }
 
 TEST(Obj, NegativeIndicesAreRelativeToTheVerticesSoFar) {
-  const Mesh m = parse(
+  const Mesh m = obj_parse(
       "v 0 0 0\nv 1 0 0\nv 1 1 0\n"
       "f -3 -2 -1\n"
       "v 0 1 0\nv 5 5 5\n"
@@ -73,13 +73,13 @@ TEST(Obj, NegativeIndicesAreRelativeToTheVerticesSoFar) {
 }
 
 TEST(Obj, PolygonsAreFanTriangulated) {
-  const Mesh m = parse("v 0 0 0\nv 1 0 0\nv 2 1 0\nv 1 2 0\nv 0 1 0\nf 1 2 3 4 5\nf 5 4 3 2\n");
+  const Mesh m = obj_parse("v 0 0 0\nv 1 0 0\nv 2 1 0\nv 1 2 0\nv 0 1 0\nf 1 2 3 4 5\nf 5 4 3 2\n");
   const std::vector<Triangle> expected = {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {4, 3, 2}, {4, 2, 1}};
   EXPECT_EQ(m.triangles, expected);
 }
 
 TEST(Obj, SkipsOtherStatementsAndHandlesLayout) {
-  const Mesh m = parse(
+  const Mesh m = obj_parse(
       "# a comment\r\n"
       "mtllib scan.mtl\r\n"
       "o scan\r\n"
@@ -105,7 +105,7 @@ TEST(Obj, SkipsOtherStatementsAndHandlesLayout) {
 
 TEST(Obj, KeepsUnreferencedVerticesAndForwardReferences) {
   // The face refers to vertices defined after it, and vertex 2 is used by nothing.
-  const Mesh m = parse("f 1 4 5\nv 0 0 0\nv 9 9 9\nv 8 8 8\nv 1 0 0\nv 0 1 0\n");
+  const Mesh m = obj_parse("f 1 4 5\nv 0 0 0\nv 9 9 9\nv 8 8 8\nv 1 0 0\nv 0 1 0\n");
   ASSERT_EQ(m.vertex_count(), 5u);
   EXPECT_EQ(m.positions[1], Vec3f(9, 9, 9));
   EXPECT_EQ(m.positions[2], Vec3f(8, 8, 8));
@@ -113,7 +113,7 @@ TEST(Obj, KeepsUnreferencedVerticesAndForwardReferences) {
 }
 
 TEST(Obj, ReadsVertexColoursAndFillsMissingOnesWithWhite) {
-  const Mesh m = parse("v 0 0 0\nv 1 0 0 1 0 0.5\nv 1 1 0 0 1 0.25\nv 0 1 0 1\nf 1 2 3\n");
+  const Mesh m = obj_parse("v 0 0 0\nv 1 0 0 1 0 0.5\nv 1 1 0 0 1 0.25\nv 0 1 0 1\nf 1 2 3\n");
   ASSERT_TRUE(m.has_colors());
   ASSERT_EQ(m.colors.size(), 4u);
   EXPECT_EQ(m.colors[0], kDefaultColor);
@@ -124,7 +124,7 @@ TEST(Obj, ReadsVertexColoursAndFillsMissingOnesWithWhite) {
 }
 
 TEST(Obj, NumberSyntax) {
-  const Mesh m = parse("v +1.5 -.25 3.\nv 1e3 -2E-2 7\nv 1e-50 -1e-5000 1e-40\n");
+  const Mesh m = obj_parse("v +1.5 -.25 3.\nv 1e3 -2E-2 7\nv 1e-50 -1e-5000 1e-40\n");
   ASSERT_EQ(m.vertex_count(), 3u);
   EXPECT_EQ(m.positions[0], Vec3f(1.5f, -0.25f, 3.0f));
   EXPECT_EQ(m.positions[1], Vec3f(1000.0f, -0.02f, 7.0f));
@@ -135,9 +135,9 @@ TEST(Obj, WritesVerticesColoursAndFaces) {
   Mesh m;
   m.positions = {{0.5f, -1, 2}, {1, 0, 0}, {0, 1, 0}};
   m.triangles = {{0, 1, 2}};
-  EXPECT_EQ(write(m).substr(write(m).find('\n') + 1), "v 0.5 -1 2\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  EXPECT_EQ(obj_write(m).substr(obj_write(m).find('\n') + 1), "v 0.5 -1 2\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
   m.colors = {{255, 0, 128, 255}, {0, 0, 0, 255}, {1, 2, 3, 4}};
-  EXPECT_EQ(write(m).substr(write(m).find('\n') + 1),
+  EXPECT_EQ(obj_write(m).substr(obj_write(m).find('\n') + 1),
             "v 0.5 -1 2 1 0 0.502\nv 1 0 0 0 0 0\nv 0 1 0 0.0039 0.0078 0.0118\nf 1 2 3\n");
 }
 
@@ -158,7 +158,7 @@ TEST(Obj, RoundTripIsExact) {
   m.positions.push_back({0.1f, 1.0f / 3.0f, -2.0f / 7.0f});
   test::randomize_colors(m, 3);
   for (auto& c : m.colors) c.a = 255;  // OBJ has no alpha
-  const Mesh back = parse(write(m));
+  const Mesh back = obj_parse(obj_write(m));
   expect_bitwise_equal_positions(m, back);
   EXPECT_EQ(back.triangles, m.triangles);
   EXPECT_EQ(back.colors, m.colors);
@@ -172,56 +172,56 @@ TEST(Obj, EveryColourByteRoundTrips) {
     const auto b = static_cast<std::uint8_t>(i);
     m.colors.push_back({b, static_cast<std::uint8_t>(255 - i), b, 255});
   }
-  EXPECT_EQ(parse(write(m)).colors, m.colors);
+  EXPECT_EQ(obj_parse(obj_write(m)).colors, m.colors);
 }
 
 TEST(Obj, RoundTripWithoutColoursOrFaces) {
   Mesh m;
   m.positions = {{1, 2, 3}, {4, 5, 6}};
-  const Mesh back = parse(write(m));
+  const Mesh back = obj_parse(obj_write(m));
   expect_bitwise_equal_positions(m, back);
   EXPECT_FALSE(back.has_colors());
   EXPECT_EQ(back.face_count(), 0u);
-  EXPECT_EQ(parse("").vertex_count(), 0u);
+  EXPECT_EQ(obj_parse("").vertex_count(), 0u);
 }
 
 // Failure classes: each names the file and the line.
 
 TEST(ObjErrors, IndexZero) {
-  EXPECT_IO_ERROR(parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", "zero.obj"), "zero.obj: line 4", "index 0");
+  EXPECT_IO_ERROR(obj_parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", "zero.obj"), "zero.obj: line 4", "index 0");
 }
 
 TEST(ObjErrors, IndexOutOfRange) {
-  EXPECT_IO_ERROR(parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n\nf 1 2 4\nf 1 2 3\n", "range.obj"), "range.obj: line 6",
+  EXPECT_IO_ERROR(obj_parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n\nf 1 2 4\nf 1 2 3\n", "range.obj"), "range.obj: line 6",
                   "index 4 out of range (3 vertices)");
-  EXPECT_IO_ERROR(parse("v 0 0 0\nv 1 0 0\nf -1 -2 -3\nv 0 1 0\n", "relative.obj"), "relative.obj: line 3",
+  EXPECT_IO_ERROR(obj_parse("v 0 0 0\nv 1 0 0\nf -1 -2 -3\nv 0 1 0\n", "relative.obj"), "relative.obj: line 3",
                   "relative face index -3 out of range");
-  EXPECT_IO_ERROR(parse("v 0 0 0\nf 1 1 99999999999\n", "huge.obj"), "huge.obj: line 2", "out of range");
+  EXPECT_IO_ERROR(obj_parse("v 0 0 0\nf 1 1 99999999999\n", "huge.obj"), "huge.obj: line 2", "out of range");
 }
 
 TEST(ObjErrors, NonFiniteCoordinate) {
-  EXPECT_IO_ERROR(parse("v 0 0 0\nv 1 nan 0\n", "nan.obj"), "nan.obj: line 2", "non-finite coordinate 'nan'");
-  EXPECT_IO_ERROR(parse("v 0 0 0\n# c\nv 1 0 -inf\n", "inf.obj"), "inf.obj: line 3", "non-finite");
-  EXPECT_IO_ERROR(parse("v 1e39 0 0\n", "big.obj"), "big.obj: line 1", "beyond the float range");
+  EXPECT_IO_ERROR(obj_parse("v 0 0 0\nv 1 nan 0\n", "nan.obj"), "nan.obj: line 2", "non-finite coordinate 'nan'");
+  EXPECT_IO_ERROR(obj_parse("v 0 0 0\n# c\nv 1 0 -inf\n", "inf.obj"), "inf.obj: line 3", "non-finite");
+  EXPECT_IO_ERROR(obj_parse("v 1e39 0 0\n", "big.obj"), "big.obj: line 1", "beyond the float range");
 }
 
 TEST(ObjErrors, MalformedNumber) {
-  EXPECT_IO_ERROR(parse("v 0 0 0\nv 1,5 0 0\n", "comma.obj"), "comma.obj: line 2", "malformed number '1,5'");
-  EXPECT_IO_ERROR(parse("v 0 0 0x\n", "hex.obj"), "hex.obj: line 1", "malformed number");
-  EXPECT_IO_ERROR(parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x3\n", "index.obj"), "index.obj: line 4",
+  EXPECT_IO_ERROR(obj_parse("v 0 0 0\nv 1,5 0 0\n", "comma.obj"), "comma.obj: line 2", "malformed number '1,5'");
+  EXPECT_IO_ERROR(obj_parse("v 0 0 0x\n", "hex.obj"), "hex.obj: line 1", "malformed number");
+  EXPECT_IO_ERROR(obj_parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x3\n", "index.obj"), "index.obj: line 4",
                   "malformed face index 'x3'");
-  EXPECT_IO_ERROR(parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2/a 3\n", "vt.obj"), "vt.obj: line 4", "malformed face index");
-  EXPECT_IO_ERROR(parse("v 0 0\n", "short.obj"), "short.obj: line 1", "needs x y z");
-  EXPECT_IO_ERROR(parse("v 0 0 0 1 1\n", "five.obj"), "five.obj: line 1", "5 numbers");
+  EXPECT_IO_ERROR(obj_parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2/a 3\n", "vt.obj"), "vt.obj: line 4", "malformed face index");
+  EXPECT_IO_ERROR(obj_parse("v 0 0\n", "short.obj"), "short.obj: line 1", "needs x y z");
+  EXPECT_IO_ERROR(obj_parse("v 0 0 0 1 1\n", "five.obj"), "five.obj: line 1", "5 numbers");
 }
 
 TEST(ObjErrors, FaceWithFewerThanThreeVertices) {
-  EXPECT_IO_ERROR(parse("v 0 0 0\nv 1 0 0\nf 1 2\n", "edge.obj"), "edge.obj: line 3", "at least 3 vertices");
-  EXPECT_IO_ERROR(parse("v 0 0 0\nf\n", "empty.obj"), "empty.obj: line 2", "at least 3 vertices");
+  EXPECT_IO_ERROR(obj_parse("v 0 0 0\nv 1 0 0\nf 1 2\n", "edge.obj"), "edge.obj: line 3", "at least 3 vertices");
+  EXPECT_IO_ERROR(obj_parse("v 0 0 0\nf\n", "empty.obj"), "empty.obj: line 2", "at least 3 vertices");
 }
 
 TEST(ObjErrors, ColourOutsideUnitRange) {
-  EXPECT_IO_ERROR(parse("v 0 0 0 255 0 0\n", "colour.obj"), "colour.obj: line 1", "outside [0, 1]");
+  EXPECT_IO_ERROR(obj_parse("v 0 0 0 255 0 0\n", "colour.obj"), "colour.obj: line 1", "outside [0, 1]");
 }
 
 // The glmark2 bunny, checked against an independent line-by-line parse with strtof.
@@ -271,7 +271,7 @@ TEST(Obj, StanfordBunnyWhenPresent) {
   EXPECT_EQ(m.vertex_count(), 35947u);
   EXPECT_EQ(m.face_count(), 69451u);
   EXPECT_EQ(count_unreferenced_vertices(m), 1113u);
-  const Mesh back = parse(write(m));
+  const Mesh back = obj_parse(obj_write(m));
   expect_bitwise_equal_positions(m, back);
   EXPECT_EQ(back.triangles, m.triangles);
 }

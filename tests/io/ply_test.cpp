@@ -24,11 +24,11 @@ namespace {
 
 using ::testing::HasSubstr;
 
-Mesh read(const std::string& bytes, const std::filesystem::path& name = "name.ply") {
+Mesh ply_read(const std::string& bytes, const std::filesystem::path& name = "name.ply") {
   return read_ply(std::span<const char>(bytes.data(), bytes.size()), name);
 }
 
-std::string write(const Mesh& mesh, const WriteOptions& options = {}) {
+std::string ply_write(const Mesh& mesh, const WriteOptions& options = {}) {
   MemorySink sink;
   write_ply(mesh, sink, options);
   return std::string(sink.bytes().begin(), sink.bytes().end());
@@ -37,7 +37,7 @@ std::string write(const Mesh& mesh, const WriteOptions& options = {}) {
 // The message of the IoError that reading bytes throws ("" if it throws none).
 std::string read_error(const std::string& bytes) {
   try {
-    read(bytes);
+    ply_read(bytes);
   } catch (const IoError& e) {
     return e.what();
   }
@@ -105,14 +105,14 @@ void expect_same_mesh(const Mesh& a, const Mesh& b) {
 
 TEST(Ply, BinaryLittleEndianRoundTripIsExact) {
   const Mesh mesh = rich_mesh(1);
-  const std::string bytes = write(mesh);
+  const std::string bytes = ply_write(mesh);
   EXPECT_THAT(bytes.substr(0, 40), HasSubstr("format binary_little_endian 1.0"));
-  expect_same_mesh(read(bytes), mesh);
+  expect_same_mesh(ply_read(bytes), mesh);
 }
 
 TEST(Ply, BinaryFileHasTheDocumentedLayout) {
   const Mesh mesh = rich_mesh(2);
-  const std::string bytes = write(mesh);
+  const std::string bytes = ply_write(mesh);
   const std::size_t end_header = bytes.find("end_header\n");
   ASSERT_NE(end_header, std::string::npos);
   const std::size_t header_end = end_header + 11;
@@ -145,16 +145,16 @@ TEST(Ply, AsciiRoundTripIsExact) {
   }
   WriteOptions options;
   options.ascii = true;
-  const std::string text = write(mesh, options);
+  const std::string text = ply_write(mesh, options);
   EXPECT_THAT(text.substr(0, 20), HasSubstr("format ascii 1.0"));
-  expect_same_mesh(read(text), mesh);
+  expect_same_mesh(ply_read(text), mesh);
 }
 
 TEST(Ply, NormalsAreLeftOutOnRequest) {
   const Mesh mesh = rich_mesh(4);
   WriteOptions options;
   options.normals = false;
-  const Mesh back = read(write(mesh, options));
+  const Mesh back = ply_read(ply_write(mesh, options));
   EXPECT_FALSE(back.has_normals());
   expect_bit_exact(back.positions, mesh.positions);
   EXPECT_EQ(back.colors, mesh.colors);
@@ -162,7 +162,7 @@ TEST(Ply, NormalsAreLeftOutOnRequest) {
 
 TEST(Ply, PlainMeshRoundTripsWithoutOptionalArrays) {
   const Mesh mesh = test::two_components();
-  const Mesh back = read(write(mesh));
+  const Mesh back = ply_read(ply_write(mesh));
   expect_same_mesh(back, mesh);
   EXPECT_FALSE(back.has_colors());
   EXPECT_FALSE(back.has_materials());
@@ -174,7 +174,7 @@ TEST(Ply, LargeMeshRoundTripsThroughTheParallelPaths) {
   Mesh mesh = test::grid_plane(800, 700, 0.37f, Vec3f(-1.1f, 2.3f, 0.7f));
   test::randomize_colors(mesh, 5);
   ASSERT_GT(mesh.face_count(), std::size_t{1} << 20);
-  const Mesh back = read(write(mesh));
+  const Mesh back = ply_read(ply_write(mesh));
   expect_same_mesh(back, mesh);
 }
 
@@ -221,7 +221,7 @@ TEST(Ply, HandWrittenAsciiWithPolygonsExtrasAndUnknownElements) {
       "5 4 0 1 2 3 0.9\n"
       "0 5 1 4 5 2 3 0.8\n"
       "1 3 2 1 5 1.0\n";
-  const Mesh m = read(text);
+  const Mesh m = ply_read(text);
   ASSERT_EQ(m.vertex_count(), 7u);
   EXPECT_EQ(m.positions[1], Vec3f(1, 0, 0));
   EXPECT_EQ(m.positions[6], Vec3f(9, 9, 9));
@@ -241,7 +241,7 @@ TEST(Ply, HandWrittenAsciiWithPolygonsExtrasAndUnknownElements) {
 
 TEST(Ply, AsciiTokensMaySpanLines) {
   // Records are defined by the header, not by line breaks.
-  const Mesh m = read("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+  const Mesh m = ply_read("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
                       "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
                       "0 0\n0 1 0 0 0\n1 0 3\n0 1\n2");
   EXPECT_EQ(m.positions[1], Vec3f(1, 0, 0));
@@ -269,7 +269,7 @@ TEST(Ply, BinaryBigEndianDoublesFloatColoursAndUnknownElements) {
   }
   b.put(0, 1, std::uint8_t{2}, 5, 6).put(1, 2, std::uint8_t{0});
   b.put(std::uint16_t{4}, 0u, 1u, 2u, 3u).put(std::uint16_t{3}, 4u, 2u, 1u);
-  const Mesh m = read(b.str());
+  const Mesh m = ply_read(b.str());
   ASSERT_EQ(m.vertex_count(), 5u);
   for (int v = 0; v < 5; ++v)
     for (int k = 0; k < 3; ++k) EXPECT_EQ(m.positions[v][k], static_cast<float>(coords[v][k])) << v << "," << k;
@@ -293,7 +293,7 @@ TEST(Ply, BinaryLittleEndianDoublesWithIntCountsAndUnreferencedVertices) {
     b.put(v * 0.5, -v * 0.25, 1.0 / (v + 1), 0.0, 0.0, 1.0, std::uint8_t(v), std::uint8_t(10 * v), std::uint8_t(255));
   b.put(0, 5, 0, 1, 2, 3, 4);  // pentagon
   b.put(0, 3, 1, 2, 3);
-  const Mesh m = read(b.str());
+  const Mesh m = ply_read(b.str());
   ASSERT_EQ(m.vertex_count(), 6u);
   EXPECT_EQ(m.units, LengthUnit::cm);
   EXPECT_EQ(m.positions[4], Vec3f(2.0f, -1.0f, 0.2f));
@@ -312,7 +312,7 @@ TEST(Ply, MixedPolygonsAfterTrianglesFallBackToTheGeneralPath) {
   Bytes b(header, false);
   for (int v = 0; v < 5; ++v) b.put(float(v), 0.0f, 0.0f);
   b.put(std::uint8_t{3}, 0, 1, 2).put(std::uint8_t{3}, 2, 3, 4).put(std::uint8_t{4}, 0, 1, 2, 3);
-  const Mesh m = read(b.str());
+  const Mesh m = ply_read(b.str());
   EXPECT_EQ(m.triangles, (std::vector<Triangle>{{0, 1, 2}, {2, 3, 4}, {0, 1, 2}, {0, 2, 3}}));
 }
 
@@ -325,7 +325,7 @@ TEST(Ply, TrianglesWithOtherFaceScalarsTakeTheFastPath) {
   for (int v = 0; v < 4; ++v) b.put(float(v), float(v * v), -1.5f);
   b.put(std::uint8_t{9}, std::uint8_t{3}, std::int16_t{0}, std::int16_t{1}, std::int16_t{2}, 0.5f);
   b.put(std::uint8_t{9}, std::uint8_t{3}, std::int16_t{3}, std::int16_t{2}, std::int16_t{1}, 0.5f);
-  const Mesh m = read(b.str());
+  const Mesh m = ply_read(b.str());
   EXPECT_EQ(m.positions[3], Vec3f(3, 9, -1.5f));
   EXPECT_EQ(m.triangles, (std::vector<Triangle>{{0, 1, 2}, {3, 2, 1}}));
 }
@@ -337,7 +337,7 @@ Mesh read_strip_band(const std::string& strip_indices, int records = 1) {
       "element tristrips " +
       std::to_string(records) + "\nproperty list int int vertex_indices\nend_header\n";
   for (int v = 0; v < 10; ++v) text += std::to_string(v / 2) + " " + std::to_string(v % 2) + " 0\n";
-  return read(text + strip_indices);
+  return ply_read(text + strip_indices);
 }
 
 TEST(Ply, TristripsAlternateWindingAndRestartAtMinusOne) {
@@ -368,15 +368,15 @@ TEST(Ply, BinaryTristripsAndFacesTogether) {
   Bytes b(header, false);
   for (int v = 0; v < 6; ++v) b.put(float(v / 2), float(v % 2), 0.0f);
   b.put(5, 0, 1, 2, -1, 3).put(std::uint8_t{3}, 3, 4, 5);
-  const Mesh m = read(b.str());
+  const Mesh m = ply_read(b.str());
   EXPECT_EQ(m.triangles, (std::vector<Triangle>{{0, 1, 2}, {3, 4, 5}}));
 }
 
 TEST(Ply, NonFiniteNormalsAreAllowedButPositionsAreNot) {
   const std::string header = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
                              "property float z\nproperty float nx\nproperty float ny\nproperty float nz\nend_header\n";
-  EXPECT_NO_THROW(read(header + "0 0 0 nan 0 0\n"));
-  EXPECT_THROW(read(header + "0 nan 0 0 0 1\n"), IoError);
+  EXPECT_NO_THROW(ply_read(header + "0 0 0 nan 0 0\n"));
+  EXPECT_THROW(ply_read(header + "0 nan 0 0 0 1\n"), IoError);
 }
 
 // ---- one test per failure class: each names the file and the line or byte ----------------------------
@@ -399,14 +399,14 @@ Bytes binary_triangles(int vertices, const std::vector<Triangle>& faces) {
 }
 
 TEST(PlyErrors, NotAPly) {
-  EXPECT_THROW(read("OFF\n3 1 0\n"), IoError);
+  EXPECT_THROW(ply_read("OFF\n3 1 0\n"), IoError);
   EXPECT_THAT(read_error("OFF\n3 1 0\n"), HasSubstr("name.ply: line 1: not a PLY file"));
   EXPECT_THAT(read_error(""), HasSubstr("name.ply: line 1"));
 }
 
 TEST(PlyErrors, BadHeaderLine) {
   const std::string text = "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nbogus line\nend_header\n";
-  EXPECT_THROW(read(text), IoError);
+  EXPECT_THROW(ply_read(text), IoError);
   EXPECT_THAT(read_error(text), HasSubstr("name.ply: line 5: bad header"));
   EXPECT_THAT(read_error("ply\nformat ascii 1.0\nproperty float x\nend_header\n"), HasSubstr("line 3: bad header"));
   EXPECT_THAT(read_error("ply\nformat ascii 1.0\nelement vertex -3\nend_header\n"),
@@ -425,14 +425,14 @@ TEST(PlyErrors, BadHeaderLine) {
 
 TEST(PlyErrors, UnknownFormat) {
   const std::string text = "ply\nformat binary_middle_endian 1.0\nend_header\n";
-  EXPECT_THROW(read(text), IoError);
+  EXPECT_THROW(ply_read(text), IoError);
   EXPECT_THAT(read_error(text), HasSubstr("name.ply: line 2: unknown PLY format 'binary_middle_endian'"));
   EXPECT_THAT(read_error("ply\nformat ascii 2.0\nend_header\n"), HasSubstr("line 2: unsupported PLY version"));
 }
 
 TEST(PlyErrors, UnsupportedPropertyType) {
   const std::string text = "ply\nformat ascii 1.0\nelement vertex 1\nproperty int64 x\nend_header\n0\n";
-  EXPECT_THROW(read(text), IoError);
+  EXPECT_THROW(ply_read(text), IoError);
   EXPECT_THAT(read_error(text), HasSubstr("name.ply: line 4: unsupported property type 'int64'"));
   EXPECT_THAT(read_error("ply\nformat ascii 1.0\nelement vertex 1\nproperty list float int x\nend_header\n"),
               HasSubstr("line 4: list count type 'float' is not an integer type"));
@@ -445,7 +445,7 @@ TEST(PlyErrors, TruncatedAscii) {
   // Long numbers, so that the header's counts fit the byte count and the walker meets the end of file.
   const std::string text =
       kAsciiTriangle + "0.000000 0.000000 0.000000\n1.000000 0.000000 0.000000\n0.000000 1.000000\n";
-  EXPECT_THROW(read(text), IoError);
+  EXPECT_THROW(ply_read(text), IoError);
   EXPECT_THAT(read_error(text), HasSubstr("name.ply: line 13: element 'vertex' record 2: truncated data"));
   EXPECT_THAT(read_error(kAsciiTriangle + "0.000000 0.000000 0.000000\n1.000000 0.000000 0.000000\n0 1 0\n3 0 1"),
               HasSubstr("line 13: element 'face' record 0: truncated data"));
@@ -457,7 +457,7 @@ TEST(PlyErrors, TruncatedAscii) {
 TEST(PlyErrors, TruncatedBinary) {
   const Bytes b = binary_triangles(4, {{0, 1, 2}, {1, 2, 3}});
   const std::string cut = b.str().substr(0, b.size() - 2);
-  EXPECT_THROW(read(cut), IoError);
+  EXPECT_THROW(ply_read(cut), IoError);
   // The last face's count, 13 bytes before the end of the complete file, promises more than is left.
   EXPECT_THAT(read_error(cut), HasSubstr("name.ply: byte " + std::to_string(b.size() - 13) +
                                          ": element 'face' record 1: list count 3 exceeds what the remaining 10 "
@@ -527,7 +527,7 @@ std::string double_ply(const SurveyGrid& grid, bool ascii) {
 TEST(PlyGlobalShift, SurveyCoordinatesKeepTheirPrecision) {
   const SurveyGrid grid = survey_grid(40);
   for (const bool ascii : {false, true}) {
-    const Mesh m = read(double_ply(grid, ascii));
+    const Mesh m = ply_read(double_ply(grid, ascii));
     ASSERT_EQ(m.vertex_count(), grid.points.size());
     // A shift of whole units near the centre, so the floats are small.
     EXPECT_EQ(m.global_shift, Vec3d(500000, 4500001, 123)) << "ascii " << ascii;
@@ -547,12 +547,12 @@ TEST(PlyGlobalShift, SurveyCoordinatesKeepTheirPrecision) {
 TEST(PlyGlobalShift, RoundTripKeepsTheDoubleCoordinatesExactly) {
   const SurveyGrid grid = survey_grid(12);
   for (const bool ascii : {false, true}) {
-    const Mesh m = read(double_ply(grid, false));
+    const Mesh m = ply_read(double_ply(grid, false));
     WriteOptions options;
     options.ascii = ascii;
-    const std::string written = write(m, options);
+    const std::string written = ply_write(m, options);
     EXPECT_NE(written.find("property double x"), std::string::npos);
-    const Mesh back = read(written);
+    const Mesh back = ply_read(written);
     EXPECT_EQ(back.global_shift, m.global_shift);
     ASSERT_EQ(back.source_positions.size(), grid.points.size());
     for (std::size_t i = 0; i < grid.points.size(); ++i) ASSERT_EQ(back.source_positions[i], grid.points[i]) << i;
@@ -560,9 +560,9 @@ TEST(PlyGlobalShift, RoundTripKeepsTheDoubleCoordinatesExactly) {
     EXPECT_EQ(back.triangles, grid.triangles);
   }
   // A vertex moved after reading is written as its float plus the shift.
-  Mesh moved = read(double_ply(grid, false));
+  Mesh moved = ply_read(double_ply(grid, false));
   moved.positions[5] += Vec3f(0.25f, 0, 0);
-  const Mesh back = read(write(moved));
+  const Mesh back = ply_read(ply_write(moved));
   EXPECT_NEAR(back.source_positions[5].x(), grid.points[5].x() + 0.25, 1e-6);
   EXPECT_EQ(back.source_positions[6], grid.points[6]);
 }
@@ -570,21 +570,21 @@ TEST(PlyGlobalShift, RoundTripKeepsTheDoubleCoordinatesExactly) {
 TEST(PlyGlobalShift, NoShiftNearTheOriginOrWhenItWouldNotHelp) {
   SurveyGrid grid = survey_grid(3);
   for (Vec3d& p : grid.points) p -= Vec3d(500000, 4500000, 0);
-  const Mesh local = read(double_ply(grid, false));
+  const Mesh local = ply_read(double_ply(grid, false));
   EXPECT_EQ(local.global_shift, Vec3d::Zero());
   EXPECT_TRUE(local.source_positions.empty());
   // Data spanning the origin to far away: a shift would gain nothing.
   grid.points[0] = {-3e6, 0, 0};
   grid.points[1] = {3e6, 0, 0};
-  EXPECT_EQ(read(double_ply(grid, false)).global_shift, Vec3d::Zero());
+  EXPECT_EQ(ply_read(double_ply(grid, false)).global_shift, Vec3d::Zero());
   // Writing an unshifted mesh stays float.
-  EXPECT_NE(write(local).find("property float x"), std::string::npos);
+  EXPECT_NE(ply_write(local).find("property float x"), std::string::npos);
 }
 
 // A header that declares fewer records than the body holds is caught at the first byte left over.
 TEST(PlyErrors, DataBeyondTheDeclaredCountsAscii) {
   const std::string body = "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
-  EXPECT_EQ(read(kAsciiTriangle + body + "\n  \r\n").face_count(), 1u);  // trailing whitespace is fine
+  EXPECT_EQ(ply_read(kAsciiTriangle + body + "\n  \r\n").face_count(), 1u);  // trailing whitespace is fine
   const std::string text = kAsciiTriangle + body + "3 2 1 0\n";  // a second face, header says 1
   EXPECT_THAT(read_error(text), HasSubstr("name.ply: line 14: byte " + std::to_string(kAsciiTriangle.size() + body.size()) +
                                           ": 8 bytes of data after the last element"));
@@ -600,7 +600,7 @@ TEST(PlyErrors, DataBeyondTheDeclaredCountsBinary) {
   one_declared.replace(one_declared.find("face 2"), 6, "face 1");
   EXPECT_THAT(read_error(one_declared),
               HasSubstr("name.ply: byte " + std::to_string(two.size() - 13) + ": 13 bytes of data after the last"));
-  EXPECT_EQ(read(two.str() + "\n").face_count(), 2u);
+  EXPECT_EQ(ply_read(two.str() + "\n").face_count(), 2u);
 }
 
 // OBJ calls a face with fewer than three vertices an error; so does PLY now, at the face's count.
@@ -625,7 +625,7 @@ TEST(PlyErrors, FacesWithFewerThanThreeIndices) {
 
 TEST(PlyErrors, IndexOutOfRangeAscii) {
   const std::string text = kAsciiTriangle + "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n";
-  EXPECT_THROW(read(text), IoError);
+  EXPECT_THROW(ply_read(text), IoError);
   EXPECT_THAT(read_error(text), HasSubstr("name.ply: line 13: element 'face' record 0: vertex index 3 out of range"));
   EXPECT_THAT(read_error(kAsciiTriangle + "0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n"),
               HasSubstr("vertex index -1 out of range"));
@@ -633,7 +633,7 @@ TEST(PlyErrors, IndexOutOfRangeAscii) {
 
 TEST(PlyErrors, IndexOutOfRangeBinary) {
   const Bytes b = binary_triangles(4, {{0, 1, 2}, {1, 2, 3}, {3, 4, 0}});
-  EXPECT_THROW(read(b.str()), IoError);
+  EXPECT_THROW(ply_read(b.str()), IoError);
   const std::size_t offset = binary_header(4, 3).size() + 4 * 12 + 2 * 13 + 1 + 4;  // face 2, second index
   EXPECT_THAT(read_error(b.str()), HasSubstr("name.ply: byte " + std::to_string(offset) +
                                              ": element 'face' record 2: vertex index 4 out of range (4 vertices)"));
@@ -648,7 +648,7 @@ TEST(PlyErrors, IndexOutOfRangeBinary) {
 
 TEST(PlyErrors, NonFiniteCoordinateAscii) {
   const std::string text = kAsciiTriangle + "0 0 0\n1 inf 0\n0 1 0\n3 0 1 2\n";
-  EXPECT_THROW(read(text), IoError);
+  EXPECT_THROW(ply_read(text), IoError);
   EXPECT_THAT(read_error(text), HasSubstr("name.ply: line 11: element 'vertex' record 1: coordinate inf"));
   EXPECT_THAT(read_error(kAsciiTriangle + "0 0 0\n1 0 0\n0 1 nan\n3 0 1 2\n"), HasSubstr("line 12"));
 }
@@ -656,7 +656,7 @@ TEST(PlyErrors, NonFiniteCoordinateAscii) {
 TEST(PlyErrors, NonFiniteCoordinateBinary) {
   Bytes b(binary_header(3, 0), false);
   b.put(0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, std::numeric_limits<float>::quiet_NaN(), 0.f);
-  EXPECT_THROW(read(b.str()), IoError);
+  EXPECT_THROW(ply_read(b.str()), IoError);
   const std::size_t offset = binary_header(3, 0).size() + 2 * 12 + 4;  // vertex 2, y
   EXPECT_THAT(read_error(b.str()), HasSubstr("name.ply: byte " + std::to_string(offset) +
                                              ": element 'vertex' record 2: coordinate nan is not a finite float"));
@@ -671,7 +671,7 @@ TEST(PlyErrors, NonFiniteCoordinateBinary) {
 TEST(PlyErrors, NegativeListCount) {
   Bytes b(binary_header(3, 1, "char int"), false);
   b.put(0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f).put(std::int8_t{-3}, 0, 1, 2);
-  EXPECT_THROW(read(b.str()), IoError);
+  EXPECT_THROW(ply_read(b.str()), IoError);
   EXPECT_THAT(read_error(b.str()),
               HasSubstr("name.ply: byte " + std::to_string(binary_header(3, 1, "char int").size() + 36) +
                         ": element 'face' record 0: negative list count -3"));
@@ -681,7 +681,7 @@ TEST(PlyErrors, NegativeListCount) {
 TEST(PlyErrors, AbsurdListCount) {
   Bytes b(binary_header(3, 1, "int int"), false);
   b.put(0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f, 0.f).put(2000000000, 0, 1, 2);
-  EXPECT_THROW(read(b.str()), IoError);
+  EXPECT_THROW(ply_read(b.str()), IoError);
   EXPECT_THAT(read_error(b.str()),
               HasSubstr("name.ply: byte " + std::to_string(binary_header(3, 1, "int int").size() + 36) +
                         ": element 'face' record 0: list count 2000000000 exceeds"));
@@ -699,7 +699,7 @@ TEST(PlyErrors, HeaderCountsExceedingTheDataAreRefusedBeforeAllocating) {
   const std::string huge = "ply\nformat binary_little_endian 1.0\nelement vertex 1\n"
                            "property float x\nproperty float y\nproperty float z\n"
                            "element sample 1152921504606846976\nproperty float value\nend_header\n";
-  EXPECT_THROW(read(huge + std::string(64, '\0')), IoError);
+  EXPECT_THROW(ply_read(huge + std::string(64, '\0')), IoError);
   EXPECT_THAT(read_error(huge + std::string(64, '\0')),
               HasSubstr("name.ply: line 7: element 'sample' declares 1152921504606846976 records"));
   EXPECT_THAT(read_error("ply\nformat binary_little_endian 1.0\nelement vertex 1152921504606846976\n"
@@ -722,7 +722,7 @@ TEST(PlyErrors, BadAsciiValues) {
                                "end_header\n";
   EXPECT_THAT(read_error(coloured + "0 0 0 255 300 0\n"),
               HasSubstr("line 11: element 'vertex' record 0: value 300 is out of range for type uchar"));
-  EXPECT_EQ(read(coloured + "0 0 0 255.0 128 0\n").colors[0], (Rgba8{255, 128, 0, 255}));
+  EXPECT_EQ(ply_read(coloured + "0 0 0 255.0 128 0\n").colors[0], (Rgba8{255, 128, 0, 255}));
 }
 
 TEST(PlyErrors, WritingAnInvalidMeshThrows) {

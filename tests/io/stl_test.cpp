@@ -16,7 +16,7 @@
 namespace scanpaint {
 namespace {
 
-Mesh parse(const std::string& bytes, const std::filesystem::path& name = "test.stl") {
+Mesh stl_parse(const std::string& bytes, const std::filesystem::path& name = "test.stl") {
   return read_stl(std::span(bytes.data(), bytes.size()), name);
 }
 
@@ -76,7 +76,7 @@ Mesh weld_by_brute_force(const Mesh& soup_source) {
 
 TEST(Stl, BinaryIsWeldedInOrderOfFirstAppearance) {
   const Mesh tet = test::tetrahedron();
-  const Mesh m = parse(binary_stl(tet));
+  const Mesh m = stl_parse(binary_stl(tet));
   EXPECT_EQ(m.vertex_count(), 4u);
   EXPECT_EQ(m.positions, tet.positions);  // the tetrahedron's faces use its vertices in index order first
   EXPECT_EQ(m.triangles, tet.triangles);
@@ -84,7 +84,7 @@ TEST(Stl, BinaryIsWeldedInOrderOfFirstAppearance) {
 
 TEST(Stl, BinaryStartingWithSolidIsStillBinary) {
   const Mesh grid = test::grid_plane(7, 5, 0.37f, Vec3f(-1, 2, 3));
-  const Mesh m = parse(binary_stl(grid, "solid exported by a CAD tool"));
+  const Mesh m = stl_parse(binary_stl(grid, "solid exported by a CAD tool"));
   const Mesh expected = weld_by_brute_force(grid);
   EXPECT_EQ(m.vertex_count(), grid.vertex_count());
   EXPECT_EQ(m.positions, expected.positions);
@@ -97,7 +97,7 @@ TEST(Stl, WeldingMatchesBruteForceOnALargerMesh) {
   std::reverse(sphere.triangles.begin(), sphere.triangles.end());
   const Mesh expected = weld_by_brute_force(sphere);
   for (const std::string& bytes : {binary_stl(sphere), ascii_stl(sphere)}) {
-    const Mesh m = parse(bytes);
+    const Mesh m = stl_parse(bytes);
     EXPECT_EQ(m.vertex_count(), sphere.vertex_count());
     EXPECT_EQ(m.positions, expected.positions);
     EXPECT_EQ(m.triangles, expected.triangles);
@@ -108,13 +108,13 @@ TEST(Stl, NegativeAndPositiveZeroWeld) {
   Mesh soup;
   soup.positions = {{0.0f, 0, 0}, {1, 0, 0}, {0, 1, 0}, {-0.0f, 0, -0.0f}};
   soup.triangles = {{0, 1, 2}, {3, 2, 1}};
-  const Mesh m = parse(binary_stl(soup));
+  const Mesh m = stl_parse(binary_stl(soup));
   EXPECT_EQ(m.vertex_count(), 3u);
   EXPECT_EQ(m.triangles, std::vector<Triangle>({{0, 1, 2}, {0, 2, 1}}));
 }
 
 TEST(Stl, EmptyBinary) {
-  const Mesh m = parse(binary_stl(Mesh{}));
+  const Mesh m = stl_parse(binary_stl(Mesh{}));
   EXPECT_EQ(m.vertex_count(), 0u);
   EXPECT_EQ(m.face_count(), 0u);
 }
@@ -130,7 +130,7 @@ TEST(Stl, AsciiWithUppercaseKeywordsSeveralSolidsAndPolygons) {
       "  vertex 1 1 0\r\n  vertex 0 1 0\r\n  vertex 0 0 0\r\n  vertex 0.5 -1 0\r\n"  // a quad, fanned
       " endloop\r\nendfacet\r\n"
       "endsolid second";
-  const Mesh m = parse(text);
+  const Mesh m = stl_parse(text);
   ASSERT_EQ(m.vertex_count(), 5u);
   EXPECT_EQ(m.positions[4], Vec3f(0.5f, -1, 0));
   const std::vector<Triangle> expected = {{0, 1, 2}, {2, 3, 0}, {2, 0, 4}};
@@ -142,17 +142,17 @@ TEST(Stl, AsciiWithUppercaseKeywordsSeveralSolidsAndPolygons) {
 TEST(StlErrors, TruncatedBinary) {
   std::string bytes = binary_stl(test::tetrahedron());
   bytes.resize(bytes.size() - 7);
-  EXPECT_IO_ERROR(parse(bytes, "cut.stl"), "cut.stl: byte 80", "truncated binary STL", "declares 4 triangles");
-  EXPECT_IO_ERROR(parse(std::string(40, '\0'), "tiny.stl"), "tiny.stl: byte 40", "truncated binary STL");
+  EXPECT_IO_ERROR(stl_parse(bytes, "cut.stl"), "cut.stl: byte 80", "truncated binary STL", "declares 4 triangles");
+  EXPECT_IO_ERROR(stl_parse(std::string(40, '\0'), "tiny.stl"), "tiny.stl: byte 40", "truncated binary STL");
   std::string longer = binary_stl(test::tetrahedron());
   longer.append(10, '\0');
-  EXPECT_IO_ERROR(parse(longer, "long.stl"), "long.stl: byte 80", "the file has 294 bytes");
+  EXPECT_IO_ERROR(stl_parse(longer, "long.stl"), "long.stl: byte 80", "the file has 294 bytes");
 }
 
 TEST(StlErrors, TruncatedBinaryThatStartsWithSolid) {
   std::string bytes = binary_stl(test::tetrahedron(), "solid but binary");
   bytes.resize(bytes.size() - 50);
-  EXPECT_IO_ERROR(parse(bytes, "cut.stl"), "cut.stl: byte 80", "truncated binary STL");
+  EXPECT_IO_ERROR(stl_parse(bytes, "cut.stl"), "cut.stl: byte 80", "truncated binary STL");
 }
 
 TEST(StlErrors, NonFiniteBinaryCoordinate) {
@@ -161,28 +161,28 @@ TEST(StlErrors, NonFiniteBinaryCoordinate) {
   const std::size_t offset = 84 + 2 * 50 + 12 + 12 + 4;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   std::memcpy(bytes.data() + offset, &nan, 4);
-  EXPECT_IO_ERROR(parse(bytes, "nan.stl"), "nan.stl: byte " + std::to_string(offset), "non-finite coordinate");
+  EXPECT_IO_ERROR(stl_parse(bytes, "nan.stl"), "nan.stl: byte " + std::to_string(offset), "non-finite coordinate");
 }
 
 TEST(StlErrors, NonFiniteAsciiCoordinate) {
-  EXPECT_IO_ERROR(parse("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 inf 0\n", "inf.stl"),
+  EXPECT_IO_ERROR(stl_parse("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 inf 0\n", "inf.stl"),
                   "inf.stl: line 5", "non-finite coordinate");
 }
 
 TEST(StlErrors, TruncatedAscii) {
-  EXPECT_IO_ERROR(parse("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n", "cut.stl"),
+  EXPECT_IO_ERROR(stl_parse("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n", "cut.stl"),
                   "cut.stl: line 6", "unexpected end of file in the facet that starts at line 2");
 }
 
 TEST(StlErrors, MalformedAscii) {
-  EXPECT_IO_ERROR(parse("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0x\n", "num.stl"),
+  EXPECT_IO_ERROR(stl_parse("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0x\n", "num.stl"),
                   "num.stl: line 5", "malformed number '0x'");
-  EXPECT_IO_ERROR(parse("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\n",
+  EXPECT_IO_ERROR(stl_parse("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\n",
                         "two.stl"),
                   "two.stl: line 6", "at least 3 vertices");
-  EXPECT_IO_ERROR(parse("solid s\nfacet normal 0 0 1\nouter loops\n", "kw.stl"), "kw.stl: line 3",
+  EXPECT_IO_ERROR(stl_parse("solid s\nfacet normal 0 0 1\nouter loops\n", "kw.stl"), "kw.stl: line 3",
                   "expected 'loop', found 'loops'");
-  EXPECT_IO_ERROR(parse("solid s\nvertex 0 0 0\n", "top.stl"), "top.stl: line 2", "expected 'facet' or 'endsolid'");
+  EXPECT_IO_ERROR(stl_parse("solid s\nvertex 0 0 0\n", "top.stl"), "top.stl: line 2", "expected 'facet' or 'endsolid'");
 }
 
 }  // namespace

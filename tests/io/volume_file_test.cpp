@@ -26,9 +26,9 @@ RgbaVolume random_volume(int nx, int ny, int nz, std::uint32_t seed) {
   return v;
 }
 
-std::vector<char> bytes_of(const std::string& s) { return {s.begin(), s.end()}; }
+std::vector<char> char_bytes(const std::string& s) { return {s.begin(), s.end()}; }
 
-RgbaVolume parse(const std::string& s) { return parse_volume(bytes_of(s), "v.vol"); }
+RgbaVolume volume_parse(const std::string& s) { return parse_volume(char_bytes(s), "v.vol"); }
 
 TEST(VolumeFile, WritesTheDocumentedLayout) {
   const RgbaVolume v = random_volume(3, 4, 5, 1);
@@ -66,29 +66,29 @@ TEST(VolumeFile, RoundTripsThroughMemoryAndDisk) {
 TEST(VolumeFile, ReadsAHandWrittenFile) {
   std::string s = "SCANPAINT_VOLUME 1 2 1 1 rgba8\n";
   s += std::string("\x01\x02\x03\x04\xff\x00\x80\x10", 8);
-  const RgbaVolume v = parse(s);
+  const RgbaVolume v = volume_parse(s);
   EXPECT_EQ(v.at(0, 0, 0), (Rgba8{1, 2, 3, 4}));
   EXPECT_EQ(v.at(1, 0, 0), (Rgba8{255, 0, 128, 16}));
 }
 
 TEST(VolumeFile, BadHeadersAreLocated) {
   const std::string voxel(4, '\0');
-  EXPECT_IO_ERROR(parse(""), "v.vol", "byte 0", "not a volume file");
-  EXPECT_IO_ERROR(parse("P6\n1 1\n255\n"), "v.vol", "byte 0", "not a volume file");
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUMEX 1 1 1 1 rgba8\n" + voxel), "byte 0", "not a volume file");
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUME 2 1 1 1 rgba8\n" + voxel), "byte 17", "version must be 1");
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUME 1 1 0 1 rgba8\n"), "byte 21", "ny = 0");
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUME 1 1 1 70000 rgba8\n"), "byte 23", "nz = 70000", "outside 1..65535");
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUME 1 4x 1 1 rgba8\n" + voxel), "byte 19", "nx must be a decimal integer");
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUME 1 -1 1 1 rgba8\n"), "byte 19", "nx must be a decimal integer");
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUME 1 99999999999999999999 1 1 rgba8\n"), "nx must be a decimal integer");
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUME 1 1 1 1 rgb8\n" + voxel), "byte 25", "sample type must be rgba8");
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUME 1 1 1 rgba8\n" + voxel), "six fields");
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUME 1  1 1 1 rgba8\n" + voxel), "six fields");
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUME 1 1 1 1 rgba8 extra\n" + voxel), "six fields");
+  EXPECT_IO_ERROR(volume_parse(""), "v.vol", "byte 0", "not a volume file");
+  EXPECT_IO_ERROR(volume_parse("P6\n1 1\n255\n"), "v.vol", "byte 0", "not a volume file");
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUMEX 1 1 1 1 rgba8\n" + voxel), "byte 0", "not a volume file");
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUME 2 1 1 1 rgba8\n" + voxel), "byte 17", "version must be 1");
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUME 1 1 0 1 rgba8\n"), "byte 21", "ny = 0");
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUME 1 1 1 70000 rgba8\n"), "byte 23", "nz = 70000", "outside 1..65535");
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUME 1 4x 1 1 rgba8\n" + voxel), "byte 19", "nx must be a decimal integer");
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUME 1 -1 1 1 rgba8\n"), "byte 19", "nx must be a decimal integer");
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUME 1 99999999999999999999 1 1 rgba8\n"), "nx must be a decimal integer");
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUME 1 1 1 1 rgb8\n" + voxel), "byte 25", "sample type must be rgba8");
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUME 1 1 1 rgba8\n" + voxel), "six fields");
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUME 1  1 1 1 rgba8\n" + voxel), "six fields");
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUME 1 1 1 1 rgba8 extra\n" + voxel), "six fields");
   // No newline within the first 128 bytes: garbage, not a header (and the search stops there).
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUME 1 1 1 1 rgba8"), "byte 30", "no end");
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUME " + std::string(200, '1')), "byte 128", "no end");
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUME 1 1 1 1 rgba8"), "byte 30", "no end");
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUME " + std::string(200, '1')), "byte 128", "no end");
 }
 
 TEST(VolumeFile, TruncatedAndOverlongPayloads) {
@@ -105,9 +105,9 @@ TEST(VolumeFile, TruncatedAndOverlongPayloads) {
 
 TEST(VolumeFile, AbsurdSizesAreRefusedBeforeAllocating) {
   // 65535³ voxels would be a petabyte: refused from the header alone, whatever follows.
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUME 1 65535 65535 65535 rgba8\n"), "larger than");
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUME 1 65535 65535 65535 rgba8\n"), "larger than");
   // Within the limit but far more than the file holds: truncated, with no allocation of the promised size.
-  EXPECT_IO_ERROR(parse("SCANPAINT_VOLUME 1 4096 4096 16 rgba8\n" + std::string(64, '\0')), "truncated",
+  EXPECT_IO_ERROR(volume_parse("SCANPAINT_VOLUME 1 4096 4096 16 rgba8\n" + std::string(64, '\0')), "truncated",
                   "need 1073741824 bytes, the file has 64");
 }
 

@@ -14,15 +14,10 @@
 namespace scanpaint::paint {
 namespace {
 
+using test::random_orientation;
+
 using test::Vec3d;
 constexpr double kPi = std::numbers::pi;
-
-Eigen::Quaternionf random_orientation(std::mt19937& rng) {
-  std::normal_distribution<float> g(0.0f, 1.0f);
-  Eigen::Quaternionf q(g(rng), g(rng), g(rng), g(rng));
-  q.normalize();
-  return q;
-}
 
 // The point in the brush frame (x along the brush direction), by an explicit rotation matrix.
 Vec3d local(const Vec3f& p, const BrushPose& pose) {

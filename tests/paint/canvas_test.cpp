@@ -20,10 +20,11 @@
 namespace scanpaint::paint {
 namespace {
 
+using test::kWhite;
+
 using test::to_d;
 using test::Vec3d;
 
-constexpr Rgba8 kWhite{255, 255, 255, 255};
 constexpr Rgba8 kRed{255, 0, 0, 255};
 
 Mesh prepared(Mesh m) {

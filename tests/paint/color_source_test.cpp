@@ -19,9 +19,9 @@ constexpr float kRadius = 0.8f;
 
 // A grid in z = 0 with random colours and coefficients.
 Mesh coloured_grid() {
-  Mesh m = test::grid_plane(60, 60, 0.05f);
+  Mesh m = scanpaint::test::grid_plane(60, 60, 0.05f);
   compute_vertex_normals(m);
-  test::randomize_colors(m, 1);
+  scanpaint::test::randomize_colors(m, 1);
   std::mt19937 rng(2);
   m.materials.resize(m.vertex_count());
   for (Material& mat : m.materials)
@@ -99,7 +99,7 @@ TEST(Channels, PaintedCoefficientsSurvivePlyAndGlb) {
   const Mesh painted =
       paint_once(paint_once(coloured_grid(), {false, false, true}, std::make_shared<SolidColor>(Rgba8{9, 9, 9, 255})),
                  {false, true, false}, std::make_shared<SolidTexture>(o));
-  test::TempDir dir;
+  scanpaint::test::TempDir dir;
   for (const char* file : {"painted.ply", "painted.glb"}) {
     write_mesh(painted, dir / file);
     const Mesh back = read_mesh(dir / file);

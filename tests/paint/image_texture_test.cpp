@@ -186,7 +186,7 @@ TEST(ImageTexture, RefusesUnusablePlanesAndImages) {
 TEST(ImageTexture, CanvasPaintsEachVertexItsPixel) {
   // A grid whose vertices sit on the pixel centres of the tilted plane.
   const TexturePlane plane = tilted_plane();
-  Mesh m = test::grid_plane(kW - 1, kH - 1, 0.5f, Vec3f(-0.75f, -0.5f, 0.0f));
+  Mesh m = scanpaint::test::grid_plane(kW - 1, kH - 1, 0.5f, Vec3f(-0.75f, -0.5f, 0.0f));
   const Eigen::Matrix3f r = plane.rotation.toRotationMatrix();
   for (Vec3f& p : m.positions) p = plane.origin + r * p;
   compute_vertex_normals(m);
@@ -215,7 +215,7 @@ TEST(ImageTexture, TheImageAlphaScalesThePaint) {
   ImageTextureOptions o;
   o.plane.width = 3;
   o.plane.height = 1;
-  Mesh m = test::grid_plane(2, 1, 1.0f, Vec3f(-1, 0, 0));
+  Mesh m = scanpaint::test::grid_plane(2, 1, 1.0f, Vec3f(-1, 0, 0));
   compute_vertex_normals(m);
   m.colors.assign(m.vertex_count(), Rgba8{255, 255, 255, 255});
   Brush brush;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <random>
 #include <vector>
 
 #include "core/mesh.h"
@@ -15,6 +16,16 @@ namespace scanpaint::paint::test {
 using Vec3d = Eigen::Vector3d;
 
 inline Vec3d to_d(const Vec3f& v) { return v.cast<double>(); }
+
+inline constexpr Rgba8 kWhite{255, 255, 255, 255};
+
+//! A rotation drawn uniformly (a normalized 4-D Gaussian).
+inline Eigen::Quaternionf random_orientation(std::mt19937& rng) {
+  std::normal_distribution<float> g(0.0f, 1.0f);
+  Eigen::Quaternionf q(g(rng), g(rng), g(rng), g(rng));
+  q.normalize();
+  return q;
+}
 
 //! The mean length of the triangles' edges (each edge once per triangle using it), in double.
 inline double mean_edge_length(const Mesh& mesh) {

@@ -8,13 +8,15 @@
 #include "core/topology.h"
 #include "geometry_checks.h"
 #include "paint/canvas.h"
+#include "paint_fixtures.h"
 #include "support/test_meshes.h"
 
 namespace scanpaint::paint {
 namespace {
 
+using test::kWhite;
+
 constexpr Rgba8 kBlack{0, 0, 0, 255};
-constexpr Rgba8 kWhite{255, 255, 255, 255};
 
 // A checkerboard in x and y with square cells of `cell`: the closed form the paint should show.
 class Checker final : public ColorSource {

@@ -10,12 +10,14 @@
 
 #include "core/errors.h"
 #include "paint/canvas.h"
+#include "paint_fixtures.h"
 #include "support/test_meshes.h"
 
 namespace scanpaint::paint {
 namespace {
 
-constexpr Rgba8 kWhite{255, 255, 255, 255};
+using test::kWhite;
+
 constexpr Rgba8 kInk{20, 40, 200, 255};
 constexpr Rgba8 kGold{230, 180, 30, 255};
 
@@ -316,7 +318,7 @@ Mesh painted_with(Mesh m, const Brush& brush, const Vec3f& tip) {
 
 TEST(SolidTexture, CanvasPaintsTheTextureColoursInsideTheBrush) {
   PaintedGrid g;
-  g.mesh = test::grid_plane(60, 60, 0.05f);
+  g.mesh = scanpaint::test::grid_plane(60, 60, 0.05f);
   SolidTextureOptions o;
   o.scale = 0.13f;
   o.offset = {0.01f, 0.02f, 0.0f};
@@ -340,7 +342,7 @@ TEST(SolidTexture, CanvasPaintsTheTextureColoursInsideTheBrush) {
 }
 
 TEST(SolidTexture, PaintFollowsThePositionNotTheIndex) {
-  const Mesh grid = test::grid_plane(40, 40, 0.075f);
+  const Mesh grid = scanpaint::test::grid_plane(40, 40, 0.075f);
   // The same surface with its vertices shuffled: vertex i of grid is vertex order[i] of shuffled.
   std::vector<std::uint32_t> order(grid.vertex_count());
   std::iota(order.begin(), order.end(), 0u);

@@ -12,14 +12,9 @@
 namespace scanpaint::paint {
 namespace {
 
-using test::Vec3d;
+using test::random_orientation;
 
-Eigen::Quaternionf random_orientation(std::mt19937& rng) {
-  std::normal_distribution<float> g(0.0f, 1.0f);
-  Eigen::Quaternionf q(g(rng), g(rng), g(rng), g(rng));
-  q.normalize();
-  return q;
-}
+using test::Vec3d;
 
 bool in_any_box(const BrushSweep& sweep, const Vec3f& p) {
   for (const Aabb& b : sweep.covering_boxes())

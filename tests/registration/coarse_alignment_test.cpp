@@ -13,9 +13,6 @@
 namespace scanpaint {
 namespace {
 
-const Mesh& bunny() { return test::registration_bunny(); }
-const Registrar& bunny_registrar() { return test::registration_bunny_registrar(); }
-
 constexpr double kMetresToInches = 1.0 / 0.0254;
 
 // The test: 20 random rotations of the whole sphere, no pairs. At least 19 must meet the tolerances
@@ -31,9 +28,9 @@ int twenty_rotations_shard(std::uint64_t first_trial) {
   final_icp.estimate_scale = false;
   for (std::uint64_t trial = first_trial; trial < first_trial + 5; ++trial) {
     const std::uint64_t seed = 1000 + trial;
-    const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(seed), seed);
-    const CoarseResult coarse = coarse_align(bunny_registrar(), c.samples_tracker, 1.0 / kMetresToInches, options);
-    const IcpResult refined = bunny_registrar().icp(c.samples_tracker, coarse.mesh_from_tracker, final_icp);
+    const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(seed), seed);
+    const CoarseResult coarse = coarse_align(test::registration_bunny_registrar(), c.samples_tracker, 1.0 / kMetresToInches, options);
+    const IcpResult refined = test::registration_bunny_registrar().icp(c.samples_tracker, coarse.mesh_from_tracker, final_icp);
     const test::RegistrationError e = test::registration_error(c, refined.mesh_from_tracker);
     const bool ok = test::within_tolerance(e);
     if (ok) {
@@ -81,10 +78,10 @@ TEST(CoarseAlignment, TwentyRandomRotationsWithoutPairsTrials15To19) {
 }
 
 TEST(CoarseAlignment, ConfidentOnTheBunnyAndTheRunnerUpIsWorse) {
-  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(77), 77);
+  const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(77), 77);
   CoarseOptions options;
   options.expected_noise_tracker = 0.03;
-  const CoarseResult r = coarse_align(bunny_registrar(), c.samples_tracker, 1.0 / kMetresToInches, options);
+  const CoarseResult r = coarse_align(test::registration_bunny_registrar(), c.samples_tracker, 1.0 / kMetresToInches, options);
   EXPECT_GT(r.confidence, 0.5);
   EXPECT_FALSE(r.ambiguous);
   EXPECT_TRUE(r.warnings.empty());
@@ -97,7 +94,7 @@ TEST(CoarseAlignment, ConfidentOnTheBunnyAndTheRunnerUpIsWorse) {
 TEST(CoarseAlignment, PartialCoverageStillAligns) {
   // The stylus cannot reach the underside: keep only the samples on the upper 70% of the bunny (in its own
   // frame), so the principal frames of samples and surface disagree and the spread must do the work.
-  const Mesh& mesh = bunny();
+  const Mesh& mesh = test::registration_bunny();
   const Aabb box = bounds(mesh);
   const float cut = box.min.y() + 0.3f * box.extent().y();
   test::SyntheticCase c = test::make_synthetic_case(mesh, test::random_rotation(78), 78);
@@ -113,10 +110,10 @@ TEST(CoarseAlignment, PartialCoverageStillAligns) {
   ASSERT_GT(upper.samples_tracker.size(), 1500u);
   CoarseOptions options;
   options.expected_noise_tracker = 0.03;
-  const CoarseResult coarse = coarse_align(bunny_registrar(), upper.samples_tracker, 1.0 / kMetresToInches, options);
+  const CoarseResult coarse = coarse_align(test::registration_bunny_registrar(), upper.samples_tracker, 1.0 / kMetresToInches, options);
   IcpOptions final_icp;
   final_icp.estimate_scale = false;
-  const IcpResult refined = bunny_registrar().icp(upper.samples_tracker, coarse.mesh_from_tracker, final_icp);
+  const IcpResult refined = test::registration_bunny_registrar().icp(upper.samples_tracker, coarse.mesh_from_tracker, final_icp);
   const test::RegistrationError e = test::registration_error(upper, refined.mesh_from_tracker);
   EXPECT_TRUE(test::within_tolerance(e)) << e.rotation_deg << " deg, confidence " << coarse.confidence;
 }
@@ -155,7 +152,7 @@ TEST(CoarseAlignment, SamplesOfAnotherObjectGetLowConfidence) {
   for (const SurfacePoint& p : points) samples.push_back(p.position * 2.5 + Vec3d(30, 0, 0));
   CoarseOptions options;
   options.expected_noise_tracker = 0.03;
-  const CoarseResult r = coarse_align(bunny_registrar(), samples, 1.0 / kMetresToInches, options);
+  const CoarseResult r = coarse_align(test::registration_bunny_registrar(), samples, 1.0 / kMetresToInches, options);
   EXPECT_LT(r.confidence, options.low_confidence);
   EXPECT_FALSE(r.warnings.empty());
 }
@@ -193,31 +190,31 @@ TEST(CoarseAlignment, SpreadRotationsCoverTheSphere) {
 
 TEST(CoarseAlignment, BadInputIsRejected) {
   const std::vector<Vec3d> few(5, Vec3d(1, 2, 3));
-  EXPECT_THROW(coarse_align(bunny_registrar(), few, 1.0), InvalidInput);
+  EXPECT_THROW(coarse_align(test::registration_bunny_registrar(), few, 1.0), InvalidInput);
   std::vector<Vec3d> enough;
   for (int i = 0; i < 20; ++i) enough.emplace_back(i, i * i, 10 * ((i * 7) % 5));
-  EXPECT_THROW(coarse_align(bunny_registrar(), enough, 0.0), InvalidInput);
-  EXPECT_THROW(coarse_align(bunny_registrar(), enough, std::numeric_limits<double>::infinity()), InvalidInput);
+  EXPECT_THROW(coarse_align(test::registration_bunny_registrar(), enough, 0.0), InvalidInput);
+  EXPECT_THROW(coarse_align(test::registration_bunny_registrar(), enough, std::numeric_limits<double>::infinity()), InvalidInput);
   // Degenerate: one point, a line, a plane (the cases; sample_screening_test has the closed forms).
-  EXPECT_THROW(coarse_align(bunny_registrar(), std::vector<Vec3d>(20, Vec3d(1, 2, 3)), 1.0), InvalidInput);
+  EXPECT_THROW(coarse_align(test::registration_bunny_registrar(), std::vector<Vec3d>(20, Vec3d(1, 2, 3)), 1.0), InvalidInput);
   std::vector<Vec3d> line, plane;
   for (int i = 0; i < 20; ++i) {
     line.emplace_back(i, 2 * i, 3);
     plane.emplace_back(i, i * i, 1);
   }
-  EXPECT_THROW(coarse_align(bunny_registrar(), line, 1.0), InvalidInput);
-  EXPECT_THROW(coarse_align(bunny_registrar(), plane, 1.0), InvalidInput);
+  EXPECT_THROW(coarse_align(test::registration_bunny_registrar(), line, 1.0), InvalidInput);
+  EXPECT_THROW(coarse_align(test::registration_bunny_registrar(), plane, 1.0), InvalidInput);
 }
 
 // A NaN sample is a glitch to leave out, not a reason to refuse the rest.
 TEST(CoarseAlignment, NonFiniteSamplesAreLeftOutNotThrown) {
-  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(79), 79);
+  const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(79), 79);
   std::vector<Vec3d> samples = c.samples_tracker;
   samples[3].z() = std::numeric_limits<double>::quiet_NaN();
   samples[9].x() = std::numeric_limits<double>::infinity();
   CoarseOptions options;
   options.expected_noise_tracker = 0.03;
-  const CoarseResult r = coarse_align(bunny_registrar(), samples, 1.0 / kMetresToInches, options);
+  const CoarseResult r = coarse_align(test::registration_bunny_registrar(), samples, 1.0 / kMetresToInches, options);
   EXPECT_EQ(r.rejected_samples, 2u);
   ASSERT_FALSE(r.warnings.empty());
   EXPECT_NE(r.warnings.front().find("not finite"), std::string::npos) << r.warnings.front();

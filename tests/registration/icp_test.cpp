@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "bunny_fixture.h"
 #include "core/errors.h"
 #include "core/sampling.h"
 #include "registration/horn.h"
@@ -12,11 +13,6 @@
 
 namespace scanpaint {
 namespace {
-
-const Mesh& bunny() {
-  static const Mesh mesh = test::glmark2_bunny_in_metres(test::glmark2_bunny_path());
-  return mesh;
-}
 
 Similarity from_pairs(const test::SyntheticCase& c) {
   std::vector<Vec3d> tracker, mesh;
@@ -28,9 +24,9 @@ Similarity from_pairs(const test::SyntheticCase& c) {
 }
 
 TEST(Icp, PairsThenIcpMeetTheIssueTolerances) {
-  const Registrar registrar(bunny());
+  const Registrar registrar(test::registration_bunny());
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
-    const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(seed), seed);
+    const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(seed), seed);
     const Similarity initial = from_pairs(c);
     const test::RegistrationError before = test::registration_error(c, initial);
     const IcpResult r = registrar.icp(c.samples_tracker, initial);
@@ -51,8 +47,8 @@ TEST(Icp, PairsThenIcpMeetTheIssueTolerances) {
 }
 
 TEST(Icp, PointToPointAlsoConverges) {
-  const Registrar registrar(bunny());
-  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(11), 11);
+  const Registrar registrar(test::registration_bunny());
+  const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(11), 11);
   IcpOptions options;
   options.metric = IcpMetric::point_to_point;
   options.convergence.max_iterations = 300;
@@ -64,10 +60,10 @@ TEST(Icp, PointToPointAlsoConverges) {
 }
 
 TEST(Icp, RobustWeightingKeepsLiftedSamplesFromBiasing) {
-  const Registrar registrar(bunny());
+  const Registrar registrar(test::registration_bunny());
   test::SyntheticOptions heavy;
   heavy.lifted_fraction = 0.2;  // far more than the test case: the difference must be plain
-  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(12), 12, heavy);
+  const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(12), 12, heavy);
   const IcpResult robust = registrar.icp(c.samples_tracker, from_pairs(c));
   IcpOptions plain;
   plain.robust_cutoff = 1e9;  // every sample counts fully: ordinary least squares
@@ -105,8 +101,8 @@ TEST(Icp, ExactSamplesConvergeToTheTruth) {
 }
 
 TEST(Icp, NotConvergingIsAResultNotAnException) {
-  const Registrar registrar(bunny());
-  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(13), 13);
+  const Registrar registrar(test::registration_bunny());
+  const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(13), 13);
   IcpOptions options;
   options.convergence.max_iterations = 1;
   const IcpResult r = registrar.icp(c.samples_tracker, from_pairs(c), options);
@@ -121,8 +117,8 @@ TEST(Icp, NotConvergingIsAResultNotAnException) {
 }
 
 TEST(Icp, FixedScaleKeepsTheInitialScale) {
-  const Registrar registrar(bunny());
-  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(14), 14);
+  const Registrar registrar(test::registration_bunny());
+  const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(14), 14);
   Similarity start = from_pairs(c);
   start.scale = c.mesh_from_tracker.scale;
   IcpOptions options;
@@ -133,8 +129,8 @@ TEST(Icp, FixedScaleKeepsTheInitialScale) {
 }
 
 TEST(Icp, DistancesAreThoseOfTheReturnedTransform) {
-  const Registrar registrar(bunny());
-  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(15), 15);
+  const Registrar registrar(test::registration_bunny());
+  const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(15), 15);
   std::vector<double> distances;
   IcpOptions options;
   options.convergence.max_iterations = 3;
@@ -145,8 +141,8 @@ TEST(Icp, DistancesAreThoseOfTheReturnedTransform) {
 }
 
 TEST(Registrar, ReregistersQuicklyAfterTheObjectWasNudged) {
-  Registrar registrar(bunny());
-  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(16), 16);
+  Registrar registrar(test::registration_bunny());
+  const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(16), 16);
   EXPECT_THROW(registrar.reregister(c.samples_tracker), InvalidInput);
   const IcpResult first = registrar.icp(c.samples_tracker, from_pairs(c));
   registrar.set_current(first.mesh_from_tracker);
@@ -211,9 +207,9 @@ TEST(Icp, BadInputIsRejected) {
 }
 
 TEST(Icp, OneShotMatchesTheRegistrar) {
-  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(17), 17);
-  const IcpResult once = icp(bunny(), c.samples_tracker, from_pairs(c));
-  const Registrar registrar(bunny());
+  const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(17), 17);
+  const IcpResult once = icp(test::registration_bunny(), c.samples_tracker, from_pairs(c));
+  const Registrar registrar(test::registration_bunny());
   const IcpResult kept = registrar.icp(c.samples_tracker, from_pairs(c));
   EXPECT_LT((once.mesh_from_tracker.matrix() - kept.mesh_from_tracker.matrix()).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_EQ(once.iterations, kept.iterations);
@@ -236,14 +232,14 @@ TEST(Icp, MaxCorrespondenceDistanceExcludesFarSamples) {
 // Cramer-Rao bound, computed here in closed form from the Fisher information of the point-to-surface
 // residuals. Ours must come within 30% of it over 20 hidden rotations.
 TEST(Icp, RotationErrorSitsAtTheCramerRaoBound) {
-  const Registrar registrar(bunny());
+  const Registrar registrar(test::registration_bunny());
   test::SyntheticOptions per_axis;
   per_axis.noise_in = 0.03 * std::sqrt(3.0);
   double sum_squared_error = 0, sum_bound = 0;
   constexpr int kTrials = 20;
   for (int trial = 0; trial < kTrials; ++trial) {
     const std::uint64_t seed = 500 + static_cast<std::uint64_t>(trial);
-    const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(seed), seed, per_axis);
+    const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(seed), seed, per_axis);
     const IcpResult r = registrar.icp(c.samples_tracker, from_pairs(c));
     const double angle = r.mesh_from_tracker.rotation.angularDistance(c.mesh_from_tracker.rotation);
     sum_squared_error += angle * angle;
@@ -275,7 +271,7 @@ TEST(Icp, NoiseConventionOfTheSyntheticCase) {
   // The 3-D RMS length of the noise is noise_in (here with nothing lifted).
   test::SyntheticOptions options;
   options.lifted_fraction = 0;
-  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(3), 3, options);
+  const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(3), 3, options);
   double sum2 = 0;
   for (std::size_t i = 0; i < c.samples_tracker.size(); ++i) {
     sum2 += (c.samples_tracker[i] - c.surface_points_tracker[i]).squaredNorm();

@@ -15,9 +15,6 @@
 namespace scanpaint {
 namespace {
 
-const Mesh& bunny() { return test::registration_bunny(); }
-const Registrar& bunny_registrar() { return test::registration_bunny_registrar(); }
-
 RegisterOptions units_known() {
   RegisterOptions options;
   options.tracker_units = LengthUnit::in;
@@ -26,12 +23,12 @@ RegisterOptions units_known() {
 }
 
 const test::SyntheticCase& wild_case() {
-  static const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(1301), 1301);
+  static const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(1301), 1301);
   return c;
 }
 
 const RegistrationRecord& clean_record() {
-  static const RegistrationRecord r = register_samples(bunny_registrar(), wild_case().samples_tracker, {}, units_known());
+  static const RegistrationRecord r = register_samples(test::registration_bunny_registrar(), wild_case().samples_tracker, {}, units_known());
   return r;
 }
 
@@ -51,7 +48,7 @@ TEST_P(WildSamples, AutoAlignmentGivesTheCleanAnswer) {
   const Wild w = GetParam();
   std::vector<Vec3d> samples = wild_case().samples_tracker;
   test::add_wild_samples(samples, w.count, w.distance_in, 17);
-  const RegistrationRecord r = register_samples(bunny_registrar(), samples, {}, units_known());
+  const RegistrationRecord r = register_samples(test::registration_bunny_registrar(), samples, {}, units_known());
   const RegistrationRecord& clean = clean_record();
   EXPECT_EQ(r.rejected_samples, w.count);
   EXPECT_TRUE(mentions(r.warnings, "far from every other")) << (r.warnings.empty() ? "" : r.warnings.front());
@@ -76,7 +73,7 @@ TEST(RegisterRobustness, WildSamplesWithPairsAreLeftOutToo) {
   std::vector<Vec3d> samples = wild_case().samples_tracker;
   test::add_wild_samples(samples, 30, 1e6, 18);
   samples.emplace_back(std::numeric_limits<double>::quiet_NaN(), 0, 0);
-  const RegistrationRecord r = register_samples(bunny_registrar(), samples, wild_case().pairs, units_known());
+  const RegistrationRecord r = register_samples(test::registration_bunny_registrar(), samples, wild_case().pairs, units_known());
   EXPECT_EQ(r.method, "pairs+icp");
   EXPECT_EQ(r.rejected_samples, 31u);
   EXPECT_TRUE(mentions(r.warnings, "not finite"));
@@ -133,7 +130,7 @@ TEST(RegisterRobustness, AsymmetricObjectIsAccepted) {
 void expect_invalid(const std::vector<Vec3d>& samples, std::span<const CorrespondencePair> pairs,
                     const std::string& needle) {
   try {
-    register_samples(bunny_registrar(), samples, pairs, units_known());
+    register_samples(test::registration_bunny_registrar(), samples, pairs, units_known());
     ADD_FAILURE() << "registered; expected an error mentioning " << needle;
   } catch (const AmbiguousAlignment& e) {
     ADD_FAILURE() << "ambiguous, not degenerate: " << e.what();

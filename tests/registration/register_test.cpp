@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "bunny_fixture.h"
 #include "core/errors.h"
 #include "support/test_meshes.h"
 #include "synthetic_case.h"
@@ -9,14 +10,9 @@
 namespace scanpaint {
 namespace {
 
-const Mesh& bunny() {
-  static const Mesh mesh = test::glmark2_bunny_in_metres(test::glmark2_bunny_path());
-  return mesh;
-}
-
 TEST(RegisterSamples, WithPairs) {
-  const Registrar registrar(bunny());
-  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(301), 301);
+  const Registrar registrar(test::registration_bunny());
+  const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(301), 301);
   RegisterOptions options;
   options.tracker_units = LengthUnit::in;
   const RegistrationRecord r = register_samples(registrar, c.samples_tracker, c.pairs, options);
@@ -32,8 +28,8 @@ TEST(RegisterSamples, WithPairs) {
 }
 
 TEST(RegisterSamples, WithoutPairsUsesTheUnits) {
-  const Registrar registrar(bunny());
-  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(302), 302);
+  const Registrar registrar(test::registration_bunny());
+  const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(302), 302);
   RegisterOptions options;
   options.tracker_units = LengthUnit::in;
   options.mesh_units = LengthUnit::m;
@@ -47,8 +43,8 @@ TEST(RegisterSamples, WithoutPairsUsesTheUnits) {
 }
 
 TEST(RegisterSamples, WithoutPairsOrUnitsTheScaleMustComeFromSomewhere) {
-  const Registrar registrar(bunny());
-  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(303), 303);
+  const Registrar registrar(test::registration_bunny());
+  const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(303), 303);
   RegisterOptions options;  // mesh units unknown
   try {
     register_samples(registrar, c.samples_tracker, {}, options);
@@ -60,8 +56,8 @@ TEST(RegisterSamples, WithoutPairsOrUnitsTheScaleMustComeFromSomewhere) {
 }
 
 TEST(RegisterSamples, PairsAloneAndMismatchedUnits) {
-  const Registrar registrar(bunny());
-  const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(304), 304);
+  const Registrar registrar(test::registration_bunny());
+  const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(304), 304);
   RegisterOptions options;
   options.mesh_units = LengthUnit::mm;  // wrong: the mesh is in metres
   const RegistrationRecord r = register_samples(registrar, {}, c.pairs, options);

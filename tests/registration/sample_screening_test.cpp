@@ -6,6 +6,7 @@
 #include <limits>
 #include <random>
 
+#include "bunny_fixture.h"
 #include "core/errors.h"
 #include "core/sampling.h"
 #include "support/test_meshes.h"
@@ -14,13 +15,8 @@
 namespace scanpaint {
 namespace {
 
-const Mesh& bunny() {
-  static const Mesh mesh = test::glmark2_bunny_in_metres(test::glmark2_bunny_path());
-  return mesh;
-}
-
 const test::SyntheticCase& bunny_case() {
-  static const test::SyntheticCase c = test::make_synthetic_case(bunny(), test::random_rotation(41), 41);
+  static const test::SyntheticCase c = test::make_synthetic_case(test::registration_bunny(), test::random_rotation(41), 41);
   return c;
 }
 

@@ -23,12 +23,6 @@ namespace {
 
 using test::identical;
 
-JournalOptions no_sync() {
-  JournalOptions o;
-  o.sync = false;
-  return o;
-}
-
 paint::Brush paint_brush(Rgba8 color, bool specular) {
   paint::Brush b;
   b.shape.radius = 0.3f;
@@ -46,7 +40,7 @@ paint::Brush displace_brush() {
   return b;
 }
 
-paint::BrushPose pose(int i) {
+paint::BrushPose history_pose(int i) {
   const float a = 0.35f * static_cast<float>(i);
   const Vec3f p(std::cos(a), std::sin(a), 0.3f * std::sin(0.7f * a));
   return paint::BrushPose::pointing(1.05f * p.normalized(), -p.normalized());
@@ -64,12 +58,12 @@ struct Recorder {
     compute_vertex_normals(base);
     base.ensure_colors();
     mesh = base;
-    journal = std::make_unique<JournalWriter>(path, JournalBase::of(9, base), no_sync());
+    journal = std::make_unique<JournalWriter>(path, JournalBase::of(9, base), test::unsynced_journal_options());
     canvas = std::make_unique<paint::Canvas>(mesh, paint_brush({200, 10, 10, 255}, false));
     journal->sync_arrays(mesh);
   }
   void stroke(int samples, bool end = true) {
-    for (int i = 0; i < samples; ++i) journal->append(mesh, canvas->paint(pose(sample++)));
+    for (int i = 0; i < samples; ++i) journal->append(mesh, canvas->paint(history_pose(sample++)));
     if (end) {
       canvas->end_stroke();
       journal->end_group(GroupKind::stroke);
@@ -178,7 +172,7 @@ TEST(JournalHistory, AnUndoTheHistoryDoesNotExplainClearsIt) {
   Recorder rec(dir / "j");
   rec.stroke(4);
   // A group that says it is an undo but paints somewhere else (a journal from a faulty writer).
-  for (int i = 0; i < 3; ++i) rec.journal->append(rec.mesh, rec.canvas->paint(pose(10 + i)));
+  for (int i = 0; i < 3; ++i) rec.journal->append(rec.mesh, rec.canvas->paint(history_pose(10 + i)));
   rec.canvas->end_stroke();
   rec.journal->end_group(GroupKind::undo);
   const Mesh before_last = rec.mesh;
@@ -277,9 +271,9 @@ TEST(JournalHistory, AVersion1JournalResumedStaysVersion1) {
   Mesh mesh = rec.base;
   const JournalReplay first = replay_journal(v1, "j", mesh);
   ASSERT_TRUE(first.clean());
-  auto writer = JournalWriter::resume(dir / "j", first.good_bytes, mesh, no_sync());
+  auto writer = JournalWriter::resume(dir / "j", first.good_bytes, mesh, test::unsynced_journal_options());
   paint::Canvas canvas(mesh, paint_brush({5, 5, 5, 255}, false));
-  writer->append(mesh, canvas.paint(pose(40)));
+  writer->append(mesh, canvas.paint(history_pose(40)));
   canvas.end_stroke();
   writer->end_group(GroupKind::stroke);
   writer.reset();

@@ -18,12 +18,6 @@ namespace {
 
 using test::identical;
 
-SessionOptions fast() {
-  SessionOptions o;
-  o.journal.sync = false;
-  return o;
-}
-
 paint::Brush pulling_brush() {
   paint::Brush brush;
   brush.shape.radius = 0.3f;
@@ -52,14 +46,14 @@ std::uintmax_t full_snapshot_bytes(const Mesh& m) {
 TEST(JournalResize, DisplacementIsJournaledCompactlyAndRecoveredBitForBit) {
   scanpaint::test::TempDir dir;
   write_mesh(scanpaint::test::icosphere(4), dir / "ball.ply");
-  Session::create(dir / "ball.ply", dir / "ball.scanpaint", fast());
+  Session::create(dir / "ball.ply", dir / "ball.scanpaint", test::fast_session_options());
   const auto project = dir / "ball.scanpaint";
 
   Mesh on_screen;
   std::size_t samples = 0;
   std::uintmax_t snapshot_bytes = 0;
   {
-    Session session(project, fast());
+    Session session(project, test::fast_session_options());
     const std::size_t vertices_before = session.mesh().vertex_count();
     session.set_brush(pulling_brush());
     for (int i = 0; i < 12; ++i, ++samples) session.paint(pose_on_sphere(0.01 * i));
@@ -84,7 +78,7 @@ TEST(JournalResize, DisplacementIsJournaledCompactlyAndRecoveredBitForBit) {
   // snapshots; the resize records take a small fraction of that.
   EXPECT_LT(journal_bytes, 3 * snapshot_bytes) << journal_bytes << " bytes for " << samples << " samples";
 
-  Session recovered(project, fast());
+  Session recovered(project, test::fast_session_options());
   EXPECT_TRUE(recovered.recovery().replayed) << recovered.recovery().message;
   EXPECT_TRUE(recovered.recovery().journal.problem.empty()) << recovered.recovery().journal.problem;
   EXPECT_TRUE(identical(recovered.mesh(), on_screen));
@@ -93,11 +87,11 @@ TEST(JournalResize, DisplacementIsJournaledCompactlyAndRecoveredBitForBit) {
 TEST(JournalResize, ATornResizeRecordIsDroppedAndTheRestRecovers) {
   scanpaint::test::TempDir dir;
   write_mesh(scanpaint::test::icosphere(3), dir / "ball.ply");
-  Session::create(dir / "ball.ply", dir / "ball.scanpaint", fast());
+  Session::create(dir / "ball.ply", dir / "ball.scanpaint", test::fast_session_options());
   const auto project = dir / "ball.scanpaint";
   Mesh after_first_stroke;
   {
-    Session session(project, fast());
+    Session session(project, test::fast_session_options());
     session.set_brush(pulling_brush());
     for (int i = 0; i < 6; ++i) session.paint(pose_on_sphere(0.01 * i));
     session.end_stroke();
@@ -110,7 +104,7 @@ TEST(JournalResize, ATornResizeRecordIsDroppedAndTheRestRecovers) {
   ASSERT_GT(bytes.size(), 40u);
   bytes.erase(bytes.size() - 7);
   test::write_bytes(path, bytes);
-  Session recovered(project, fast());
+  Session recovered(project, test::fast_session_options());
   EXPECT_TRUE(recovered.recovery().replayed);
   EXPECT_FALSE(recovered.recovery().journal.problem.empty());
   EXPECT_TRUE(identical(recovered.mesh(), after_first_stroke));

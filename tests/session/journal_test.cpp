@@ -17,12 +17,6 @@ namespace {
 
 using test::identical;
 
-JournalOptions no_sync() {
-  JournalOptions o;
-  o.sync = false;
-  return o;
-}
-
 paint::Brush brush(float radius, Rgba8 color, bool specular = false) {
   paint::Brush b;
   b.shape.radius = radius;
@@ -51,7 +45,7 @@ Recorded record_session(const std::filesystem::path& path) {
   Recorded r;
   r.base = scanpaint::test::icosphere(2);  // no colours, no normals: the canvas adds them
   Mesh mesh = r.base;
-  JournalWriter journal(path, JournalBase::of(7, r.base), no_sync());
+  JournalWriter journal(path, JournalBase::of(7, r.base), test::unsynced_journal_options());
   paint::Canvas canvas(mesh, brush(0.3f, {200, 10, 10, 255}));
   auto step = [&] {
     r.states.push_back(mesh);
@@ -162,7 +156,7 @@ TEST(Journal, TopologyChangesReplay) {
   mesh.ensure_colors({1, 2, 3, 4});
   const Mesh base = mesh;
   {
-    JournalWriter journal(dir / "j", JournalBase::of(1, base), no_sync());
+    JournalWriter journal(dir / "j", JournalBase::of(1, base), test::unsynced_journal_options());
     mesh.positions.push_back({0.5f, 0.5f, 0.5f});
     mesh.colors.push_back({9, 9, 9, 9});
     mesh.triangles.push_back({{0, 1, 4}});
@@ -193,7 +187,7 @@ TEST(Journal, ResumeAfterRecoveryContinuesTheSameJournal) {
   ASSERT_FALSE(replay.clean());
   EXPECT_EQ(replay.dropped_bytes, 12u);
   {
-    auto journal = JournalWriter::resume(dir / "j", replay.good_bytes, mesh, no_sync());
+    auto journal = JournalWriter::resume(dir / "j", replay.good_bytes, mesh, test::unsynced_journal_options());
     paint::Canvas canvas(mesh, brush(0.2f, {1, 1, 250, 255}));
     for (int i = 30; i < 34; ++i) journal->append(mesh, canvas.paint(pose(i)));
   }
@@ -208,7 +202,7 @@ TEST(Journal, FailedWriteLeavesTheJournalEndingAtItsLastCompleteRecord) {
   const auto path = dir / "j";
   const int status = test::in_child([&] {
     Mesh mesh = scanpaint::test::icosphere(3);
-    JournalWriter journal(path, JournalBase::of(1, mesh), no_sync());
+    JournalWriter journal(path, JournalBase::of(1, mesh), test::unsynced_journal_options());
     paint::Canvas canvas(mesh, brush(0.4f, {0, 0, 0, 255}));
     journal.sync_arrays(mesh);  // colours and normals: ~10 KiB
     const auto size = journal.stats().bytes;

@@ -14,7 +14,7 @@ namespace {
 class PaintSoakSeed : public ::testing::TestWithParam<std::uint64_t> {};
 
 TEST_P(PaintSoakSeed, EveryInvariantHoldsAfterEveryStep) {
-  test::TempDir dir;
+  scanpaint::test::TempDir dir;
   SoakInput input(GetParam());
   SoakOptions options;
   options.dir = dir.path();

@@ -14,15 +14,9 @@ namespace {
 
 using test::identical;
 
-SessionOptions fast() {
-  SessionOptions o;
-  o.journal.sync = false;
-  return o;
-}
-
 std::filesystem::path make_project(const scanpaint::test::TempDir& dir) {
   write_mesh(test::script_mesh(), dir / "ball.ply");
-  Session::create(dir / "ball.ply", dir / "ball.scanpaint", fast());
+  Session::create(dir / "ball.ply", dir / "ball.scanpaint", test::fast_session_options());
   return dir / "ball.scanpaint";
 }
 
@@ -31,7 +25,7 @@ TEST(Session, UnsavedPaintingIsRecoveredBitForBit) {
   const auto path = make_project(dir);
   Mesh painted;
   {
-    Session session(path, fast());
+    Session session(path, test::fast_session_options());
     EXPECT_FALSE(session.recovery().journal_found);
     for (int i = 0; i < 70; ++i) test::script_step(session, i);
     painted = session.mesh();
@@ -39,7 +33,7 @@ TEST(Session, UnsavedPaintingIsRecoveredBitForBit) {
   }
   ASSERT_TRUE(inspect_journal(path));
   EXPECT_GT(inspect_journal(path)->change_records, 0u);
-  Session recovered(path, fast());
+  Session recovered(path, test::fast_session_options());
   EXPECT_TRUE(recovered.recovery().journal_found);
   EXPECT_TRUE(recovered.recovery().replayed);
   EXPECT_NE(recovered.recovery().message.find("recovered"), std::string::npos) << recovered.recovery().message;
@@ -51,12 +45,12 @@ TEST(Session, PaintingGoesOnInTheRecoveredJournal) {
   const auto path = make_project(dir);
   // Interrupted at a stroke boundary (reopening ends the stroke in progress).
   {
-    Session session(path, fast());
+    Session session(path, test::fast_session_options());
     for (int i = 0; i < 2 * test::kSamplesPerStroke + 5; ++i) test::script_step(session, i);
   }
   Mesh painted;
   {
-    Session session(path, fast());
+    Session session(path, test::fast_session_options());
     EXPECT_TRUE(session.recovery().replayed);
     // The brush of the stroke in progress came back with the recovery.
     EXPECT_FLOAT_EQ(session.canvas().brush().shape.radius, test::script_brush(2).shape.radius);
@@ -64,18 +58,18 @@ TEST(Session, PaintingGoesOnInTheRecoveredJournal) {
     session.end_stroke();
   }
   {
-    Session session(path, fast());
+    Session session(path, test::fast_session_options());
     for (int i = 3 * test::kSamplesPerStroke; i < 90; ++i) test::script_step(session, i);
     painted = session.mesh();
   }
   // The reference: the same 90 samples in one uninterrupted session.
   scanpaint::test::TempDir other;
   const auto reference_path = make_project(other);
-  Session reference(reference_path, fast());
+  Session reference(reference_path, test::fast_session_options());
   for (int i = 0; i < 90; ++i)
     if (i < 2 * test::kSamplesPerStroke + 5 || i >= 3 * test::kSamplesPerStroke) test::script_step(reference, i);
   EXPECT_TRUE(identical(painted, reference.mesh()));
-  Session recovered(path, fast());
+  Session recovered(path, test::fast_session_options());
   EXPECT_TRUE(identical(recovered.mesh(), painted));
 }
 
@@ -85,15 +79,15 @@ TEST(Session, UndoAndRedoReachBackAcrossARecovery) {
   // Five strokes (the script undoes one at the start of the fifth), then a stroke in progress.
   const int samples = 5 * test::kSamplesPerStroke + 7;
   {
-    Session session(path, fast());
+    Session session(path, test::fast_session_options());
     for (int i = 0; i < samples; ++i) test::script_step(session, i);
   }  // closed without saving
   scanpaint::test::TempDir other;
-  Session reference(make_project(other), fast());
+  Session reference(make_project(other), test::fast_session_options());
   for (int i = 0; i < samples; ++i) test::script_step(reference, i);
   reference.end_stroke();
 
-  auto session = std::make_unique<Session>(path, fast());
+  auto session = std::make_unique<Session>(path, test::fast_session_options());
   Session& recovered = *session;
   ASSERT_TRUE(recovered.recovery().replayed);
   EXPECT_EQ(recovered.recovery().message.find("undo reaches back"), std::string::npos) << recovered.recovery().message;
@@ -118,7 +112,7 @@ TEST(Session, UndoAndRedoReachBackAcrossARecovery) {
   const Mesh now = recovered.mesh();
   const std::size_t depth = recovered.canvas().history().undo_depth();
   session.reset();
-  Session again(path, fast());
+  Session again(path, test::fast_session_options());
   EXPECT_TRUE(identical(again.mesh(), now));
   EXPECT_EQ(again.canvas().history().undo_depth(), depth);
 }
@@ -128,10 +122,10 @@ TEST(Session, DiscardSetsTheJournalAside) {
   const auto path = make_project(dir);
   const Mesh saved = load_project(path).mesh;
   {
-    Session session(path, fast());
+    Session session(path, test::fast_session_options());
     for (int i = 0; i < 10; ++i) test::script_step(session, i);
   }
-  SessionOptions discard = fast();
+  SessionOptions discard = test::fast_session_options();
   discard.recovery = Recovery::discard;
   Session session(path, discard);
   EXPECT_TRUE(session.recovery().journal_found);
@@ -149,7 +143,7 @@ TEST(Session, SaveStartsAFreshJournal) {
   const auto path = make_project(dir);
   Mesh painted;
   {
-    Session session(path, fast());
+    Session session(path, test::fast_session_options());
     for (int i = 0; i < 50; ++i) test::script_step(session, i);
     session.save();
     painted = session.mesh();
@@ -158,7 +152,7 @@ TEST(Session, SaveStartsAFreshJournal) {
   const auto journal = inspect_journal(path);
   ASSERT_TRUE(journal);
   EXPECT_EQ(journal->change_records, 0u);
-  Session reopened(path, fast());
+  Session reopened(path, test::fast_session_options());
   EXPECT_FALSE(reopened.recovery().journal_found);
   EXPECT_TRUE(identical(reopened.mesh(), painted));
   EXPECT_EQ(reopened.canvas().brush().channels.specular, test::script_brush(2).channels.specular);
@@ -169,7 +163,7 @@ TEST(Session, FailedSaveKeepsTheOldFileAndTheJournal) {
   const auto path = make_project(dir);
   const std::string before = test::read_bytes(path);
   const int status = test::in_child([&] {
-    Session session(path, fast());
+    Session session(path, test::fast_session_options());
     for (int i = 0; i < 60; ++i) test::script_step(session, i);
     // Lose the right to create files in the project's directory (root ignores permissions, so become
     // nobody); the journal, already open, goes on.
@@ -188,7 +182,7 @@ TEST(Session, FailedSaveKeepsTheOldFileAndTheJournal) {
   if (status == 77) GTEST_SKIP() << "cannot drop privileges";
   ASSERT_EQ(status, 0) << "2: the save did not fail";
   EXPECT_EQ(test::read_bytes(path), before);
-  Session recovered(path, fast());
+  Session recovered(path, test::fast_session_options());
   ASSERT_TRUE(recovered.recovery().replayed) << recovered.recovery().message;
   const std::string colours(reinterpret_cast<const char*>(recovered.mesh().colors.data()),
                             recovered.mesh().colors.size() * sizeof(Rgba8));
@@ -201,18 +195,18 @@ TEST(Session, JournalOfAnotherSaveIsSetAsideNotReplayed) {
   scanpaint::test::TempDir dir;
   const auto path = make_project(dir);
   {
-    Session session(path, fast());
+    Session session(path, test::fast_session_options());
     for (int i = 0; i < 10; ++i) test::script_step(session, i);
   }
   const std::string stale = test::read_bytes(journal_path(path));
   {
-    Session session(path, fast());
+    Session session(path, test::fast_session_options());
     session.save();
   }
   // A crash between the project's rename and the journal's replacement leaves this pair.
   test::write_bytes(journal_path(path), stale);
   const Mesh saved = load_project(path).mesh;
-  Session session(path, fast());
+  Session session(path, test::fast_session_options());
   EXPECT_TRUE(session.recovery().journal_found);
   EXPECT_FALSE(session.recovery().replayed);
   EXPECT_NE(session.recovery().message.find("another save"), std::string::npos) << session.recovery().message;
@@ -223,12 +217,12 @@ TEST(Session, SettingsAloneAreRecovered) {
   scanpaint::test::TempDir dir;
   const auto path = make_project(dir);
   {
-    Session session(path, fast());
+    Session session(path, test::fast_session_options());
     session.project().tracker.source = "opentrack";
     session.project().tracker.device = "10.0.0.2:5555";
     session.settings_changed();
   }
-  Session recovered(path, fast());
+  Session recovered(path, test::fast_session_options());
   EXPECT_TRUE(recovered.recovery().replayed) << recovered.recovery().message;
   EXPECT_EQ(recovered.project().tracker.device, "10.0.0.2:5555");
 }
@@ -237,7 +231,7 @@ TEST(Session, GarbageJournalIsSetAside) {
   scanpaint::test::TempDir dir;
   const auto path = make_project(dir);
   test::write_bytes(journal_path(path), "this is not a journal");
-  Session session(path, fast());
+  Session session(path, test::fast_session_options());
   EXPECT_FALSE(session.recovery().replayed);
   EXPECT_EQ(test::read_bytes(session.recovery().set_aside), "this is not a journal");
 }
@@ -245,8 +239,8 @@ TEST(Session, GarbageJournalIsSetAside) {
 TEST(Session, RefusesAProjectThatIsNotOne) {
   scanpaint::test::TempDir dir;
   test::write_bytes(dir / "x.scanpaint", "ply\nformat ascii 1.0\n");
-  EXPECT_THROW(Session(dir / "x.scanpaint", fast()), IoError);
-  EXPECT_THROW(Session(dir / "missing.scanpaint", fast()), IoError);
+  EXPECT_THROW(Session(dir / "x.scanpaint", test::fast_session_options()), IoError);
+  EXPECT_THROW(Session(dir / "missing.scanpaint", test::fast_session_options()), IoError);
 }
 
 }  // namespace

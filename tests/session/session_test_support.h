@@ -18,8 +18,25 @@
 #include <vector>
 
 #include "core/mesh.h"
+#include "session/journal.h"
+#include "session/session.h"
 
 namespace scanpaint::session::test {
+
+//! A journal that is not fsynced after each record: the tests check what is written, not that it survives a
+//! power cut, and fsync would dominate their time.
+inline JournalOptions unsynced_journal_options() {
+  JournalOptions o;
+  o.sync = false;
+  return o;
+}
+
+//! Session options with an unsynced journal (see unsynced_journal_options).
+inline SessionOptions fast_session_options() {
+  SessionOptions o;
+  o.journal.sync = false;
+  return o;
+}
 
 template <class T>
 bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {

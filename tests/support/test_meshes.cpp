@@ -2,8 +2,10 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <numbers>
+#include <stdexcept>
 
 namespace scanpaint::test {
 
@@ -131,7 +133,15 @@ void randomize_colors(Mesh& mesh, std::uint32_t seed) {
          static_cast<std::uint8_t>(byte(rng)), static_cast<std::uint8_t>(byte(rng))};
 }
 
-std::filesystem::path glmark2_bunny_path() { return "/usr/share/glmark2/models/bunny.obj"; }
+std::filesystem::path glmark2_bunny_path() {
+  const std::filesystem::path path = "/usr/share/glmark2/models/bunny.obj";
+  if (!std::filesystem::exists(path)) {
+    throw std::runtime_error(path.string() +
+                             " is missing: this test needs the Debian package glmark2-data "
+                             "(scripts/install-deps.sh installs it: sudo apt-get install glmark2-data)");
+  }
+  return path;
+}
 
 std::optional<std::filesystem::path> stanford_bunny_path() {
   // SCANPAINT_STANFORD_BUNNY overrides; otherwise the shared data folder beside the checkout.

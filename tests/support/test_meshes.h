@@ -29,7 +29,8 @@ Mesh closed_cylinder();
 //! Random colours for every vertex.
 void randomize_colors(Mesh& mesh, std::uint32_t seed);
 
-//! /usr/share/glmark2/models/bunny.obj (package glmark2-data, installed by scripts/install-deps.sh).
+//! /usr/share/glmark2/models/bunny.obj (package glmark2-data, installed by scripts/install-deps.sh). Throws
+//! std::runtime_error naming the package when the file is missing, so that the test fails saying why.
 std::filesystem::path glmark2_bunny_path();
 //! ../shared/data/stanford-bunny.obj when present (bun_zipper); tests must not require it.
 std::optional<std::filesystem::path> stanford_bunny_path();

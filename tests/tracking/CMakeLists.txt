@@ -2,6 +2,7 @@ scanpaint_add_test(tracking
   SOURCES
     fastrak_protocol_test.cpp
     fastrak_source_test.cpp
+    object_move_test.cpp
     object_reference_test.cpp
     one_euro_filter_test.cpp
     pivot_calibration_test.cpp

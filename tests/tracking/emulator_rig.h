@@ -21,7 +21,7 @@ namespace scanpaint::tracking::test_rig {
 
 //! The unit icosphere as a 6-inch ball placed at random (mesh units unknown; 3 in per unit).
 inline std::shared_ptr<VirtualWorld> sphere_world(HandScript script, WorldOptions options = {}, std::uint64_t seed = 3) {
-  Mesh mesh = test::icosphere(2);
+  Mesh mesh = scanpaint::test::icosphere(2);
   const Similarity mesh_from_tracker = random_placement(mesh, 3.0, seed);
   return std::make_shared<VirtualWorld>(std::move(mesh), mesh_from_tracker, std::move(script), options);
 }
@@ -58,7 +58,7 @@ class EmulatorRig {
   }
 
  private:
-  test::TempDir dir_;
+  scanpaint::test::TempDir dir_;
   std::unique_ptr<VirtualFastrak> device_;
   std::mutex mutex_;
   std::vector<Emission> emissions_;

@@ -315,7 +315,7 @@ TEST(FastrakDriver, ReinitializesADeviceThatFellSilent) {
 }
 
 TEST(FastrakDriver, MissingPortIsReportedAndRetriedUntilStopped) {
-  test::TempDir dir;
+  scanpaint::test::TempDir dir;
   FastrakConfig config;
   config.port = dir / "no-such-port";
   config.reconnect_initial = std::chrono::milliseconds(20);

@@ -71,7 +71,7 @@ TEST(PoseLog, ParsesTheDocumentedExample) {
 }
 
 TEST(PoseLog, RoundTripsExactlyWithAndWithoutStations) {
-  test::TempDir dir;
+  scanpaint::test::TempDir dir;
   for (bool stations : {false, true}) {
     const auto samples = random_samples(500, stations ? 7u : 3u, stations);
     write_pose_log(samples, dir / "poses.csv");
@@ -116,7 +116,7 @@ TEST(PoseLog, RejectsBadInputNamingFileAndLine) {
 }
 
 TEST(PoseLog, MissingFileIsAnIoError) {
-  test::TempDir dir;
+  scanpaint::test::TempDir dir;
   EXPECT_THROW(read_pose_log(dir / "absent.csv"), IoError);
 }
 
@@ -132,7 +132,7 @@ TEST(PoseLog, WriterRefusesWhatTheReaderWouldReject) {
 }
 
 TEST(PoseLogRecorder, AppearsOnlyOnCommitAndMatchesTheBatchWriter) {
-  test::TempDir dir;
+  scanpaint::test::TempDir dir;
   const auto samples = random_samples(200, 11, true);
   {
     PoseLogRecorder abandoned(dir / "abandoned.csv", true);
@@ -150,7 +150,7 @@ TEST(PoseLogRecorder, AppearsOnlyOnCommitAndMatchesTheBatchWriter) {
 }
 
 TEST(PoseLogRecorder, RejectsOtherStationsWithoutTheColumnAndTimeGoingBack) {
-  test::TempDir dir;
+  scanpaint::test::TempDir dir;
   PoseLogRecorder recorder(dir / "p.csv");
   PoseSample s;
   s.t_s = 1;

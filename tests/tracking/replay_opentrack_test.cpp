@@ -98,7 +98,7 @@ TEST(Replay, LoopingKeepsTimeMovingForward) {
 }
 
 TEST(Recorder, RecordsASourceToPosesCsvThatReadsBack) {
-  test::TempDir dir;
+  scanpaint::test::TempDir dir;
   const auto log = log_of(300, 120);
   ReplayConfig config;
   config.speed = 0;
@@ -117,7 +117,7 @@ TEST(Recorder, RecordsASourceToPosesCsvThatReadsBack) {
 }
 
 TEST(Recorder, RecordsTheVirtualFastrakWithBothStations) {
-  test::TempDir dir;
+  scanpaint::test::TempDir dir;
   VirtualFastrakConfig device;
   device.rate_hz = 240;
   device.baud = 0;

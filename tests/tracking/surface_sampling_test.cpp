@@ -63,7 +63,7 @@ TEST(SurfaceSampler, RejectsMeshesWithoutArea) {
 }
 
 TEST(SurfaceSampler, SphereSamplesAreOnTheSurfaceAndBalanced) {
-  const Mesh sphere = test::icosphere(3);
+  const Mesh sphere = scanpaint::test::icosphere(3);
   const auto points = sample_surface(sphere, 20000, 2);
   Vec3d mean = Vec3d::Zero();
   for (const auto& p : points) {

@@ -73,10 +73,10 @@ class Child {
 };
 
 TEST(TrackingCli, EmulateThenRecordThenCalibrateTip) {
-  test::TempDir dir;
-  write_mesh(test::icosphere(2), dir / "ball.ply");
+  scanpaint::test::TempDir dir;
+  write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
   const auto link = dir / "fastrak";
-  Child emulator({test::cli_path(),
+  Child emulator({scanpaint::test::cli_path(),
                   "emulate",
                   "fastrak",
                   "--object",
@@ -123,7 +123,7 @@ TEST(TrackingCli, EmulateThenRecordThenCalibrateTip) {
   EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(link))) << "the link outlived the emulator";
 
   const auto r =
-      test::run({test::cli_path(), "calibrate-tip", "--poses", (dir / "poses.csv").string(), "--pressed-only"});
+      scanpaint::test::run({scanpaint::test::cli_path(), "calibrate-tip", "--poses", (dir / "poses.csv").string(), "--pressed-only"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   const Eigen::Vector3d offset(j["tip_offset"][0], j["tip_offset"][1], j["tip_offset"][2]);
@@ -132,22 +132,22 @@ TEST(TrackingCli, EmulateThenRecordThenCalibrateTip) {
   EXPECT_GT(j["used"].get<int>(), 500);
   EXPECT_LT(j["rms_mm"].get<double>(), 3.0);
 
-  const auto with_current = test::run(
-      {test::cli_path(), "calibrate-tip", "--poses", (dir / "poses.csv").string(), "--current-offset", "1,0,0"});
+  const auto with_current = scanpaint::test::run(
+      {scanpaint::test::cli_path(), "calibrate-tip", "--poses", (dir / "poses.csv").string(), "--current-offset", "1,0,0"});
   ASSERT_EQ(with_current.exit_code, 0) << with_current.err;
   EXPECT_NEAR(nlohmann::json::parse(with_current.out)["tip_offset"][0].get<double>(), 5.5, 0.02);
 }
 
 TEST(TrackingCli, CalibrateTipErrorsNameTheFileAndLine) {
-  test::TempDir dir;
-  const auto missing = test::run({test::cli_path(), "calibrate-tip", "--poses", (dir / "none.csv").string()});
+  scanpaint::test::TempDir dir;
+  const auto missing = scanpaint::test::run({scanpaint::test::cli_path(), "calibrate-tip", "--poses", (dir / "none.csv").string()});
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_THAT(missing.err, HasSubstr("none.csv"));
   {
     std::ofstream bad(dir / "bad.csv");
     bad << "t,x,y,z,qw,qx,qy,qz,pressed\n0,1,2,3,1,0,0,0,0\n0.1,1,2,3,2,0,0,0,0\n";
   }
-  const auto malformed = test::run({test::cli_path(), "calibrate-tip", "--poses", (dir / "bad.csv").string()});
+  const auto malformed = scanpaint::test::run({scanpaint::test::cli_path(), "calibrate-tip", "--poses", (dir / "bad.csv").string()});
   EXPECT_EQ(malformed.exit_code, 1);
   EXPECT_THAT(malformed.err, HasSubstr("bad.csv: line 3: quaternion"));
   {
@@ -155,25 +155,25 @@ TEST(TrackingCli, CalibrateTipErrorsNameTheFileAndLine) {
     still << "t,x,y,z,qw,qx,qy,qz,pressed\n";
     for (int i = 0; i < 20; ++i) still << i * 0.01 << ",1,2,3,1,0,0,0,1\n";
   }
-  const auto degenerate = test::run({test::cli_path(), "calibrate-tip", "--poses", (dir / "still.csv").string()});
+  const auto degenerate = scanpaint::test::run({scanpaint::test::cli_path(), "calibrate-tip", "--poses", (dir / "still.csv").string()});
   EXPECT_EQ(degenerate.exit_code, 1);
   EXPECT_THAT(degenerate.err, HasSubstr("swing"));
 }
 
 TEST(TrackingCli, EmulateRejectsBadArgumentsWithoutLeavingALink) {
-  test::TempDir dir;
-  write_mesh(test::icosphere(1), dir / "ball.ply");
+  scanpaint::test::TempDir dir;
+  write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
   const auto link = dir / "fastrak";
-  const auto bad_fault = test::run({test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(),
+  const auto bad_fault = scanpaint::test::run({scanpaint::test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(),
                                     "--link", link.string(), "--faults", "sparks=1"});
   EXPECT_EQ(bad_fault.exit_code, 1);
   EXPECT_THAT(bad_fault.err, HasSubstr("sparks"));
-  const auto bad_vertex = test::run({test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(),
+  const auto bad_vertex = scanpaint::test::run({scanpaint::test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(),
                                      "--link", link.string(), "--pairs", "1,2,9999"});
   EXPECT_EQ(bad_vertex.exit_code, 1);
   EXPECT_THAT(bad_vertex.err, HasSubstr("9999"));
   { std::ofstream occupied(dir / "occupied"); }
-  const auto in_the_way = test::run({test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(),
+  const auto in_the_way = scanpaint::test::run({scanpaint::test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(),
                                      "--link", (dir / "occupied").string(), "--duration", "1"});
   EXPECT_EQ(in_the_way.exit_code, 1);
   EXPECT_THAT(in_the_way.err, HasSubstr("not a symbolic link"));
@@ -183,15 +183,15 @@ TEST(TrackingCli, EmulateRejectsBadArgumentsWithoutLeavingALink) {
 // --duration 0 or -1 used to run forever, --pivot -3 and a seed beyond 64 bits were taken, and --rate 0
 // failed later with a message that did not name the option.
 TEST(TrackingCli, EmulateRefusesOutOfRangeOptionsByName) {
-  test::TempDir dir;
-  write_mesh(test::icosphere(1), dir / "ball.ply");
+  scanpaint::test::TempDir dir;
+  write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
   const auto link = dir / "fastrak";
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"--rate", "0"},      {"--rate", "nan"},    {"--duration", "0"},
       {"--duration", "-1"}, {"--pivot", "-3"},    {"--seed", "18446744073709551616"},
       {"--seed", "-1"},     {"--noise-in", "-1"}, {"--lift-fraction", "2"}};
   for (const auto& [option, value] : cases) {
-    const auto r = test::run({test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(),
+    const auto r = scanpaint::test::run({scanpaint::test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(),
                               "--link", link.string(), option, value});
     EXPECT_EQ(r.exit_code, 1) << option << " " << value << ": " << r.err;
     EXPECT_THAT(r.err, HasSubstr(option)) << value;
@@ -200,27 +200,27 @@ TEST(TrackingCli, EmulateRefusesOutOfRangeOptionsByName) {
 }
 
 TEST(TrackingCli, EmulateUnknownDeviceListsTheKnownOnes) {
-  test::TempDir dir;
-  write_mesh(test::icosphere(1), dir / "ball.ply");
-  const auto unknown = test::run({test::cli_path(), "emulate", "polaris", "--object", (dir / "ball.ply").string(),
+  scanpaint::test::TempDir dir;
+  write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
+  const auto unknown = scanpaint::test::run({scanpaint::test::cli_path(), "emulate", "polaris", "--object", (dir / "ball.ply").string(),
                                   "--link", (dir / "link").string()});
   EXPECT_EQ(unknown.exit_code, 1) << unknown.err;
   EXPECT_THAT(unknown.err, HasSubstr("polaris"));
   EXPECT_THAT(unknown.err, HasSubstr("fastrak"));
-  const auto none = test::run({test::cli_path(), "emulate"});
+  const auto none = scanpaint::test::run({scanpaint::test::cli_path(), "emulate"});
   EXPECT_EQ(none.exit_code, 1) << none.err;
   EXPECT_THAT(none.err, HasSubstr("fastrak"));
 }
 
 TEST(TrackingCli, EmulateExitsWhenTheScriptIsDone) {
-  test::TempDir dir;
-  write_mesh(test::icosphere(1), dir / "ball.ply");
+  scanpaint::test::TempDir dir;
+  write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
   {
     std::ofstream strokes(dir / "strokes.csv");
     strokes << "stroke,x,y,z\n1,0,0,1\n1,0.2,0,0.98\n2,1,0,0\n2,0.98,0.2,0\n";
   }
   const auto link = dir / "fastrak";
-  Child emulator({test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(), "--link",
+  Child emulator({scanpaint::test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(), "--link",
                   link.string(), "--strokes", (dir / "strokes.csv").string(), "--mesh-units", "in", "--rate", "240",
                   "--baud", "0", "--exit-when-done", "--duration", "60"});
   ASSERT_TRUE(emulator.started());

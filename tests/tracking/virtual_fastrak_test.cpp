@@ -180,7 +180,7 @@ TEST(VirtualFastrak, SharesItsRateAmongStations) {
 }
 
 TEST(VirtualFastrak, RefusesToReplaceAFileAndRemovesItsLink) {
-  test::TempDir dir;
+  scanpaint::test::TempDir dir;
   VirtualFastrakConfig config;
   config.link = dir / "port";
   { std::ofstream(dir / "port") << "not a link"; }
