@@ -5,8 +5,8 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config git
-  libeigen3-dev libnanoflann-dev libembree-dev libtbb-dev
-  libtinyobjloader-dev libtinygltf-dev libstb-dev
+  libeigen3-dev libembree-dev libtbb-dev
+  libtinygltf-dev libstb-dev
   nlohmann-json3-dev libcli11-dev
   libglfw3-dev libepoxy-dev libimgui-dev libegl-dev libgl-dev libosmesa6-dev libegl-mesa0 libgl1-mesa-dri
   libgtest-dev libgmock-dev googletest libbenchmark-dev
