@@ -84,6 +84,7 @@ void Canvas::rebuild_index() {
   geometry_slot_.assign(vertices, 0);
   face_slot_.assign(faces, 0);
   generation_ = 0;
+  reset_local_occlusion();
   report(options_.progress, "paint index: voxel hash", 0.4);
   voxels_.reset();
   ensure_voxel_hash();
@@ -131,6 +132,7 @@ void Canvas::set_brush(const Brush& brush) {
 
 void Canvas::begin_stroke() {
   end_stroke();
+  reset_local_occlusion();
   in_stroke_ = true;
   stroke_vertex_count_ = mesh_.vertex_count();
   stroke_face_count_ = mesh_.face_count();
@@ -139,6 +141,7 @@ void Canvas::begin_stroke() {
 void Canvas::end_stroke() {
   if (!in_stroke_) return;
   in_stroke_ = false;
+  reset_local_occlusion();
   last_pose_.reset();
   // The undo step holds the stroke's starting values of the vertices that really changed; vertices and faces
   // the stroke appended go as a whole (the delta's counts are those at the start of the stroke).
@@ -432,52 +435,154 @@ void Canvas::apply_occlusion() {
   cast_occlusion_rays(query);
 }
 
+namespace {
+
+// The local occlusion index holds the faces meeting a box larger than the box of a sample's segments by this
+// many brush reaches ahead (along the way the tip moves), so that it serves the next samples of a stroke
+// without growing,
+constexpr float kLocalOcclusionMarginReaches = 1.0f;
+// and by this many all round.
+constexpr float kLocalOcclusionSideReaches = 0.25f;
+// Past this many blocks (each a BVH the rays may visit) the index starts over around the current sample.
+constexpr std::size_t kLocalOcclusionMaxBlocks = 256;
+// Its blocks are cut by cubes this many brush reaches wide.
+constexpr float kLocalOcclusionBlockReaches = 1.0f;
+
+bool occlusion_boxes_meet(const Aabb& a, const Aabb& b) {
+  return !((a.min.array() > b.max.array()).any() || (a.max.array() < b.min.array()).any());
+}
+
+bool occlusion_box_holds(const Aabb& box, const Vec3f& p) {
+  return (p.array() >= box.min.array()).all() && (p.array() <= box.max.array()).all();
+}
+
+// Boxes covering `a` minus the inside of `b` (their union holds every point of a outside b; they may touch b).
+template <class Fn>
+void for_each_occlusion_box_outside(const Aabb& a, const Aabb& b, Fn&& fn) {
+  if (b.empty() || !occlusion_boxes_meet(a, b)) {
+    fn(a);
+    return;
+  }
+  Aabb rest = a;
+  for (int k = 0; k < 3; ++k) {
+    if (rest.min[k] < b.min[k]) {
+      Aabb piece = rest;
+      piece.max[k] = b.min[k];
+      fn(piece);
+      rest.min[k] = b.min[k];
+    }
+    if (rest.max[k] > b.max[k]) {
+      Aabb piece = rest;
+      piece.min[k] = b.max[k];
+      fn(piece);
+      rest.max[k] = b.max[k];
+    }
+  }
+}
+
+}  // namespace
+
+void Canvas::reset_local_occlusion() {
+  if (local_occlusion_) local_occlusion_->clear();
+  local_box_ = Aabb{};
+  local_edits_.clear();
+}
+
+void Canvas::grow_local_occlusion(const Aabb& near) {
+  // The new box: the segments' box with a margin. The index keeps what it holds (blocks far from the new box
+  // are dropped after the catch-up); the faces to add are those meeting the new box that it does not hold.
+  // By the invariant (see local_box_) a face with a corner in the old box is held or listed in local_edits_
+  // (the catch-up adds those), and a face meeting the new box has a corner within the longest edge of it:
+  // only vertices in that enlarged box and outside the old one need a look.
+  if (local_occlusion_->block_count() >= kLocalOcclusionMaxBlocks) reset_local_occlusion();
+  const Aabb old_box = local_box_;
+  // The margin lies ahead, along the way the tip last moved (a thin one all round for the wobble): a stroke
+  // sweeps the box forward and the index builds the faces of the area swept, so the margin sideways would
+  // only add faces.
+  Aabb box = near;
+  const float reach = volume_->reach();
+  const Vec3f step = sweep_.to().tip - sweep_.from().tip;
+  const Vec3f ahead = step.squaredNorm() > 0.0f ? Vec3f(step.normalized()) : Vec3f::Zero();
+  const float margin = kLocalOcclusionMarginReaches * reach, all_round = kLocalOcclusionSideReaches * reach;
+  box.min -= Vec3f::Constant(all_round) + margin * (-ahead).cwiseMax(0.0f);
+  box.max += Vec3f::Constant(all_round) + margin * ahead.cwiseMax(0.0f);
+  Aabb scan = box;
+  const float edge = longest_edge_ * (1.0f + 1e-4f) + 1e-30f;
+  scan.min -= Vec3f::Constant(edge);
+  scan.max += Vec3f::Constant(edge);
+  const std::uint32_t vertex_generation = next_generation();
+  const std::uint32_t face_generation = vertex_generation;
+  local_faces_.clear();
+  const std::vector<Vec3f>& positions = mesh_.positions;
+  for_each_occlusion_box_outside(scan, old_box, [&](const Aabb& piece) {
+    voxels_->for_each_candidate(piece, [&](std::uint32_t v) {
+      if (vertex_stamp_[v] == vertex_generation) return;
+      vertex_stamp_[v] = vertex_generation;
+      const Vec3f& p = positions[v];
+      if (!occlusion_box_holds(scan, p) || (!old_box.empty() && occlusion_box_holds(old_box, p))) return;
+      for (const std::uint32_t f : topology_->faces(v)) {
+        if (face_stamp_[f] == face_generation) continue;
+        face_stamp_[f] = face_generation;
+        if (local_occlusion_->holds(f)) continue;
+        const Triangle& t = mesh_.triangles[f];
+        Aabb face_box;
+        for (const std::uint32_t c : t) face_box.extend(positions[c]);
+        if (occlusion_boxes_meet(face_box, box)) local_faces_.push_back(f);
+      }
+    });
+  });
+  local_occlusion_->add_blocks(mesh_, local_faces_);
+  local_box_ = box;
+}
+
 void Canvas::apply_local_occlusion() {
-  // A segment from a governing tip to a vertex in the brush lies inside the (convex) brush volume about that
-  // tip, so within reach() of the tip path from().tip..to().tip; a triangle crossing it has a corner within
-  // reach() + the longest edge of the path. Those corners' faces are every possible blocker.
-  const float bound = (volume_->reach() + longest_edge_) * (1.0f + 1e-4f) + 1e-30f;
-  const Vec3f a = sweep_.from().tip, b = sweep_.to().tip;
-  const Vec3f ab = b - a;
-  const float ab2 = ab.squaredNorm();
-  Aabb box;
-  box.min = a.cwiseMin(b) - Vec3f::Constant(bound);
-  box.max = a.cwiseMax(b) + Vec3f::Constant(bound);
-  // A blocker also meets the box of the segments themselves (the tips and the vertices to test), which keeps
-  // only the faces really near them.
+  // A segment from a governing tip to a vertex in the brush lies in the box of the tips and the vertices to
+  // test; a triangle blocking it meets that box. The local index holds every face meeting a larger box
+  // (local_box_), grown when a sample's box leaves it, and follows the faces each sample changes: the rays test
+  // it alone, so the whole mesh's ray index needs no commit during the stroke.
   if (pending_.empty()) {
     stats_.occlusion_faces = 0;
     return;
   }
-  Vec3f near_min = a.cwiseMin(b), near_max = a.cwiseMax(b);
-  for (const PendingPaint& p : pending_) {
-    const Vec3f& q = mesh_.positions[inside_[p.slot].vertex];
-    near_min = near_min.cwiseMin(q);
-    near_max = near_max.cwiseMax(q);
-  }
-  const Vec3f slack = Vec3f::Constant(1e-5f * (near_max - near_min).norm() + 1e-30f);
-  near_min -= slack;
-  near_max += slack;
+  const Vec3f a = sweep_.from().tip, b = sweep_.to().tip;
+  Aabb near;
+  near.extend(a);
+  near.extend(b);
+  for (const PendingPaint& p : pending_) near.extend(mesh_.positions[inside_[p.slot].vertex]);
+  const Vec3f slack = Vec3f::Constant(1e-5f * near.diagonal() + 1e-30f);
+  near.min -= slack;
+  near.max += slack;
+  if (!local_occlusion_) local_occlusion_ = std::make_unique<LocalOcclusionIndex>();
+  local_occlusion_->set_block_size(kLocalOcclusionBlockReaches * volume_->reach());
+  const bool grow =
+      local_box_.empty() || !occlusion_box_holds(local_box_, near.min) || !occlusion_box_holds(local_box_, near.max);
+  if (grow) grow_local_occlusion(near);
+  // Catch up with the faces changed since the last sample: held ones take their new triangle, the others join
+  // the fresh part when they meet the box (appended by a split; a changed face not held and outside the box
+  // stays out, as a split face lies inside its parent and only vertices inside the box move).
   const std::uint32_t generation = next_generation();
   local_faces_.clear();
+  local_fresh_.clear();
   const std::vector<Vec3f>& positions = mesh_.positions;
-  voxels_->for_each_candidate(box, [&](std::uint32_t v) {
-    const Vec3f& p = positions[v];
-    const float s = ab2 > 0.0f ? std::clamp((p - a).dot(ab) / ab2, 0.0f, 1.0f) : 0.0f;
-    if ((p - (a + s * ab)).squaredNorm() > bound * bound) return;
-    for (const std::uint32_t f : topology_->faces(v)) {
-      if (face_stamp_[f] == generation) continue;
-      face_stamp_[f] = generation;
-      const Triangle& t = mesh_.triangles[f];
-      const Vec3f lo = positions[t[0]].cwiseMin(positions[t[1]]).cwiseMin(positions[t[2]]);
-      const Vec3f hi = positions[t[0]].cwiseMax(positions[t[1]]).cwiseMax(positions[t[2]]);
-      if ((lo.array() > near_max.array()).any() || (hi.array() < near_min.array()).any()) continue;
+  for (const std::uint32_t f : local_edits_) {
+    if (f >= mesh_.face_count() || face_stamp_[f] == generation) continue;
+    face_stamp_[f] = generation;
+    if (local_occlusion_->holds(f)) {
       local_faces_.push_back(f);
+      continue;
     }
-  });
-  if (!local_occlusion_) local_occlusion_ = std::make_unique<TriangleSetOcclusion>();
-  local_occlusion_->assign(mesh_, local_faces_);
-  stats_.occlusion_faces = local_faces_.size();
+    Aabb face_box;
+    for (const std::uint32_t c : mesh_.triangles[f]) face_box.extend(positions[c]);
+    if (occlusion_boxes_meet(face_box, local_box_)) local_fresh_.push_back(f);
+  }
+  local_edits_.clear();
+  local_occlusion_->update(mesh_, local_faces_);
+  local_occlusion_->add_fresh(local_fresh_);
+  if (grow) local_occlusion_->drop_outside(local_box_);
+  local_occlusion_->commit(mesh_);
+  local_occlusion_->focus(near);
+  stats_.occlusion_faces = local_occlusion_->size();
+  stats_.occlusion_built = local_occlusion_->take_built_faces();
   cast_occlusion_rays(*local_occlusion_);
 }
 

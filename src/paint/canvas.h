@@ -33,7 +33,7 @@ namespace scanpaint {
 class VoxelHash;
 class SurfaceQuery;
 class EditableTopology;
-class TriangleSetOcclusion;
+class LocalOcclusionIndex;
 }  // namespace scanpaint
 
 namespace scanpaint::paint {
@@ -68,8 +68,10 @@ struct SampleStats {
   int substeps = 0;         //!< of the sweep (0: exact capsule or a single pose)
   std::size_t moved = 0;    //!< vertices displaced (displacement brush)
   std::size_t splits = 0;   //!< edges split (displacement brush, refinement)
-  //! Faces the displacement brush's visible test built its local index of (every possible blocker).
+  //! Faces the displacement brush's visible test held in its local index (a superset of every possible
+  //! blocker), and how many of them it built into a BVH this sample (the rest were kept or refitted).
   std::size_t occlusion_faces = 0;
+  std::size_t occlusion_built = 0;
 };
 
 struct CanvasOptions {
@@ -77,9 +79,10 @@ struct CanvasOptions {
   std::size_t undo_budget_bytes = std::size_t{256} << 20;
   //! Reports the index builds (topology, voxel hash, Embree), which take seconds on huge meshes.
   const Progress* progress = nullptr;
-  //! The displacement brush's `visible` test casts its rays against the faces near the brush (rebuilt each
-  //! sample) rather than the whole mesh's ray index, which would need every changed face committed first.
-  //! Both give the same answer; false is for tests and benchmarks that compare the two.
+  //! The displacement brush's `visible` test casts its rays against the faces near the stroke (a local index
+  //! kept for the stroke, see apply_local_occlusion) rather than the whole mesh's ray index, which would need
+  //! every changed face committed first. Both give the same answer; false is for tests and benchmarks that
+  //! compare the two.
   bool local_displacement_occlusion = true;
 };
 
@@ -194,6 +197,8 @@ class Canvas {
   void weigh_paint();
   void apply_occlusion();
   void apply_local_occlusion();
+  void grow_local_occlusion(const Aabb& near);
+  void reset_local_occlusion();
   template <class Query>
   void cast_occlusion_rays(const Query& query);
   void lay_paint();
@@ -236,8 +241,14 @@ class Canvas {
   //! search of glue: a face closer than d to a point has a corner within d + longest_edge_ of it.
   float longest_edge_ = 0;
   std::unique_ptr<SurfaceQuery> surface_;
-  std::unique_ptr<TriangleSetOcclusion> local_occlusion_;
-  std::vector<std::uint32_t> local_faces_;
+  // The displacement brush's local occlusion index, kept for one stroke: while local_box_ is not empty, every
+  // face of the mesh whose box meets local_box_ is held, at its triangle as of the last catch-up, and
+  // local_edits_ lists the faces changed since (moved corners, rewritten, appended).
+  std::unique_ptr<LocalOcclusionIndex> local_occlusion_;
+  Aabb local_box_;
+  std::vector<std::uint32_t> local_edits_;
+  std::vector<std::uint32_t> local_faces_;  // scratch
+  std::vector<std::uint32_t> local_fresh_;  // scratch
 
   // Per-vertex and per-face scratch, allocated once; an entry is current when its stamp is the generation.
   std::vector<std::uint32_t> vertex_stamp_;

@@ -251,13 +251,16 @@ void Canvas::finish_geometry_sample(bool recompute_normals) {
     }
   }
   note_edges_of(normal_vertices_);
-  if (!surface_) return;
+  // The local occlusion index of the stroke, when it holds faces, catches up at its next use.
+  const bool local = !local_box_.empty();
+  if (!surface_ && !local) return;
   // The ray index: every face whose corner moved, and every face rewritten or appended.
   ray_faces_.clear();
   for (const std::uint32_t v : moved_)
     for (const std::uint32_t f : topology_->faces(v)) ray_faces_.push_back(f);
   ray_faces_.insert(ray_faces_.end(), edit_faces_.begin(), edit_faces_.end());
-  surface_->update_faces(ray_faces_);
+  if (local) local_edits_.insert(local_edits_.end(), ray_faces_.begin(), ray_faces_.end());
+  if (surface_) surface_->update_faces(ray_faces_);
 }
 
 }  // namespace scanpaint::paint

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/errors.h"
@@ -566,113 +567,327 @@ void SurfaceQuery::occluded_many(const Vec3f& from, std::span<const Vec3f> targe
   }
 }
 
-// Triangle sets are small and rebuilt every use: one build thread, so no parallel start-up per build.
-std::shared_ptr<RTCDeviceTy> small_build_device() {
-  static std::mutex mutex;
-  static std::weak_ptr<RTCDeviceTy> cached;
-  const std::lock_guard lock(mutex);
-  if (auto device = cached.lock()) return device;
-  RTCDevice raw = rtcNewDevice("threads=1");
-  if (!raw) {
-    throw std::runtime_error("Embree could not create a device: " + embree_error_name(rtcGetDeviceError(nullptr)));
-  }
-  std::shared_ptr<RTCDeviceTy> device(raw, [](RTCDevice d) { rtcReleaseDevice(d); });
-  cached = device;
-  return device;
+namespace {
+
+// Local occlusion blocks are small: a one-thread device (no parallel start-up per build), kept for the process.
+RTCDevice local_occlusion_device() {
+  static const std::shared_ptr<RTCDeviceTy> device = [] {
+    RTCDevice raw = rtcNewDevice("threads=1");
+    if (!raw) {
+      throw std::runtime_error("Embree could not create a device: " + embree_error_name(rtcGetDeviceError(nullptr)));
+    }
+    return std::shared_ptr<RTCDeviceTy>(raw, [](RTCDevice d) { rtcReleaseDevice(d); });
+  }();
+  return device.get();
 }
 
-struct TriangleSetOcclusion::Impl {
-  std::shared_ptr<RTCDeviceTy> device = small_build_device();
-  RTCScene scene = nullptr;
-  std::size_t faces = 0;
-  std::vector<std::uint32_t> local_of;  // per mesh vertex: its index in the set's vertex buffer, or kNone
-  std::vector<std::uint32_t> used;
-  static constexpr std::uint32_t kNone = ~std::uint32_t{0};
+}  // namespace
 
-  ~Impl() { release(); }
-  void release() {
+// One Embree BVH of held faces. Primitive i is mesh face face_of[i] with corners 3i, 3i + 1, 3i + 2 of its own
+// vertex buffer. A refittable block lives in a dynamic scene whose one geometry is refitted when corners
+// move; the fresh part is rebuilt instead.
+struct LocalOcclusionIndex::Block {
+  RTCScene scene = nullptr;
+  RTCGeometry geometry = nullptr;
+  float* corners = nullptr;
+  std::vector<std::uint32_t> face_of;
+  Aabb bounds;       // holds every corner written so far (exact after a commit)
+  Aabb reach;        // bounds inflated so that a segment missing it cannot be blocked by the block
+  bool dirty = false;
+
+  Block() = default;
+  Block(const Block&) = delete;
+  Block& operator=(const Block&) = delete;
+  ~Block() {
     if (scene) rtcReleaseScene(scene);
-    scene = nullptr;
-    faces = 0;
+    if (geometry) rtcReleaseGeometry(geometry);
+  }
+  // Corners of face f of the mesh into primitive i; false if one is not finite.
+  bool write(const Mesh& mesh, std::size_t i, std::uint32_t f) {
+    const Triangle& t = mesh.triangles[f];
+    float* out = corners + 9 * i;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3f& p = mesh.positions[t[k]];
+      if (!finite(p)) return false;
+      out[3 * k + 0] = p.x();
+      out[3 * k + 1] = p.y();
+      out[3 * k + 2] = p.z();
+      bounds.extend(p);
+    }
+    return true;
+  }
+  void settle() {
+    RTCBounds b;
+    rtcGetSceneBounds(scene, &b);
+    bounds.min = Vec3f(b.lower_x, b.lower_y, b.lower_z);
+    bounds.max = Vec3f(b.upper_x, b.upper_y, b.upper_z);
+    // Embree's robust test accepts a hit a few ulps outside a triangle, at a distance computed with a
+    // reciprocal: far less than this margin, relative to the block's size and its distance from the origin.
+    const Vec3f magnitude = bounds.min.cwiseAbs().cwiseMax(bounds.max.cwiseAbs());
+    const float margin = 1e-4f * bounds.diagonal() + 1e-5f * magnitude.maxCoeff() + 1e-30f;
+    reach.min = bounds.min - Vec3f::Constant(margin);
+    reach.max = bounds.max + Vec3f::Constant(margin);
   }
 };
 
-TriangleSetOcclusion::TriangleSetOcclusion() : impl_(std::make_unique<Impl>()) {}
-TriangleSetOcclusion::~TriangleSetOcclusion() = default;
-std::size_t TriangleSetOcclusion::size() const { return impl_->faces; }
+LocalOcclusionIndex::LocalOcclusionIndex() = default;
+LocalOcclusionIndex::~LocalOcclusionIndex() = default;
 
-void TriangleSetOcclusion::assign(const Mesh& mesh, std::span<const std::uint32_t> faces) {
-  Impl& m = *impl_;
-  m.release();
-  if (faces.empty()) return;
-  const std::size_t n = mesh.vertex_count();
-  if (m.local_of.size() < n) m.local_of.resize(n, Impl::kNone);
-  m.used.clear();
-  std::vector<Triangle> local(faces.size());
-  for (std::size_t i = 0; i < faces.size(); ++i) {
-    if (faces[i] >= mesh.face_count())
-      throw InvalidInput("TriangleSetOcclusion: face " + std::to_string(faces[i]) + " is out of range");
-    const Triangle& t = mesh.triangles[faces[i]];
-    for (int k = 0; k < 3; ++k) {
-      const std::uint32_t v = t[k];
-      if (v >= n) {
-        for (const std::uint32_t u : m.used) m.local_of[u] = Impl::kNone;
-        throw InvalidInput("TriangleSetOcclusion: face " + std::to_string(faces[i]) + " names a missing vertex");
-      }
-      if (m.local_of[v] == Impl::kNone) {
-        m.local_of[v] = static_cast<std::uint32_t>(m.used.size());
-        m.used.push_back(v);
-      }
-      local[i][k] = m.local_of[v];
-    }
-  }
-  for (const std::uint32_t u : m.used) m.local_of[u] = Impl::kNone;
-  RTCDevice dev = m.device.get();
-  RTCGeometry geometry = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-  throw_if_embree_failed(dev, "create a triangle set geometry");
-  auto* vertices = static_cast<float*>(
-      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), m.used.size()));
-  auto* triangles = static_cast<Triangle*>(
-      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, sizeof(Triangle), local.size()));
-  if (rtcGetDeviceError(dev) != RTC_ERROR_NONE || !vertices || !triangles) {
-    rtcReleaseGeometry(geometry);
-    throw ResourceLimit("Embree could not allocate a triangle set of " + std::to_string(faces.size()) + " faces");
-  }
-  for (std::size_t i = 0; i < m.used.size(); ++i) {
-    const Vec3f& p = mesh.positions[m.used[i]];
-    if (!finite(p)) {
-      rtcReleaseGeometry(geometry);
-      throw InvalidInput("TriangleSetOcclusion: vertex " + std::to_string(m.used[i]) + " has a non-finite position");
-    }
-    vertices[3 * i + 0] = p.x();
-    vertices[3 * i + 1] = p.y();
-    vertices[3 * i + 2] = p.z();
-  }
-  std::copy(local.begin(), local.end(), triangles);
-  rtcCommitGeometry(geometry);
-  m.scene = rtcNewScene(dev);
-  // Robust as the mesh's own index: a ray through a shared edge must not slip between triangles.
-  rtcSetSceneFlags(m.scene, RTC_SCENE_FLAG_ROBUST);
-  rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_LOW);
-  rtcAttachGeometry(m.scene, geometry);
-  rtcReleaseGeometry(geometry);  // the scene holds it
-  rtcCommitScene(m.scene);
-  m.faces = faces.size();
-  throw_if_embree_failed(dev, "build a triangle set BVH");
+std::size_t LocalOcclusionIndex::block_count() const {
+  return static_cast<std::size_t>(
+      std::count_if(blocks_.begin(), blocks_.end(), [](const std::unique_ptr<Block>& b) { return b != nullptr; }));
 }
 
-bool TriangleSetOcclusion::occluded(const Vec3f& a, const Vec3f& b, float epsilon) const {
+std::size_t LocalOcclusionIndex::take_built_faces() { return std::exchange(built_, 0); }
+
+void LocalOcclusionIndex::hold(std::uint32_t face, std::uint32_t holder, std::uint32_t primitive) {
+  if (face >= holder_.size()) {
+    const std::size_t size = std::max<std::size_t>(face + std::size_t{1}, 2 * holder_.size());
+    holder_.resize(size, kNotHeld);
+    prim_.resize(size, 0);
+  }
+  if (holder_[face] == kNotHeld && holder != kNotHeld) ++held_;
+  if (holder_[face] != kNotHeld && holder == kNotHeld) --held_;
+  holder_[face] = holder;
+  prim_[face] = primitive;
+}
+
+void LocalOcclusionIndex::clear() {
+  focused_.clear();
+  focused_current_ = false;
+  for (std::size_t i = 0; i < blocks_.size(); ++i) release_block(i);
+  blocks_.clear();
+  for (const std::uint32_t f : fresh_) hold(f, kNotHeld, 0);
+  fresh_.clear();
+  fresh_block_.reset();
+  fresh_dirty_ = dirty_ = false;
+}
+
+void LocalOcclusionIndex::release_block(std::size_t index) {
+  if (!blocks_[index]) return;
+  focused_current_ = false;
+  for (const std::uint32_t f : blocks_[index]->face_of) hold(f, kNotHeld, 0);
+  blocks_[index].reset();
+}
+
+std::unique_ptr<LocalOcclusionIndex::Block> LocalOcclusionIndex::build_block(const Mesh& mesh,
+                                                                              std::span<const std::uint32_t> faces,
+                                                                              bool refittable) {
+  const std::size_t n = mesh.vertex_count();
+  for (const std::uint32_t f : faces) {
+    if (f >= mesh.face_count())
+      throw InvalidInput("LocalOcclusionIndex: face " + std::to_string(f) + " is out of range");
+    for (const std::uint32_t v : mesh.triangles[f])
+      if (v >= n) throw InvalidInput("LocalOcclusionIndex: face " + std::to_string(f) + " names a missing vertex");
+  }
+  RTCDevice dev = local_occlusion_device();
+  auto block = std::make_unique<Block>();
+  block->face_of.assign(faces.begin(), faces.end());
+  block->geometry = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+  throw_if_embree_failed(dev, "create a local occlusion geometry");
+  block->corners = static_cast<float*>(rtcSetNewGeometryBuffer(block->geometry, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                               RTC_FORMAT_FLOAT3, 3 * sizeof(float), 3 * faces.size()));
+  auto* triangles = static_cast<Triangle*>(rtcSetNewGeometryBuffer(block->geometry, RTC_BUFFER_TYPE_INDEX, 0,
+                                                                   RTC_FORMAT_UINT3, sizeof(Triangle), faces.size()));
+  if (rtcGetDeviceError(dev) != RTC_ERROR_NONE || !block->corners || !triangles)
+    throw ResourceLimit("Embree could not allocate a local occlusion block of " + std::to_string(faces.size()) +
+                        " faces");
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    if (!block->write(mesh, i, faces[i]))
+      throw InvalidInput("LocalOcclusionIndex: face " + std::to_string(faces[i]) + " has a non-finite corner");
+    const auto c = static_cast<std::uint32_t>(3 * i);
+    triangles[i] = Triangle{c, c + 1, c + 2};
+  }
+  if (refittable) rtcSetGeometryBuildQuality(block->geometry, RTC_BUILD_QUALITY_REFIT);
+  rtcCommitGeometry(block->geometry);
+  block->scene = rtcNewScene(dev);
+  // Robust as the mesh's own index: a ray through a shared edge must not slip between triangles. A low-quality
+  // scene is a two-level one, whose geometry BVH a commit refits when only corners moved.
+  rtcSetSceneFlags(block->scene, refittable ? RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_DYNAMIC : RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(block->scene, RTC_BUILD_QUALITY_LOW);
+  rtcAttachGeometry(block->scene, block->geometry);
+  rtcCommitScene(block->scene);
+  throw_if_embree_failed(dev, "build a local occlusion BVH");
+  block->settle();
+  built_ += faces.size();
+  return block;
+}
+
+void LocalOcclusionIndex::set_block_size(float size) {
+  if (!(size > 0.0f) || !std::isfinite(size))
+    throw InvalidInput("LocalOcclusionIndex: block size must be positive and finite, got " + std::to_string(size));
+  block_size_ = size;
+}
+
+void LocalOcclusionIndex::add_block(std::unique_ptr<Block> block) {
+  std::size_t slot = 0;
+  while (slot < blocks_.size() && blocks_[slot]) ++slot;
+  if (slot == blocks_.size()) blocks_.emplace_back();
+  for (std::size_t i = 0; i < block->face_of.size(); ++i)
+    hold(block->face_of[i], static_cast<std::uint32_t>(slot), static_cast<std::uint32_t>(i));
+  blocks_[slot] = std::move(block);
+  focused_current_ = false;
+}
+
+void LocalOcclusionIndex::add_blocks(const Mesh& mesh, std::span<const std::uint32_t> faces) {
+  // Each new face with the grid cube of its centroid (checked first: an index out of range throws here).
+  struct Binned {
+    std::uint64_t cube;
+    std::uint32_t face;
+  };
+  std::vector<Binned> binned;
+  binned.reserve(faces.size());
+  const std::size_t n = mesh.vertex_count();
+  for (const std::uint32_t f : faces) {
+    if (holds(f)) continue;
+    if (f >= mesh.face_count())
+      throw InvalidInput("LocalOcclusionIndex: face " + std::to_string(f) + " is out of range");
+    const Triangle& t = mesh.triangles[f];
+    for (const std::uint32_t v : t)
+      if (v >= n) throw InvalidInput("LocalOcclusionIndex: face " + std::to_string(f) + " names a missing vertex");
+    std::uint64_t cube = 0;
+    if (block_size_ > 0.0f) {
+      const Vec3f centroid = (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3.0f;
+      for (int k = 0; k < 3; ++k) {
+        // 21 bits a coordinate; cubes farther out share a key (only compactness suffers, never the answers).
+        const float c = std::clamp(std::floor(centroid[k] / block_size_), -1048576.0f, 1048575.0f);
+        const auto key = static_cast<std::uint64_t>(static_cast<std::int64_t>(std::isfinite(c) ? c : 0.0f) + 1048576);
+        cube |= key << (21 * k);
+      }
+    }
+    binned.push_back({cube, f});
+  }
+  std::sort(binned.begin(), binned.end(), [](const Binned& x, const Binned& y) {
+    return x.cube != y.cube ? x.cube < y.cube : x.face < y.face;
+  });
+  // A face listed twice is held once.
+  binned.erase(std::unique(binned.begin(), binned.end(),
+                           [](const Binned& x, const Binned& y) { return x.face == y.face && x.cube == y.cube; }),
+               binned.end());
+  // Build every block before holding any, so that a throw leaves the index as it was.
+  std::vector<std::unique_ptr<Block>> built;
+  std::vector<std::uint32_t> run;
+  for (std::size_t i = 0; i < binned.size();) {
+    std::size_t j = i;
+    run.clear();
+    while (j < binned.size() && binned[j].cube == binned[i].cube) run.push_back(binned[j++].face);
+    built.push_back(build_block(mesh, run, /*refittable=*/true));
+    i = j;
+  }
+  for (std::unique_ptr<Block>& block : built) add_block(std::move(block));
+}
+
+void LocalOcclusionIndex::add_fresh(std::span<const std::uint32_t> faces) {
+  for (const std::uint32_t f : faces) {
+    if (holds(f)) continue;
+    hold(f, kFresh, static_cast<std::uint32_t>(fresh_.size()));
+    fresh_.push_back(f);
+    fresh_dirty_ = dirty_ = true;
+  }
+}
+
+void LocalOcclusionIndex::update(const Mesh& mesh, std::span<const std::uint32_t> faces) {
+  for (const std::uint32_t f : faces) {
+    if (!holds(f)) continue;
+    if (f >= mesh.face_count())
+      throw InvalidInput("LocalOcclusionIndex: held face " + std::to_string(f) + " is no longer in the mesh");
+    if (holder_[f] == kFresh) {
+      fresh_dirty_ = dirty_ = true;
+      continue;
+    }
+    for (const std::uint32_t v : mesh.triangles[f])
+      if (v >= mesh.vertex_count())
+        throw InvalidInput("LocalOcclusionIndex: face " + std::to_string(f) + " names a missing vertex");
+    Block& block = *blocks_[holder_[f]];
+    if (!block.write(mesh, prim_[f], f))
+      throw InvalidInput("LocalOcclusionIndex: face " + std::to_string(f) + " has a non-finite corner");
+    block.dirty = dirty_ = true;
+  }
+}
+
+void LocalOcclusionIndex::drop_outside(const Aabb& box) {
+  for (std::size_t i = 0; i < blocks_.size(); ++i) {
+    if (!blocks_[i]) continue;
+    const Aabb& b = blocks_[i]->bounds;
+    if ((b.min.array() > box.max.array()).any() || (b.max.array() < box.min.array()).any()) release_block(i);
+  }
+}
+
+void LocalOcclusionIndex::commit(const Mesh& mesh) {
+  if (!dirty_) return;
+  focused_current_ = false;
+  // A fresh part this large costs more to rebuild than a block costs to build once: it becomes one.
+  constexpr std::size_t kFreshFold = 512;
+  if (fresh_.size() >= kFreshFold) {
+    std::vector<std::uint32_t> faces = std::move(fresh_);
+    fresh_.clear();
+    for (const std::uint32_t f : faces) hold(f, kNotHeld, 0);
+    fresh_block_.reset();
+    fresh_dirty_ = false;
+    add_blocks(mesh, faces);
+  }
+  for (const std::unique_ptr<Block>& block : blocks_) {
+    if (!block || !block->dirty) continue;
+    rtcUpdateGeometryBuffer(block->geometry, RTC_BUFFER_TYPE_VERTEX, 0);
+    rtcCommitGeometry(block->geometry);
+    rtcCommitScene(block->scene);
+    throw_if_embree_failed(local_occlusion_device(), "refit a local occlusion BVH");
+    block->settle();
+    block->dirty = false;
+  }
+  if (fresh_dirty_) {
+    fresh_block_.reset();
+    if (!fresh_.empty()) fresh_block_ = build_block(mesh, fresh_, /*refittable=*/false);
+    fresh_dirty_ = false;
+  }
+  dirty_ = false;
+}
+
+bool LocalOcclusionIndex::occluded(const Vec3f& a, const Vec3f& b, float epsilon) const {
   require_finite(a, "occlusion segment start");
   require_finite(b, "occlusion segment end");
-  if (!(epsilon >= 0.0f)) throw InvalidInput("TriangleSetOcclusion: occlusion epsilon must be >= 0 (and not NaN)");
+  if (!(epsilon >= 0.0f)) throw InvalidInput("LocalOcclusionIndex: occlusion epsilon must be >= 0 (and not NaN)");
+  SCANPAINT_CHECK(!dirty_ && focused_current_, "LocalOcclusionIndex: queried before commit() and focus()");
   const Vec3f d = b - a;
   const float length = d.norm();
-  if (!impl_->scene || length <= 2.0f * epsilon) return false;
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  RTCRay ray = make_ray(a, d / length, epsilon, length - epsilon);
-  rtcOccluded1(impl_->scene, &context, &ray);
-  return ray.tfar < 0.0f;
+  if (length <= 2.0f * epsilon) return false;
+  const Vec3f direction = d / length;
+  const float near = epsilon, far = length - epsilon;
+  const Vec3f p = a + near * direction, q = a + far * direction;
+  const Vec3f lo = p.cwiseMin(q), hi = p.cwiseMax(q);
+  // The parameter range of the segment inside a block's inflated bounds, per axis (slabs); an axis the
+  // direction hardly moves along is left to the box test above. The margin of the bounds covers the rounding.
+  const Vec3f inverse = direction.cwiseInverse();
+  for (const Block* block : focused_) {
+    if ((lo.array() > block->reach.max.array()).any() || (hi.array() < block->reach.min.array()).any()) continue;
+    float enter = near, leave = far;
+    for (int k = 0; k < 3; ++k) {
+      if (!(std::abs(direction[k]) > 1e-6f)) continue;
+      float t0 = (block->reach.min[k] - a[k]) * inverse[k], t1 = (block->reach.max[k] - a[k]) * inverse[k];
+      if (t0 > t1) std::swap(t0, t1);
+      enter = std::max(enter, t0);
+      leave = std::min(leave, t1);
+    }
+    if (enter - leave > 1e-5f * (std::abs(enter) + std::abs(leave)) + 1e-30f) continue;
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRay ray = make_ray(a, direction, epsilon, length - epsilon);
+    rtcOccluded1(block->scene, &context, &ray);
+    if (ray.tfar < 0.0f) return true;
+  }
+  return false;
+}
+
+void LocalOcclusionIndex::focus(const Aabb& box) {
+  SCANPAINT_CHECK(!dirty_, "LocalOcclusionIndex: faces changed but were not committed");
+  focused_.clear();
+  const auto meets = [&](const Block& b) {
+    return !((b.reach.min.array() > box.max.array()).any() || (b.reach.max.array() < box.min.array()).any());
+  };
+  for (const std::unique_ptr<Block>& block : blocks_)
+    if (block && meets(*block)) focused_.push_back(block.get());
+  if (fresh_block_ && meets(*fresh_block_)) focused_.push_back(fresh_block_.get());
+  focused_current_ = true;
 }
 
 void SurfaceQuery::update_faces(std::span<const std::uint32_t> faces) { impl_->update_faces(faces); }

@@ -78,28 +78,75 @@ class SurfaceQuery {
   std::unique_ptr<Impl> impl_;
 };
 
-//! Occlusion tests against a small set of a mesh's triangles, rebuilt for every use: the displacement brush's
-//! `visible` test builds one per sample from the faces near the brush (every triangle that could block a
-//! segment inside the brush), so that the mesh's SurfaceQuery need not commit the faces each sample changed.
-//! Answers exactly as a SurfaceQuery of the whole mesh does for segments whose blockers are all in the set
-//! (the same robust ray-triangle test on the same float positions).
-class TriangleSetOcclusion {
+//! Occlusion tests against a set of a mesh's faces that changes a little between uses and is kept: the
+//! displacement brush's `visible` test holds the faces near a stroke in it for the whole stroke. Faces come in
+//! as blocks (one Embree BVH each, built once and refitted when their faces change: corners moved, face
+//! rewritten in place) and as a small fresh part (faces added one by one, e.g. appended by edge splitting),
+//! rebuilt when it changes and folded into a block when it grows. Every primitive has its own three corners,
+//! copied from the mesh, so a rewritten face only moves corners and never changes a BVH's topology.
+//! Answers exactly as a SurfaceQuery of the whole mesh does for segments whose blockers are all held (the same
+//! robust ray-triangle test on the same float corners; a block is skipped only when the segment misses its
+//! inflated bounds).
+class LocalOcclusionIndex {
  public:
-  TriangleSetOcclusion();
-  ~TriangleSetOcclusion();
-  TriangleSetOcclusion(const TriangleSetOcclusion&) = delete;
-  TriangleSetOcclusion& operator=(const TriangleSetOcclusion&) = delete;
+  LocalOcclusionIndex();
+  ~LocalOcclusionIndex();
+  LocalOcclusionIndex(const LocalOcclusionIndex&) = delete;
+  LocalOcclusionIndex& operator=(const LocalOcclusionIndex&) = delete;
 
-  //! Replaces the set with these faces of `mesh` at their current positions (copied). Throws InvalidInput for
-  //! a face or vertex index out of range or a non-finite corner.
-  void assign(const Mesh& mesh, std::span<const std::uint32_t> faces);
-  //! As SurfaceQuery::occluded, against the set only. Thread-safe between assigns.
+  //! Holds nothing afterwards.
+  void clear();
+  //! Blocks are cut from what is added by a grid of cubes this wide (by face centroid), so that each is compact:
+  //! a segment visits only the blocks whose bounds it meets, and a commit refits only the blocks whose faces
+  //! changed. Applies to faces added afterwards. Throws InvalidInput for a size that is not positive and finite.
+  void set_block_size(float size);
+  //! Adds these faces of `mesh` at their current triangles as new blocks; faces already held are skipped.
+  //! Throws InvalidInput for a face or vertex index out of range or a non-finite corner (the index is then
+  //! as before the call).
+  void add_blocks(const Mesh& mesh, std::span<const std::uint32_t> faces);
+  //! Adds these faces to the fresh part (faces already held are skipped); their triangles are read at commit.
+  void add_fresh(std::span<const std::uint32_t> faces);
+  //! The triangles of these faces changed; held ones take their current triangle (faces not held are
+  //! ignored). Throws as add_block.
+  void update(const Mesh& mesh, std::span<const std::uint32_t> faces);
+  //! Releases every block whose faces all lie outside `box` (by the block's bounds).
+  void drop_outside(const Aabb& box);
+  //! Brings the BVHs up to date (refits changed blocks, rebuilds the fresh part if it changed). Queries are
+  //! refused (std::logic_error) between a change and commit() plus focus().
+  void commit(const Mesh& mesh);
+  bool holds(std::uint32_t face) const { return face < holder_.size() && holder_[face] != kNotHeld; }
+  //! The segments to test lie in this box: queries visit only the blocks whose bounds meet it. Call after
+  //! commit(); until the next change or focus, a segment outside the box may be answered wrongly.
+  void focus(const Aabb& box);
+  //! As SurfaceQuery::occluded, against the held faces only. Thread-safe between changes.
   bool occluded(const Vec3f& a, const Vec3f& b, float epsilon) const;
-  std::size_t size() const;
+  //! Faces held.
+  std::size_t size() const { return held_; }
+  std::size_t block_count() const;
+  //! Faces built into a BVH from scratch since the last call (blocks and fresh rebuilds), then resets.
+  std::size_t take_built_faces();
 
  private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  struct Block;
+  static constexpr std::uint32_t kNotHeld = ~std::uint32_t{0};
+  static constexpr std::uint32_t kFresh = kNotHeld - 1;
+  std::unique_ptr<Block> build_block(const Mesh& mesh, std::span<const std::uint32_t> faces, bool refittable);
+  void add_block(std::unique_ptr<Block> block);
+  void release_block(std::size_t index);
+  void hold(std::uint32_t face, std::uint32_t holder, std::uint32_t primitive);
+
+  std::vector<std::unique_ptr<Block>> blocks_;  // null slots are free
+  std::vector<const Block*> focused_;           // the blocks queries visit (fresh part included)
+  bool focused_current_ = false;
+  std::unique_ptr<Block> fresh_block_;          // the fresh part's BVH, null when empty
+  std::vector<std::uint32_t> fresh_;            // faces of the fresh part
+  bool fresh_dirty_ = false;
+  bool dirty_ = false;
+  std::vector<std::uint32_t> holder_;  // per face: block index, kFresh or kNotHeld
+  std::vector<std::uint32_t> prim_;    // per face held by a block: its primitive there
+  std::size_t held_ = 0;
+  std::size_t built_ = 0;
+  float block_size_ = 0;  // 0: one block per add
 };
 
 }  // namespace scanpaint

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <random>
 
 #include "core/errors.h"
@@ -345,6 +346,158 @@ TEST(Displace, VisibleOcclusionNearTheBrushEqualsTheWholeMeshIndex) {
     lower_moved += same(open.positions[v], before.positions[v]) ? 0 : 1;
   EXPECT_GT(lower_moved, 10u);
   test::expect_index_matches_rebuilt(local, 9, /*check_rays=*/true);
+}
+
+// Two planes, the lower one `gap` below the upper one: inside a tall brush but hidden behind the upper plane.
+Mesh stacked_planes(int n, float spacing, float gap) {
+  Mesh upper = scanpaint::test::grid_plane(n, n, spacing);
+  const Mesh lower = scanpaint::test::grid_plane(n, n, spacing, Vec3f(0, 0, -gap));
+  const auto offset = static_cast<std::uint32_t>(upper.vertex_count());
+  upper.positions.insert(upper.positions.end(), lower.positions.begin(), lower.positions.end());
+  for (Triangle t : lower.triangles) {
+    for (std::uint32_t& v : t) v += offset;
+    upper.triangles.push_back(t);
+  }
+  compute_vertex_normals(upper);
+  return upper;
+}
+
+// The same edits on two copies of a mesh: one canvas with the local occlusion index kept for the stroke, one
+// with the whole mesh's ray index (the independent truth). After every step both meshes are compared bit for bit.
+class TwinCanvases {
+ public:
+  TwinCanvases(const Mesh& mesh, const Brush& brush) : local_mesh_(mesh), whole_mesh_(mesh) {
+    local_ = std::make_unique<Canvas>(local_mesh_, brush);
+    CanvasOptions whole;
+    whole.local_displacement_occlusion = false;
+    whole_ = std::make_unique<Canvas>(whole_mesh_, brush, whole);
+  }
+  TwinCanvases(const TwinCanvases&) = delete;
+  TwinCanvases& operator=(const TwinCanvases&) = delete;
+  void paint(const BrushPose& pose) {
+    local_->paint(pose);
+    whole_->paint(pose);
+  }
+  void end_stroke() {
+    local_->end_stroke();
+    whole_->end_stroke();
+  }
+  void undo() {
+    local_->undo();
+    whole_->undo();
+  }
+  void redo() {
+    local_->redo();
+    whole_->redo();
+  }
+  ::testing::AssertionResult same() const {
+    if (!test::same_bytes(local_mesh_.positions, whole_mesh_.positions))
+      return ::testing::AssertionFailure() << "positions differ";
+    if (!(local_mesh_.triangles == whole_mesh_.triangles)) return ::testing::AssertionFailure() << "triangles differ";
+    if (!test::same_bytes(local_mesh_.normals, whole_mesh_.normals))
+      return ::testing::AssertionFailure() << "normals differ";
+    return ::testing::AssertionSuccess();
+  }
+  Canvas& local() { return *local_; }
+  const Mesh& local_mesh() const { return local_mesh_; }
+
+ private:
+  Mesh local_mesh_, whole_mesh_;
+  std::unique_ptr<Canvas> local_, whole_;
+};
+
+bool lower_plane_untouched(const Mesh& mesh, const Mesh& start) {
+  for (std::size_t v = start.vertex_count() / 2; v < start.vertex_count(); ++v)
+    if (!same(mesh.positions[v], start.positions[v])) return false;
+  return true;
+}
+
+// A stroke that wanders and jumps sideways leaves the box the local index covers again and again: the index
+// grows (builds the faces of the new area, drops blocks far behind) and still answers as the whole mesh's
+// index, sample by sample; the hidden plane never moves.
+TEST(Displace, VisibleOcclusionStrokeLeavingTheIndexedBoxEqualsTheWholeMeshIndex) {
+  const Mesh start = stacked_planes(48, 0.05f, 0.08f);
+  Brush brush = displace_brush(0.25f, 0.003f, 1, 0.07f);
+  brush.occlusion = Occlusion::visible;
+  TwinCanvases twins(start, brush);
+  std::size_t grown = 0, splits = 0;
+  for (int i = 0; i < 140; ++i) {
+    const float s = static_cast<float>(i);
+    // Slow along x, a sine across y, and every 17th sample a jump of a brush radius across.
+    const float y = 1.1f + 0.45f * std::sin(0.11f * s) + ((i / 17) % 2 == 1 ? 0.25f : 0.0f);
+    const Vec3f tip(0.3f + 0.012f * s, y, 0.22f);
+    twins.paint(BrushPose::pointing(tip, Vec3f(0.15f * std::cos(0.2f * s), 0.1f, -1.0f).normalized()));
+    if (i > 0 && twins.local().last_stats().occlusion_built > 0) ++grown;
+    splits += twins.local().last_stats().splits;
+    ASSERT_TRUE(twins.same()) << "sample " << i;
+    ASSERT_GT(twins.local().last_stats().occlusion_faces, 0u) << "sample " << i;
+  }
+  EXPECT_GT(grown, 10u);
+  EXPECT_GT(splits, 20u);
+  twins.end_stroke();
+  ASSERT_TRUE(twins.same());
+  EXPECT_TRUE(lower_plane_untouched(twins.local_mesh(), start));
+  test::expect_index_matches_rebuilt(twins.local(), 3, /*check_rays=*/true);
+}
+
+// A split limit below the plane's edge length: the stroke splits hundreds of edges, whose appended faces go to
+// the index's fresh part and, past 512, into blocks; the answers stay those of the whole mesh's index.
+TEST(Displace, VisibleOcclusionSplitHeavyStrokeEqualsTheWholeMeshIndex) {
+  const Mesh start = stacked_planes(28, 0.05f, 0.08f);
+  Brush brush = displace_brush(0.3f, 0.003f, 1, 0.04f);
+  brush.occlusion = Occlusion::visible;
+  TwinCanvases twins(start, brush);
+  std::size_t splits = 0;
+  for (int i = 0; i < 80; ++i) {
+    const float s = static_cast<float>(i);
+    const Vec3f tip(0.5f + 0.005f * s, 0.6f + 0.003f * s, 0.2f);
+    twins.paint(BrushPose::pointing(tip, Vec3f(0.05f, -0.08f, -1.0f).normalized()));
+    splits += twins.local().last_stats().splits;
+    ASSERT_TRUE(twins.same()) << "sample " << i;
+  }
+  EXPECT_GT(splits, 400u);  // over 800 appended faces: the fresh part folds
+  EXPECT_EQ(twins.local_mesh().face_count(), start.face_count() + 2 * splits);
+  twins.end_stroke();
+  ASSERT_TRUE(twins.same());
+  EXPECT_TRUE(lower_plane_untouched(twins.local_mesh(), start));
+}
+
+// Undo and redo in the middle of strokes: the local index starts over with each stroke (undo ends the one in
+// progress) and follows the mesh as undo and redo left it.
+TEST(Displace, VisibleOcclusionWithUndoInTheMiddleEqualsTheWholeMeshIndex) {
+  Mesh start = stacked_planes(32, 0.05f, 0.08f);
+  start.ensure_colors();  // as the canvas gives them
+  Brush brush = displace_brush(0.28f, 0.004f, 1, 0.065f);
+  brush.occlusion = Occlusion::visible;
+  TwinCanvases twins(start, brush);
+  int sample = 0;
+  const auto stroke = [&](int samples) {
+    for (int i = 0; i < samples; ++i, ++sample) {
+      const float s = static_cast<float>(sample);
+      const Vec3f tip(0.4f + 0.02f * s, 0.7f + 0.3f * std::sin(0.3f * s), 0.25f);
+      twins.paint(BrushPose::pointing(tip, Vec3f(0.0f, 0.1f, -1.0f).normalized()));
+      ASSERT_TRUE(twins.same()) << "sample " << sample;
+    }
+  };
+  stroke(15);
+  twins.undo();  // ends the stroke, then undoes it
+  ASSERT_TRUE(twins.same());
+  stroke(12);
+  twins.undo();
+  twins.redo();
+  ASSERT_TRUE(twins.same());
+  stroke(12);  // a new stroke over the redone one
+  twins.undo();
+  twins.undo();
+  ASSERT_TRUE(twins.same());
+  twins.redo();
+  stroke(10);
+  twins.end_stroke();
+  ASSERT_TRUE(twins.same());
+  EXPECT_GT(twins.local_mesh().face_count(), start.face_count());
+  while (twins.local().can_undo()) twins.undo();
+  ASSERT_TRUE(twins.same());
+  expect_bitwise_equal(twins.local_mesh(), start);
 }
 
 // Found by the paint soak: a displacement stroke that split edges, undone; then a brush that paints lighting

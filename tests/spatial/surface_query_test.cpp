@@ -326,6 +326,119 @@ TEST(SurfaceQueryUpdate, RefitFollowsMovedPositionsAndRebuildFollowsNewTriangles
   EXPECT_NEAR(query.closest_point(p)->distance, 1.5f, 1e-6f);
 }
 
+// The local occlusion index against the whole mesh's index, every face held: in many small blocks, then with
+// corners moved (refit), faces rewritten in place and faces appended (the fresh part, folded into blocks once
+// it passes 512 faces). Each time, segment by segment, both answer the same.
+TEST(LocalOcclusionIndex, AgreesWithTheWholeMeshIndexThroughMovesRewritesAndAppends) {
+  Mesh mesh = test::icosphere(3);
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> bump(-0.08f, 0.08f), coordinate(-1.3f, 1.3f), unit(0.0f, 1.0f);
+  for (Vec3f& p : mesh.positions) p *= 1.0f + bump(rng);
+  LocalOcclusionIndex local;
+  local.set_block_size(0.35f);
+  std::vector<std::uint32_t> all(mesh.face_count());
+  for (std::uint32_t f = 0; f < all.size(); ++f) all[f] = f;
+  local.add_blocks(mesh, all);
+  local.add_blocks(mesh, all);  // already held: nothing happens
+  EXPECT_EQ(local.size(), mesh.face_count());
+  EXPECT_GT(local.block_count(), 8u);
+  EXPECT_EQ(local.take_built_faces(), mesh.face_count());
+  Aabb everywhere;
+  everywhere.extend(Vec3f::Constant(-2.0f));
+  everywhere.extend(Vec3f::Constant(2.0f));
+  const auto compare = [&](const char* stage) {
+    local.commit(mesh);
+    local.focus(everywhere);
+    const SurfaceQuery whole(mesh);
+    std::size_t blocked = 0, open = 0;
+    for (int i = 0; i < 4000; ++i) {
+      Vec3f a, b;
+      if (i % 2 == 0) {
+        a = Vec3f(coordinate(rng), coordinate(rng), coordinate(rng));
+        b = Vec3f(coordinate(rng), coordinate(rng), coordinate(rng));
+      } else {
+        // From a vertex along the surface to another one nearby: grazing segments through shared edges.
+        const auto v = static_cast<std::size_t>(unit(rng) * static_cast<float>(mesh.vertex_count() - 1));
+        const auto w = static_cast<std::size_t>(unit(rng) * static_cast<float>(mesh.vertex_count() - 1));
+        a = mesh.positions[v] * 1.02f;
+        b = mesh.positions[v] + 0.3f * (mesh.positions[w] - mesh.positions[v]);
+      }
+      const bool expected = whole.occluded(a, b, 0.01f);
+      ASSERT_EQ(local.occluded(a, b, 0.01f), expected) << stage << ", segment " << i;
+      (expected ? blocked : open) += 1;
+    }
+    EXPECT_GT(blocked, 500u) << stage;
+    EXPECT_GT(open, 500u) << stage;
+  };
+  compare("built");
+
+  // Corners moved: the faces of 300 vertices take their new triangles.
+  std::vector<std::vector<std::uint32_t>> faces_of(mesh.vertex_count());
+  for (std::uint32_t f = 0; f < mesh.face_count(); ++f)
+    for (const std::uint32_t v : mesh.triangles[f]) faces_of[v].push_back(f);
+  std::vector<std::uint32_t> changed;
+  for (int i = 0; i < 300; ++i) {
+    const auto v = static_cast<std::size_t>(unit(rng) * static_cast<float>(mesh.vertex_count() - 1));
+    mesh.positions[v] += Vec3f(bump(rng), bump(rng), bump(rng));
+    changed.insert(changed.end(), faces_of[v].begin(), faces_of[v].end());
+  }
+  local.update(mesh, changed);
+  EXPECT_EQ(local.take_built_faces(), 0u);  // a refit, no build
+  compare("moved");
+
+  // Faces split: (a, b, c) becomes (a, m, c) in place and (m, b, c) appended, m a little off the edge's middle.
+  for (int round = 0; round < 3; ++round) {
+    std::vector<std::uint32_t> rewritten, appended;
+    for (int i = 0; i < 250; ++i) {
+      const auto f = static_cast<std::uint32_t>(unit(rng) * static_cast<float>(mesh.face_count() - 1));
+      const Triangle t = mesh.triangles[f];
+      const auto m = static_cast<std::uint32_t>(mesh.vertex_count());
+      mesh.positions.push_back(0.5f * (mesh.positions[t[0]] + mesh.positions[t[1]]) +
+                               Vec3f(bump(rng), bump(rng), bump(rng)) * 0.2f);
+      mesh.triangles[f] = Triangle{t[0], m, t[2]};
+      mesh.triangles.push_back(Triangle{m, t[1], t[2]});
+      rewritten.push_back(f);
+      appended.push_back(static_cast<std::uint32_t>(mesh.face_count() - 1));
+    }
+    local.update(mesh, rewritten);
+    local.add_fresh(appended);
+    EXPECT_EQ(local.size(), mesh.face_count());
+    compare(round == 0 ? "split once" : "split again");
+  }
+
+  // Blocks wholly outside a box go; every face meeting the box stays held.
+  Aabb half;
+  half.extend(Vec3f(0.2f, -2.0f, -2.0f));
+  half.extend(Vec3f(2.0f, 2.0f, 2.0f));
+  const std::size_t before = local.size();
+  local.drop_outside(half);
+  EXPECT_LT(local.size(), before);
+  for (std::uint32_t f = 0; f < mesh.face_count(); ++f) {
+    Aabb box;
+    for (const std::uint32_t v : mesh.triangles[f]) box.extend(mesh.positions[v]);
+    if (box.max.x() >= 0.2f) {
+      ASSERT_TRUE(local.holds(f)) << f;
+    }
+  }
+
+  // Refusals: an index out of range leaves the index as it was; a query before commit and focus.
+  const std::uint32_t missing[] = {static_cast<std::uint32_t>(mesh.face_count() + 5)};
+  EXPECT_THROW(local.add_blocks(mesh, missing), InvalidInput);
+  EXPECT_LT(local.size(), before);
+  EXPECT_THROW(local.set_block_size(0.0f), InvalidInput);
+  local.commit(mesh);
+  local.focus(everywhere);
+  std::uint32_t held = 0;
+  while (!local.holds(held)) ++held;
+  const std::uint32_t one[] = {held};
+  mesh.positions[mesh.triangles[held][0]].x() += 0.01f;
+  local.update(mesh, one);
+  EXPECT_THROW((void)local.occluded(Vec3f::Zero(), Vec3f::Ones(), 0.0f), std::logic_error);
+  local.clear();
+  EXPECT_EQ(local.size(), 0u);
+  EXPECT_FALSE(local.holds(0));
+}
+
 TEST(SurfaceQueryErrors, EmptyMeshesAndBadInput) {
   Mesh empty;
   empty.positions = {{0, 0, 0}};
