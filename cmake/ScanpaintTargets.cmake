@@ -67,19 +67,32 @@ function(scanpaint_add_library name)
 endfunction()
 
 # scanpaint_add_test(core SOURCES mesh_test.cpp DEPS scanpaint::core) creates the test runner
-# test_core and registers each of its tests with ctest. RESOURCE_LOCK name: ctest never runs two of these
-# tests at once (for tests that share something, such as X servers started through xvfb-run).
+# test_core and registers its tests with ctest, one ctest test per GoogleTest suite
+# (cmake/ScanpaintListTests.cmake says why). RESOURCE_LOCK name: ctest never runs two of these tests at once
+# (for tests that share something, such as X servers started through xvfb-run); LOCKED_SUITES limits it to
+# those suites. SPLIT_SUITES: suites whose tests are registered one by one, so that their long tests run in
+# parallel.
+set(SCANPAINT_LIST_TESTS_SCRIPT ${CMAKE_CURRENT_LIST_DIR}/ScanpaintListTests.cmake)
 function(scanpaint_add_test name)
-  cmake_parse_arguments(ARG "" "RESOURCE_LOCK" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "RESOURCE_LOCK" "SOURCES;DEPS;SPLIT_SUITES;LOCKED_SUITES" ${ARGN})
   add_executable(test_${name} ${ARG_SOURCES})
   target_link_libraries(test_${name} PRIVATE ${ARG_DEPS} scanpaint_test_support GTest::gtest GTest::gtest_main GTest::gmock)
   scanpaint_target_defaults(test_${name})
   scanpaint_precompile_headers(test_${name} TEST)
-  set(properties LABELS ${name})
-  if(ARG_RESOURCE_LOCK)
-    list(APPEND properties RESOURCE_LOCK ${ARG_RESOURCE_LOCK})
-  endif()
-  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
+  set(ctest_file ${CMAKE_CURRENT_BINARY_DIR}/test_${name}_tests.cmake)
+  string(REPLACE ";" "," split_suites "${ARG_SPLIT_SUITES}")
+  string(REPLACE ";" "," locked_suites "${ARG_LOCKED_SUITES}")
+  add_custom_command(TARGET test_${name} POST_BUILD BYPRODUCTS ${ctest_file}
+    COMMAND ${CMAKE_COMMAND} -D TEST_EXECUTABLE=$<TARGET_FILE:test_${name}> -D CTEST_FILE=${ctest_file}
+            -D LABEL=${name} -D RESOURCE_LOCK=${ARG_RESOURCE_LOCK} -D LOCKED_SUITES=${locked_suites}
+            -D SPLIT_SUITES=${split_suites}
+            -D WORKING_DIRECTORY=${CMAKE_CURRENT_BINARY_DIR} -P ${SCANPAINT_LIST_TESTS_SCRIPT}
+    VERBATIM)
+  set(include_file ${CMAKE_CURRENT_BINARY_DIR}/test_${name}_include.cmake)
+  file(WRITE ${include_file}
+       "if(EXISTS [==[${ctest_file}]==])\n  include([==[${ctest_file}]==])\nelse()\n"
+       "  add_test(test_${name}_NOT_BUILT test_${name}_NOT_BUILT)\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${include_file})
 endfunction()
 
 function(scanpaint_add_benchmark name)

@@ -12,7 +12,9 @@ scanpaint_add_test(app
     window_test.cpp
   DEPS scanpaint::app scanpaint::io PkgConfig::IMGUI
   # The window tests start X servers (xvfb-run): started together, they fail to open their displays.
-  RESOURCE_LOCK x_display)
+  RESOURCE_LOCK x_display LOCKED_SUITES PainterWindow
+  # The headless demo is long; the rest of its suite runs beside it.
+  SPLIT_SUITES Demo)
 if(TARGET scanpaint)
   add_dependencies(test_app scanpaint)
 endif()

@@ -10,7 +10,9 @@ scanpaint_add_test(registration
     registration_file_test.cpp
     sample_screening_test.cpp
     synthetic_case.cpp
-  DEPS scanpaint::registration scanpaint::io nlohmann_json::nlohmann_json)
+  DEPS scanpaint::registration scanpaint::io nlohmann_json::nlohmann_json
+  # The twenty-rotation shards and the other bunny alignments take 5-30 s each: run them in parallel.
+  SPLIT_SUITES CoarseAlignment)
 # cmd_register_test runs the built `scanpaint register`.
 if(TARGET scanpaint)
   target_sources(test_registration PRIVATE cmd_register_test.cpp)
