@@ -96,7 +96,7 @@ void run_stroke(benchmark::State& state, const Scene& s, const Brush& brush, std
   std::vector<double> ms;
   ms.reserve(1 << 16);
   std::size_t i = 0, in_stroke = 0, in_volume = 0, changed = 0, samples = 0, candidates = 0, substeps = 0, rays = 0,
-              splits = 0, occlusion_faces = 0;
+              splits = 0, occlusion_faces = 0, occlusion_built = 0;
   for (auto _ : state) {
     if (in_stroke == stroke_samples) {
       state.PauseTiming();
@@ -120,6 +120,7 @@ void run_stroke(benchmark::State& state, const Scene& s, const Brush& brush, std
     rays += canvas.last_stats().rays;
     splits += canvas.last_stats().splits;
     occlusion_faces += canvas.last_stats().occlusion_faces;
+    occlusion_built += canvas.last_stats().occlusion_built;
   }
   state.counters["median_ms"] = percentile(ms, 0.5);
   state.counters["p99_ms"] = percentile(ms, 0.99);
@@ -130,8 +131,10 @@ void run_stroke(benchmark::State& state, const Scene& s, const Brush& brush, std
   state.counters["rays"] = static_cast<double>(rays) / static_cast<double>(samples);
   state.counters["triangles"] = static_cast<double>(mesh.face_count());
   state.counters["splits"] = static_cast<double>(splits) / static_cast<double>(samples);
-  if (occlusion_faces > 0)
+  if (occlusion_faces > 0) {
     state.counters["occlusion_faces"] = static_cast<double>(occlusion_faces) / static_cast<double>(samples);
+    state.counters["occlusion_built"] = static_cast<double>(occlusion_built) / static_cast<double>(samples);
+  }
 }
 
 Brush sphere(float radius, Fill fill, Occlusion occlusion) {
@@ -291,9 +294,9 @@ void BM_DisplaceStrokeGlue(benchmark::State& state) {
 }
 BENCHMARK(BM_DisplaceStrokeGlue)->Arg(0)->Arg(2)->Unit(benchmark::kMicrosecond)->Iterations(3000);
 
-// The same with `visible` occlusion: Arg 1 is 1 for the rays against the faces near the brush (rebuilt each
-// sample, the default), 0 for the rays against the whole mesh's ray index (its overlay of changed faces
-// committed before each sample, as before).
+// The same with `visible` occlusion: Arg 1 is 1 for the rays against the local occlusion index of the stroke
+// (the faces near the brush, kept, refitted and grown from sample to sample: the default), 0 for the rays
+// against the whole mesh's ray index (its overlay of changed faces committed before each sample).
 void BM_DisplaceStrokeVisible(benchmark::State& state) {
   const Scene& s = scene(static_cast<int>(state.range(0)));
   Brush brush = displace_brush(s, false);
