@@ -106,6 +106,28 @@ std::vector<std::vector<Eigen::Vector3d>> read_strokes_csv(const std::filesystem
   return parse_strokes_csv(std::string_view(file.bytes().data(), file.bytes().size()), path);
 }
 
+std::vector<double> stroke_start_times_s(const HandScript& script, double inches_per_mesh_unit) {
+  if (!(inches_per_mesh_unit > 0) || !std::isfinite(inches_per_mesh_unit))
+    throw InvalidInput("strokes: inches per mesh unit must be positive");
+  if (!(script.stroke_speed_in_s > 0) || !std::isfinite(script.stroke_speed_in_s))
+    throw InvalidInput("strokes: the stroke speed must be positive");
+  std::vector<double> starts;
+  starts.reserve(script.strokes.size() + 1);
+  double t = 0;
+  for (const auto& stroke : script.strokes) {
+    if (stroke.size() < 2) throw InvalidInput("virtual world: a stroke needs at least two points");
+    double length = 0;
+    for (std::size_t i = 0; i < stroke.size(); ++i) {
+      if (!stroke[i].allFinite()) throw InvalidInput("virtual world: a stroke point is not finite");
+      if (i) length += (stroke[i] - stroke[i - 1]).norm();
+    }
+    starts.push_back(t);
+    t += script.approach_s + length * inches_per_mesh_unit / script.stroke_speed_in_s + script.lift_s;
+  }
+  starts.push_back(t);
+  return starts;
+}
+
 Similarity random_placement(const Mesh& mesh, double inches_per_mesh_unit, std::uint64_t seed) {
   if (!(inches_per_mesh_unit > 0) || !std::isfinite(inches_per_mesh_unit)) {
     throw InvalidInput("placement: inches per mesh unit must be positive");
@@ -205,13 +227,9 @@ VirtualWorld::VirtualWorld(Mesh mesh, const Similarity& mesh_from_tracker, HandS
     }
     case HandScript::Kind::strokes: {
       if (script_.strokes.empty()) throw InvalidInput("virtual world: no strokes");
-      double t = 0;
+      stroke_starts_s_ = stroke_start_times_s(script_, tracker_from_mesh0_.scale);
       for (const auto& stroke : script_.strokes) {
-        if (stroke.size() < 2) throw InvalidInput("virtual world: a stroke needs at least two points");
-        double length = 0;
         for (std::size_t i = 0; i < stroke.size(); ++i) {
-          if (!stroke[i].allFinite()) throw InvalidInput("virtual world: a stroke point is not finite");
-          if (i) length += (stroke[i] - stroke[i - 1]).norm();
           // The normal of the nearest vertex: strokes are short lists, a brute-force search is enough.
           std::size_t best = 0;
           double best_d = INFINITY;
@@ -225,11 +243,8 @@ VirtualWorld::VirtualWorld(Mesh mesh, const Similarity& mesh_from_tracker, HandS
           }
           stroke_normals_.push_back(vertex_normal(static_cast<std::uint32_t>(best)));
         }
-        stroke_starts_s_.push_back(t);
-        t += script_.approach_s + length * tracker_from_mesh0_.scale / script_.stroke_speed_in_s + script_.lift_s;
       }
-      stroke_starts_s_.push_back(t);
-      duration_s_ = t;
+      duration_s_ = stroke_starts_s_.back();
       break;
     }
     case HandScript::Kind::pivot:

@@ -77,6 +77,13 @@ struct WorldOptions {
 std::vector<std::vector<Eigen::Vector3d>> parse_strokes_csv(std::string_view text, const std::filesystem::path& name);
 std::vector<std::vector<Eigen::Vector3d>> read_strokes_csv(const std::filesystem::path& path);
 
+//! When each stroke of a strokes script starts, for an object placed at `inches_per_mesh_unit`: stroke k
+//! hovers for approach_s from starts[k], is traced at stroke_speed_in_s with the button held, then hovers
+//! for lift_s until starts[k + 1]; the last element is the script's end. (A scripted object move between
+//! strokes k - 1 and k fits in [starts[k] - lift_s, starts[k] + approach_s].) Throws InvalidInput for a
+//! stroke of fewer than two points, a non-finite point, or a non-positive speed or scale.
+std::vector<double> stroke_start_times_s(const HandScript& script, double inches_per_mesh_unit);
+
 //! A random placement of the mesh in the tracker frame: a uniformly random rotation, the object's centre
 //! 12–24 in from the source in its +X hemisphere, scaled by inches_per_mesh_unit. Returns mesh_from_tracker.
 Similarity random_placement(const Mesh& mesh, double inches_per_mesh_unit, std::uint64_t seed);

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <numbers>
 
@@ -107,6 +109,70 @@ TEST(ObjectMove, TheHandTouchesTheMovedObjectAndTheReferenceUndoesTheMove) {
   }
   EXPECT_EQ(checked, 400u);
   EXPECT_GT(largest_move, 1.0);  // the object did move under the hand (inches)
+}
+
+// stroke_start_times_s: straight strokes of known length at 4 in per mesh unit, 2 in/s; a move placed in
+// the gap it gives between two strokes happens with the button up, and every pressed tip, mapped back
+// through the object's placement at that moment, lies on the planned stroke.
+TEST(ObjectMove, AMoveBetweenStrokesLeavesTheTracedStrokesOnTheMesh) {
+  HandScript script;
+  script.kind = HandScript::Kind::strokes;
+  script.stroke_speed_in_s = 2;
+  // On the unit sphere: two arcs, as polylines of 20 points (lengths by the chords).
+  for (const double z : {0.3, -0.2}) {
+    std::vector<Eigen::Vector3d> arc;
+    const double ring = std::sqrt(1 - z * z);
+    for (int i = 0; i < 20; ++i) {
+      const double a = 0.08 * i;
+      arc.emplace_back(ring * std::cos(a), ring * std::sin(a), z);
+    }
+    script.strokes.push_back(arc);
+  }
+  const std::vector<double> starts = stroke_start_times_s(script, 4.0);
+  ASSERT_EQ(starts.size(), 3u);
+  EXPECT_EQ(starts[0], 0.0);
+  for (std::size_t k = 0; k < 2; ++k) {
+    double length = 0;
+    for (std::size_t i = 1; i < 20; ++i) length += (script.strokes[k][i] - script.strokes[k][i - 1]).norm();
+    EXPECT_NEAR(starts[k + 1] - starts[k], script.approach_s + 4.0 * length / 2.0 + script.lift_s, 1e-12) << k;
+  }
+  ObjectMove move = object_move_quarter_turn();
+  move.start_s = starts[1] - script.lift_s;
+  move.duration_s = script.lift_s + script.approach_s;
+  const VirtualWorld world = object_move_world(move, script);
+  EXPECT_NEAR(world.script_duration_s(), starts[2], 1e-12);
+  std::size_t pressed_before = 0, pressed_after = 0;
+  for (double t = 0; t < starts[2]; t += 1.0 / 500) {
+    const HandState hand = world.hand(t);
+    const bool moving = t > move.start_s && t < move.start_s + move.duration_s;
+    if (moving) {
+      EXPECT_FALSE(hand.pressed) << t;
+    }
+    if (!hand.pressed) continue;
+    ++(t < move.start_s ? pressed_before : pressed_after);
+    const std::size_t k = t < starts[1] ? 0 : 1;
+    const Eigen::Vector3d tip = world.tracker_from_mesh(t).inverse().apply(hand.tip);
+    double nearest = INFINITY;
+    for (std::size_t i = 1; i < 20; ++i) {
+      const Eigen::Vector3d a = script.strokes[k][i - 1], b = script.strokes[k][i];
+      const double f = std::clamp((tip - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+      nearest = std::min(nearest, (a + f * (b - a) - tip).norm());
+    }
+    EXPECT_LT(nearest, 1e-9) << t;
+  }
+  EXPECT_GT(pressed_before, 100u);
+  EXPECT_GT(pressed_after, 100u);
+  // The object did turn between the strokes.
+  EXPECT_NEAR(world.tracker_from_mesh(0).rotation.angularDistance(world.tracker_from_mesh(starts[2]).rotation),
+              std::numbers::pi / 2, 1e-9);
+
+  HandScript bad = script;
+  bad.strokes[1].resize(1);
+  EXPECT_THROW(stroke_start_times_s(bad, 4.0), InvalidInput);
+  EXPECT_THROW(stroke_start_times_s(script, 0.0), InvalidInput);
+  bad = script;
+  bad.stroke_speed_in_s = -1;
+  EXPECT_THROW(stroke_start_times_s(bad, 4.0), InvalidInput);
 }
 
 TEST(ObjectMove, RefusesUnusableMoves) {
