@@ -56,6 +56,7 @@ json tracker_to_json(const TrackerSettings& t) {
             {"device", t.device},
             {"baud", t.baud},
             {"stylus_station", t.stylus_station},
+            {"reference_station", nullptr},
             {"units", std::string(to_string(t.units))},
             {"tip_offset", nullptr},
             {"filter",
@@ -74,6 +75,12 @@ json tracker_to_json(const TrackerSettings& t) {
                           {"rate_hz", finite(v.rate_hz, "rate_hz")},
                           {"noise_in", finite(v.noise_in, "noise_in")},
                           {"seed", v.seed}};
+  if (const std::optional<int> r = t.reference_station) {
+    if (*r < 1 || *r > 64 || *r == t.stylus_station)
+      throw InvalidInput("tracker setting reference_station " + std::to_string(*r) +
+                         " must be 1..64 and differ from the stylus station");
+    j["reference_station"] = *r;
+  }
   if (t.tip_offset) {
     if (!t.tip_offset->allFinite()) throw InvalidInput("tracker setting tip_offset is not finite");
     j["tip_offset"] = {(*t.tip_offset)[0], (*t.tip_offset)[1], (*t.tip_offset)[2]};
@@ -140,6 +147,14 @@ TrackerSettings tracker_from_json(const json& j, const MetaReader& m) {
   t.baud = m.integer(m.field(j, "baud", "tracker."), "tracker.baud");
   t.stylus_station = m.integer(m.field(j, "stylus_station", "tracker."), "tracker.stylus_station");
   if (t.stylus_station < 1 || t.stylus_station > 64) m.fail("tracker.stylus_station", "must be 1..64");
+  // Added within version 2: absent reads as none.
+  if (const auto it = j.find("reference_station"); it != j.end() && !it->is_null()) {
+    const int station = m.integer(*it, "tracker.reference_station");
+    if (station < 1 || station > 64) m.fail("tracker.reference_station", "must be null or 1..64");
+    if (station == t.stylus_station)
+      m.fail("tracker.reference_station", "must differ from the stylus station " + std::to_string(station));
+    t.reference_station = station;
+  }
   try {
     t.units = parse_length_unit(m.string(m.field(j, "units", "tracker."), "tracker.units"));
   } catch (const InvalidInput& e) {

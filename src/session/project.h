@@ -58,6 +58,10 @@ struct TrackerSettings {
   std::string device;
   int baud = 115200;
   int stylus_station = 1;
+  //! The station of a sensor fixed to the object (paint/live_path.h), none: the stylus as the tracker
+  //! reports it. META key "reference_station" (null or a station; added within version 2: a file without
+  //! it reads none).
+  std::optional<int> reference_station;
   LengthUnit units = LengthUnit::in;
   //! Stylus tip in the sensor frame, tracker units (from calibrate-tip).
   std::optional<Eigen::Vector3d> tip_offset;

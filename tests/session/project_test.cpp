@@ -334,7 +334,49 @@ TEST(Project, VersionOneFilesStillOpen) {
   const TrackerSettings defaults;
   EXPECT_EQ(p.tracker.replay_speed, defaults.replay_speed);
   EXPECT_EQ(p.tracker.virtual_fastrak.scan_count, defaults.virtual_fastrak.scan_count);
+  EXPECT_FALSE(p.tracker.reference_station) << "a file without the key has no reference station";
   EXPECT_GT(p.mesh.vertex_count(), 0u);
+}
+
+// The tracker panel's reference station (a sensor fixed to the object): kept, absent when none, checked.
+TEST(Project, TheReferenceStationRoundTripsAndIsChecked) {
+  Project p = sample_project();
+  p.tracker.stylus_station = 3;
+  p.tracker.reference_station = 2;
+  const Project q = decode_project(encode_project(p), "p.scanpaint");
+  EXPECT_EQ(q.tracker.stylus_station, 3);
+  EXPECT_EQ(q.tracker.reference_station, std::optional<int>(2));
+  p.tracker.reference_station.reset();
+  EXPECT_FALSE(decode_project(encode_project(p), "p.scanpaint").tracker.reference_station);
+  // The journal's settings record carries it too.
+  p.tracker.reference_station = 4;
+  Project settings_only = sample_project();
+  decode_settings(encode_settings(p), "journal", settings_only);
+  EXPECT_EQ(settings_only.tracker.reference_station, std::optional<int>(4));
+
+  // The stylus's own station, or one out of range, cannot be written, and is named when read.
+  for (const int bad : {3, 0, 65}) {
+    SCOPED_TRACE(bad);
+    p.tracker.reference_station = bad;
+    EXPECT_THROW(encode_project(p), InvalidInput);
+  }
+  p.tracker.reference_station = 2;
+  std::string text = encode_settings(p);
+  const std::string key = "\"reference_station\":2";
+  const std::size_t at = text.find(key);
+  ASSERT_NE(at, std::string::npos) << text;
+  for (const char* bad : {"3", "0", "\"two\"", "2.5"}) {
+    SCOPED_TRACE(bad);
+    std::string edited = text;
+    edited.replace(at, key.size(), std::string("\"reference_station\":") + bad);
+    Project target = sample_project();
+    try {
+      decode_settings(edited, "journal", target);
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const IoError& e) {
+      EXPECT_NE(std::string(e.what()).find("tracker.reference_station"), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace
