@@ -169,11 +169,62 @@ void Gui::draw(Painter& painter, TrackerSession& tracker) {
 }
 
 void Gui::sync_tracker_settings(const Painter& painter) {
-  // A newly opened project brings its tracker settings to the panel.
+  // A newly opened project brings its tracker settings to the panel (only its stations when it has no
+  // source yet: the panel keeps the device it shows).
   if (painter.document_generation() == tracker_settings_generation_) return;
   tracker_settings_generation_ = painter.document_generation();
-  if (const session::TrackerSettings* project = painter.project_tracker(); project && project->source != "none")
+  const session::TrackerSettings* project = painter.project_tracker();
+  if (!project) return;
+  if (project->source != "none") {
     tracker_settings = from_project_settings(*project);
+  } else {
+    tracker_settings.stylus_station = project->stylus_station;
+    tracker_settings.reference_station = project->reference_station;
+  }
+}
+
+void Gui::choose_tracker_stations(Painter& painter, int stylus, std::optional<int> reference) {
+  // The painter keeps the choice in the project too.
+  if (!painter.set_tracker_stations(stylus, reference)) return;  // it said why
+  tracker_settings.stylus_station = stylus;
+  tracker_settings.reference_station = reference;
+  painter.messages().info("tracker: stylus on station " + std::to_string(stylus) +
+                          (reference ? ", the object's sensor on station " + std::to_string(*reference)
+                                     : std::string(", no sensor on the object")));
+}
+
+void Gui::draw_station_choice(Painter& painter, const TrackerSession& tracker) {
+  // The painter's stations are the truth (a project sets them on opening); the panel shows them.
+  const int stylus = painter.live_path().config().stylus_station;
+  const std::optional<int> reference = painter.live_path().config().reference_station;
+  constexpr int kStations = 4;  // a Fastrak's; other sources map their sensors onto the same two roles
+  ImGui::Text("stylus station   ");
+  for (int i = 1; i <= kStations; ++i) {
+    ImGui::SameLine();
+    ImGui::BeginDisabled(reference == i);
+    const std::string label = std::to_string(i) + "###stylus_" + std::to_string(i);
+    // Disabled items can still be activated (keyboard navigation): the check is repeated here.
+    if (ImGui::RadioButton(label.c_str(), stylus == i) && stylus != i && reference != i)
+      choose_tracker_stations(painter, i, reference);
+    ImGui::EndDisabled();
+  }
+  ImGui::Text("object's sensor  ");
+  ImGui::SameLine();
+  if (ImGui::RadioButton("none###reference_none", !reference) && reference)
+    choose_tracker_stations(painter, stylus, std::nullopt);
+  for (int i = 1; i <= kStations; ++i) {
+    ImGui::SameLine();
+    ImGui::BeginDisabled(stylus == i);
+    const std::string label = std::to_string(i) + "###reference_" + std::to_string(i);
+    if (ImGui::RadioButton(label.c_str(), reference == i) && reference != i && stylus != i)
+      choose_tracker_stations(painter, stylus, i);
+    ImGui::EndDisabled();
+  }
+  if (reference) {
+    ImGui::TextDisabled("the object may be moved after registering");
+    if (painter.live_path().paused()) ImGui::TextColored(kWarningColor, "%s", painter.live_path().pause_message().c_str());
+  }
+  if (tracker.running()) ImGui::TextDisabled("a running source reads new stations once restarted");
 }
 
 void Gui::draw_recovery(Painter& painter) {
@@ -391,9 +442,13 @@ void Gui::draw_tracker_panel(Painter& painter, TrackerSession& tracker) {
       ImGui::Checkbox("loop", &s.replay_loop);
       break;
   }
+  draw_station_choice(painter, tracker);
   if (!tracker.running()) {
     if (ImGui::Button("start")) {
       try {
+        // The source reads the stations the painter uses.
+        s.stylus_station = painter.live_path().config().stylus_station;
+        s.reference_station = painter.live_path().config().reference_station;
         tracker.start(s, painter.has_mesh() ? &painter.mesh() : nullptr);
         painter.tracker_units = tracker.units();
         if (const session::TrackerSettings* project = painter.project_tracker()) {

@@ -53,6 +53,10 @@ class Gui {
   //! The colour source choice and its parameters; returns whether the user changed any.
   bool draw_source_controls(Painter& painter, BrushSettings& settings, float diagonal);
   void draw_tracker_panel(Painter& painter, TrackerSession& tracker);
+  //! The stations' radio buttons: stylus 1-4, reference none or 1-4 (the other role's station disabled).
+  void draw_station_choice(Painter& painter, const TrackerSession& tracker);
+  //! Applies a station choice to the painter (which keeps it in the project) and, when it takes it, to the panel.
+  void choose_tracker_stations(Painter& painter, int stylus, std::optional<int> reference);
   void draw_registration_panel(Painter& painter, TrackerSession& tracker);
   void draw_stats(const Painter& painter, const TrackerSession& tracker);
   void draw_messages(Painter& painter);

@@ -271,6 +271,9 @@ bool Painter::adopt(std::unique_ptr<session::Session> session, const Progress* p
   mean_edge_ = mean_edge_length(*mesh_);
   mouse_painting_ = false;
   live_.stroke_closed();
+  // The project's stations (the tracker panel's choice), checked when it was read.
+  const session::TrackerSettings& stations = session_->project().tracker;
+  set_tracker_stations(stations.stylus_station, stations.reference_station);
   plane_dragged_ = false;
   hover_pose_.reset();
   stylus_pose_.reset();
@@ -861,17 +864,30 @@ void Painter::tracker_samples(std::span<const tracking::PoseSample> samples) {
 }
 
 bool Painter::set_tracker_stations(int stylus_station, std::optional<int> reference_station) {
-  return guarded("tracker stations", [&] {
-    paint::LiveConfig config = live_.config();
-    config.stylus_station = stylus_station;
-    config.reference_station = reference_station;
-    paint::LivePath live(config);  // throws for unusable stations before anything changes
-    if (live_.in_stroke()) end_stroke();
-    live_ = std::move(live);
-    tracker_pressed_ = false;
-    press_sum_.setZero();
-    press_count_ = 0;
-  });
+  std::optional<paint::LivePath> live;
+  if (!guarded("tracker stations", [&] {
+        paint::LiveConfig config = live_.config();
+        config.stylus_station = stylus_station;
+        config.reference_station = reference_station;
+        live.emplace(config);  // throws for unusable stations before anything changes
+      }))
+    return false;
+  if (session_) {
+    // The project keeps the choice (journaled when it changes; opening a project sets what it holds).
+    const session::TrackerSettings& kept = session_->project().tracker;
+    if (kept.stylus_station != stylus_station || kept.reference_station != reference_station) {
+      session::TrackerSettings changed = kept;
+      changed.stylus_station = stylus_station;
+      changed.reference_station = reference_station;
+      if (!set_project_tracker(changed)) return false;  // refused with a message, nothing changed
+    }
+  }
+  if (live_.in_stroke()) end_stroke();
+  live_ = std::move(*live);
+  tracker_pressed_ = false;
+  press_sum_.setZero();
+  press_count_ = 0;
+  return true;
 }
 
 std::optional<tracking::PoseSample> Painter::tracker_sample_at(float x_px, float y_px, bool pressed) const {

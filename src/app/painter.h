@@ -195,8 +195,10 @@ class Painter {
   //! painted, and a warning says so (live_path().pause_message()).
   void tracker_samples(std::span<const tracking::PoseSample> samples);
   //! The stylus station (1 by default) and the station of a sensor fixed to the object (none by default:
-  //! the stylus as the tracker reports it). Ends a tracker stroke in progress; the reference is anchored
-  //! anew. False, with an error message, when they are not two different positive stations.
+  //! the stylus as the tracker reports it). The project keeps them in its tracker settings (journaled), and
+  //! opening a project sets the ones it holds. Ends a tracker stroke in progress; the reference is anchored
+  //! anew. False, with an error message, when they are not two different positive stations (or the project
+  //! refuses them: a station above 64).
   bool set_tracker_stations(int stylus_station, std::optional<int> reference_station);
   const paint::LivePath& live_path() const { return live_; }
   //! Paint with the tracker (once registered) while its button is held.

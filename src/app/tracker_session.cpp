@@ -28,6 +28,8 @@ const char* to_string(TrackerKind kind) {
 
 session::TrackerSettings to_project_settings(const TrackerSettings& s, const session::TrackerSettings& base) {
   session::TrackerSettings p = base;
+  p.stylus_station = s.stylus_station;
+  p.reference_station = s.reference_station;
   switch (s.kind) {
     case TrackerKind::fastrak:
       p.source = "fastrak";
@@ -60,6 +62,8 @@ session::TrackerSettings to_project_settings(const TrackerSettings& s, const ses
 
 TrackerSettings from_project_settings(const session::TrackerSettings& p) {
   TrackerSettings s;
+  s.stylus_station = p.stylus_station;
+  s.reference_station = p.reference_station;
   if (p.source == "none") return s;
   if (p.source == "fastrak") {
     s.kind = TrackerKind::fastrak;
@@ -118,17 +122,27 @@ TrackerSession::~TrackerSession() { stop(); }
 void TrackerSession::start(const TrackerSettings& settings, const Mesh* mesh) {
   stop();
   last_error_.clear();
+  const int stylus = settings.stylus_station;
+  const std::optional<int> reference = settings.reference_station;
+  if (stylus < 1 || (reference && (*reference < 1 || *reference == stylus)))
+    throw InvalidInput("tracker: the stylus station (" + std::to_string(stylus) +
+                       ") and the reference station must be different positive stations");
   try {
     switch (settings.kind) {
       case TrackerKind::fastrak: {
         tracking::FastrakConfig config;
         config.port = settings.serial_port;
         config.baud = settings.baud;
-        source_ = std::make_unique<tracking::FastrakSource>(config);
+        config.stylus_station = stylus;
+        config.stations = {stylus};
+        if (reference) config.stations.push_back(*reference);
+        source_ = std::make_unique<tracking::FastrakSource>(config);  // checks the stations are 1..4
         break;
       }
       case TrackerKind::virtual_fastrak: {
         if (!mesh) throw InvalidInput("the virtual Fastrak needs a mesh to play the object: open one first");
+        if (stylus != 1 || (reference && *reference != 2))
+          throw InvalidInput("the virtual Fastrak has its stylus on station 1 and its object sensor on station 2");
         const double inches_per_unit = inches_per_unit_for(*mesh, settings.inches_per_mesh_unit);
         const Similarity placement = tracking::random_placement(*mesh, inches_per_unit, settings.seed);
         world_ = std::make_shared<const tracking::VirtualWorld>(*mesh, placement, settings.script, settings.world);
@@ -138,14 +152,14 @@ void TrackerSession::start(const TrackerSettings& settings, const Mesh* mesh) {
         device_config.rate_hz = settings.rate_hz;
         device_config.noise_in = settings.noise_in;
         device_config.seed = settings.seed;
-        device_config.reference_sensor = settings.reference_sensor;
+        device_config.reference_sensor = settings.reference_sensor || reference.has_value();
         device_ = std::make_unique<tracking::VirtualFastrak>(world_, device_config);
         device_->start();
         tracking::FastrakConfig config;
         config.port = device_config.link;
         // The emulator needs no pause between initialization commands.
         config.command_pause = std::chrono::milliseconds(0);
-        if (settings.reference_sensor) config.stations = {1, 2};
+        if (device_config.reference_sensor) config.stations = {1, 2};
         source_ = std::make_unique<tracking::FastrakSource>(config);
         virtual_inches_per_unit_ = inches_per_unit;
         break;
@@ -153,7 +167,10 @@ void TrackerSession::start(const TrackerSettings& settings, const Mesh* mesh) {
       case TrackerKind::opentrack: {
         if (settings.opentrack_port < 0 || settings.opentrack_port > 65535)
           throw InvalidInput("OpenTrack port " + std::to_string(settings.opentrack_port) + " is not a UDP port");
+        if (reference)
+          throw InvalidInput("OpenTrack sends one pose (the stylus): choose no reference station");
         tracking::OpenTrackConfig config;
+        config.station = stylus;
         config.address = settings.opentrack_address;
         config.port = static_cast<std::uint16_t>(settings.opentrack_port);
         source_ = std::make_unique<tracking::OpenTrackSource>(config);

@@ -25,6 +25,12 @@ const char* to_string(TrackerKind kind);
 
 struct TrackerSettings {
   TrackerKind kind = TrackerKind::virtual_fastrak;
+  //! The two roles the painter gives stations (Painter::set_tracker_stations): the stylus, and a sensor fixed
+  //! to the object (none: the stylus as the tracker reports it). A Fastrak reads both stations; the virtual
+  //! Fastrak has its stylus on station 1 and, with reference station 2, its object sensor on 2; OpenTrack
+  //! sends one pose, as the stylus station.
+  int stylus_station = 1;
+  std::optional<int> reference_station;
   std::string serial_port = "/dev/ttyUSB0";
   int baud = 115200;
   std::string opentrack_address = "127.0.0.1";
@@ -41,7 +47,8 @@ struct TrackerSettings {
   double noise_in = 0.03;
   std::uint64_t seed = 1;
   //! The virtual Fastrak's second sensor, station 2, fixed to the object (paint/live_path.h takes the stylus
-  //! relative to it), and how its world moves the object (random jumps, a scripted turn and shift).
+  //! relative to it; also there when reference_station is 2), and how its world moves the object (random
+  //! jumps, a scripted turn and shift).
   bool reference_sensor = false;
   tracking::WorldOptions world;
 
@@ -54,9 +61,10 @@ struct TrackerSettings {
 };
 
 //! The panel's settings as a project keeps them: the device of the chosen source (the others' are not
-//! kept); the stylus station, units, tip offset and filter come from `base` (the project's).
+//! kept) and the stations; units, tip offset and filter come from `base` (the project's).
 session::TrackerSettings to_project_settings(const TrackerSettings& settings, const session::TrackerSettings& base);
-//! A project's tracker settings for the panel (the panel's defaults for source "none").
+//! A project's tracker settings for the panel (the panel's defaults and the project's stations for source
+//! "none").
 TrackerSettings from_project_settings(const session::TrackerSettings& project);
 
 class TrackerSession {
@@ -67,8 +75,8 @@ class TrackerSession {
   TrackerSession& operator=(const TrackerSession&) = delete;
 
   //! Stops any running source, then starts the configured one. The virtual Fastrak needs the mesh it plays
-  //! the object of. Throws InvalidInput for unusable settings, IoError when a device, socket or file cannot
-  //! be opened (nothing is left running then).
+  //! the object of. Throws InvalidInput for unusable settings (stations the source cannot give among them),
+  //! IoError when a device, socket or file cannot be opened (nothing is left running then).
   void start(const TrackerSettings& settings, const Mesh* mesh);
   //! Stops the source (and the virtual device); commits a recording in progress. Never throws.
   void stop() noexcept;

@@ -167,5 +167,66 @@ TEST_F(GuiTest, AnAmbiguousAutoAlignmentIsExplainedAndCanBeAcceptedFromThePanel)
   EXPECT_EQ(painter_.messages().error_count(), errors + 1);
 }
 
+// The Tracker panel's station choice, pressed through ImGui: it reaches the painter's live path and the
+// project's tracker settings, the other role's station cannot be pressed, and reopening the saved project
+// brings the choice back to the painter and to a fresh panel.
+TEST_F(GuiTest, TheTrackerPanelPicksTheStationsAndTheProjectKeepsThem) {
+  painter_.session_options.journal.sync = false;
+  ASSERT_TRUE(painter_.set_mesh(test::icosphere(2), dir_ / "ball.ply"));
+  frame();
+  ImGui::SetWindowPos("Tracker", ImVec2(10, 30));
+  ImGui::SetWindowSize("Tracker", ImVec2(420, 600));  // every button within the window
+  frame();
+  ImGuiWindow* panel = ImGui::FindWindowByName("Tracker");
+  ASSERT_NE(panel, nullptr);
+  const auto press = [&](const char* id) {
+    ImGui::ActivateItem(ImHashStr(id, 0, panel->ID));
+    frame();
+    frame();
+  };
+  const auto stations = [](const Painter& p) {
+    return std::pair(p.live_path().config().stylus_station, p.live_path().config().reference_station);
+  };
+  using Stations = std::pair<int, std::optional<int>>;
+  EXPECT_EQ(stations(painter_), Stations(1, std::nullopt));
+  frame();
+  EXPECT_EQ(stations(painter_), Stations(1, std::nullopt)) << "drawing the panel chooses nothing";
+
+  press("###reference_2");
+  EXPECT_EQ(stations(painter_), Stations(1, 2));
+  ASSERT_NE(painter_.project_tracker(), nullptr);
+  EXPECT_EQ(painter_.project_tracker()->reference_station, std::optional<int>(2));
+  EXPECT_EQ(gui_.tracker_settings.reference_station, std::optional<int>(2));
+  EXPECT_TRUE(painter_.modified()) << "journaled as a settings change";
+
+  // Station 2 is the object's now: the stylus cannot take it (no change, no error).
+  const std::size_t errors = painter_.messages().error_count();
+  press("###stylus_2");
+  EXPECT_EQ(stations(painter_), Stations(1, 2));
+  EXPECT_EQ(painter_.messages().error_count(), errors);
+  press("###stylus_3");
+  EXPECT_EQ(stations(painter_), Stations(3, 2));
+  EXPECT_EQ(painter_.project_tracker()->stylus_station, 3);
+  ASSERT_TRUE(painter_.save());
+  const std::filesystem::path project = painter_.path();
+
+  {
+    Painter reopened(renderer_);
+    ASSERT_TRUE(reopened.open(project));
+    EXPECT_EQ(stations(reopened), Stations(3, 2));
+    Gui fresh;
+    ImGui::NewFrame();
+    fresh.draw(reopened, tracker_);
+    ImGui::Render();
+    EXPECT_EQ(fresh.tracker_settings.stylus_station, 3);
+    EXPECT_EQ(fresh.tracker_settings.reference_station, std::optional<int>(2));
+  }
+
+  press("###reference_none");
+  EXPECT_EQ(stations(painter_), Stations(3, std::nullopt));
+  EXPECT_FALSE(painter_.project_tracker()->reference_station);
+  EXPECT_EQ(painter_.messages().error_count(), errors);
+}
+
 }  // namespace
 }  // namespace scanpaint::app

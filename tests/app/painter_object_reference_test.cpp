@@ -3,6 +3,8 @@
 // reference pauses painting with one warning.
 #include <gtest/gtest.h>
 
+#include <tuple>
+
 #include "app/painter.h"
 #include "paint/live_session.h"
 #include "render/null_renderer.h"
@@ -134,6 +136,39 @@ TEST_F(PainterObjectReference, StationsAreChecked) {
   EXPECT_FALSE(p->set_tracker_stations(0, std::nullopt));
   EXPECT_TRUE(p->set_tracker_stations(3, 1));
   EXPECT_EQ(p->live_path().config().stylus_station, 3);
+  // A station the project cannot keep is refused, the previous choice left in place.
+  EXPECT_FALSE(p->set_tracker_stations(3, 65));
+  EXPECT_EQ(p->live_path().config().reference_station, std::optional<int>(1));
+}
+
+// The project keeps the stations: saved, reopened, and also replayed from the journal after a crash.
+TEST_F(PainterObjectReference, TheProjectKeepsTheStations) {
+  std::filesystem::path saved, crashed;
+  {
+    auto p = make_painter(false);
+    ASSERT_TRUE(p->set_tracker_stations(2, 4));
+    ASSERT_TRUE(p->save());
+    saved = p->path();
+  }
+  {
+    auto p = make_painter(false);
+    ASSERT_TRUE(p->set_tracker_stations(3, 1));
+    crashed = p->path();
+  }  // gone without saving: the journal holds the choice
+  for (const auto& [path, stylus, reference] : {std::tuple{saved, 2, 4}, std::tuple{crashed, 3, 1}}) {
+    SCOPED_TRACE(path.string());
+    Painter q(renderer_);
+    q.session_options.journal.sync = false;
+    ASSERT_TRUE(q.open(path));
+    EXPECT_EQ(q.recovery_offer().has_value(), path == crashed);
+    if (q.recovery_offer()) {
+      ASSERT_TRUE(q.recover(session::Recovery::replay));
+    }
+    EXPECT_EQ(q.live_path().config().stylus_station, stylus);
+    EXPECT_EQ(q.live_path().config().reference_station, std::optional<int>(reference));
+    ASSERT_NE(q.project_tracker(), nullptr);
+    EXPECT_EQ(q.project_tracker()->reference_station, std::optional<int>(reference));
+  }
 }
 
 }  // namespace

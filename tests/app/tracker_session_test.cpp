@@ -157,11 +157,14 @@ TEST(TrackerSettingsInProject, EachSourceRoundTripsThroughTheProjectsSettings) {
   s.script.scan_count = 77;
   s.inches_per_mesh_unit = 0.5;
   s.seed = 9;
+  s.stylus_station = 3;
+  s.reference_station = 4;
   const session::TrackerSettings p = to_project_settings(s, base);
   EXPECT_EQ(p.source, "opentrack");
   EXPECT_EQ(p.device, "10.1.2.3:5000");
-  EXPECT_EQ(p.stylus_station, 2) << "what the panel does not set comes from the project";
-  EXPECT_TRUE(p.tip_offset);
+  EXPECT_EQ(p.stylus_station, 3);
+  EXPECT_EQ(p.reference_station, std::optional<int>(4));
+  EXPECT_TRUE(p.tip_offset) << "what the panel does not set comes from the project";
   const TrackerSettings back = from_project_settings(p);
   EXPECT_EQ(back.kind, TrackerKind::opentrack);
   EXPECT_EQ(back.opentrack_address, "10.1.2.3");
@@ -171,6 +174,8 @@ TEST(TrackerSettingsInProject, EachSourceRoundTripsThroughTheProjectsSettings) {
   EXPECT_EQ(back.script.scan_count, 77u);
   EXPECT_EQ(back.inches_per_mesh_unit, 0.5);
   EXPECT_EQ(back.seed, 9u);
+  EXPECT_EQ(back.stylus_station, 3);
+  EXPECT_EQ(back.reference_station, std::optional<int>(4));
 
   for (const TrackerKind kind : {TrackerKind::fastrak, TrackerKind::virtual_fastrak, TrackerKind::replay}) {
     TrackerSettings t;
@@ -186,8 +191,59 @@ TEST(TrackerSettingsInProject, EachSourceRoundTripsThroughTheProjectsSettings) {
       EXPECT_EQ(u.replay_path, "/data/POSES.csv");
     }
   }
-  // A project with no tracker gives the panel's defaults.
+  // A project with no tracker gives the panel's defaults, with the stations it keeps.
   EXPECT_EQ(from_project_settings(session::TrackerSettings{}).kind, TrackerSettings{}.kind);
+  session::TrackerSettings none;
+  none.stylus_station = 2;
+  none.reference_station = 1;
+  EXPECT_EQ(from_project_settings(none).stylus_station, 2);
+  EXPECT_EQ(from_project_settings(none).reference_station, std::optional<int>(1));
+}
+
+// Stations a source cannot give are refused before anything starts, with the reason.
+TEST(TrackerSession, StationsTheSourceCannotGiveAreRefused) {
+  const Mesh mesh = test::icosphere(1);
+  TrackerSession session;
+  const auto refused = [&](const TrackerSettings& settings, const std::string& words) {
+    try {
+      session.start(settings, &mesh);
+      ADD_FAILURE() << "started";
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(session.running());
+  };
+  TrackerSettings same;
+  same.stylus_station = 2;
+  same.reference_station = 2;
+  refused(same, "different positive stations");
+  TrackerSettings virtual_three;
+  virtual_three.reference_station = 3;
+  refused(virtual_three, "object sensor on station 2");
+  TrackerSettings opentrack;
+  opentrack.kind = TrackerKind::opentrack;
+  opentrack.opentrack_port = 0;
+  opentrack.reference_station = 2;
+  refused(opentrack, "one pose");
+  TrackerSettings fastrak;
+  fastrak.kind = TrackerKind::fastrak;
+  fastrak.serial_port = "/nonexistent/tty";
+  fastrak.reference_station = 5;
+  refused(fastrak, "station");
+}
+
+// Reference station 2 gives the virtual Fastrak its object sensor, without reference_sensor set.
+TEST(TrackerSession, ReferenceStationTwoGivesTheVirtualFastrakItsObjectSensor) {
+  const Mesh mesh = test::icosphere(1);
+  TrackerSettings settings;
+  settings.inches_per_mesh_unit = 3;
+  settings.reference_station = 2;
+  TrackerSession session;
+  session.start(settings, &mesh);
+  const auto samples = poll_until(session, 60);
+  std::size_t reference = 0;
+  for (const auto& s : samples) reference += s.station == 2;
+  EXPECT_GT(reference, 10u) << session.status_line();
 }
 
 }  // namespace
