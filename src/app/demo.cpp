@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <ostream>
 #include <thread>
 
@@ -53,17 +54,23 @@ void DemoSession::start_scan() {
   start_materials_ = painter_.mesh().materials;
   start_positions_ = painter_.mesh().positions;
   painter_.wizard()->reset();
+  // The stylus on station 1 and the object's sensor on station 2: registration samples and paint are taken
+  // relative to the object, so that it can be moved after the registration.
+  if (!painter_.set_tracker_stations(1, 2)) return fail("cannot use stations 1 and 2");
   TrackerSettings settings;
   settings.kind = TrackerKind::virtual_fastrak;
   settings.seed = options_.seed;
+  settings.reference_station = 2;
   settings.script.kind = tracking::HandScript::Kind::scan;
   settings.script.scan_count = options_.quick ? 300 : 900;
-  settings.script.scan_point_s = 1.0 / settings.rate_hz;
+  // The two stations share the device's rate: one stylus sample per point.
+  settings.script.scan_point_s = 2.0 / settings.rate_hz;
   try {
     tracker_.start(settings, &painter_.mesh());
   } catch (const std::exception& e) {
     return fail(std::string("cannot start the virtual Fastrak: ") + e.what());
   }
+  script_end_seen_.reset();
   painter_.tracker_units = tracker_.units();
   painter_.tracker_painting = false;
   phase_ = Phase::scanning;
@@ -103,22 +110,23 @@ std::vector<DemoSession::Stroke> DemoSession::plan_strokes() const {
   const float diagonal = box.diagonal();
   const float r = diagonal / 45;
   std::vector<Stroke> strokes;
-  strokes.push_back({"sphere", solid_brush(paint::BrushShapeKind::sphere, r, {210, 40, 40, 255}), {}});
-  strokes.push_back({"cylinder", solid_brush(paint::BrushShapeKind::cylinder, 1.3f * r, {40, 80, 210, 255}), {}});
-  Stroke cone{"airbrush cone", solid_brush(paint::BrushShapeKind::cone, r, {240, 170, 20, 255}), {}};
+  const Rgba8 red{210, 40, 40, 255};
+  strokes.push_back({"sphere", solid_brush(paint::BrushShapeKind::sphere, r, red), {}, {red}});
+  strokes.push_back({"cylinder", solid_brush(paint::BrushShapeKind::cylinder, 1.3f * r, {40, 80, 210, 255}), {}, {}});
+  Stroke cone{"airbrush cone", solid_brush(paint::BrushShapeKind::cone, r, {240, 170, 20, 255}), {}, {}};
   cone.brush.shape.angle_deg = 25;
   cone.brush.shape.height = 4 * r;
   cone.brush.filter.kind = paint::FilterKind::distance;
   cone.brush.filter.falloff = paint::Falloff::smooth;
   strokes.push_back(cone);
-  Stroke blend{"blend sphere", solid_brush(paint::BrushShapeKind::sphere, 1.5f * r, {40, 170, 60, 255}), {}};
+  Stroke blend{"blend sphere", solid_brush(paint::BrushShapeKind::sphere, 1.5f * r, {40, 170, 60, 255}), {}, {}};
   blend.brush.filter.kind = paint::FilterKind::blend;
   blend.brush.filter.alpha = 0.5f;
   strokes.push_back(blend);
-  Stroke distance{"distance sphere", solid_brush(paint::BrushShapeKind::sphere, 1.5f * r, {150, 50, 200, 255}), {}};
+  Stroke distance{"distance sphere", solid_brush(paint::BrushShapeKind::sphere, 1.5f * r, {150, 50, 200, 255}), {}, {}};
   distance.brush.filter.kind = paint::FilterKind::distance;
   strokes.push_back(distance);
-  Stroke gloss{"gloss (specular)", solid_brush(paint::BrushShapeKind::sphere, 1.5f * r, {255, 255, 255, 255}), {}};
+  Stroke gloss{"gloss (specular)", solid_brush(paint::BrushShapeKind::sphere, 1.5f * r, {255, 255, 255, 255}), {}, {}};
   gloss.brush.channels.color = false;
   gloss.brush.channels.specular = true;
   gloss.brush.channels.shininess = true;
@@ -126,7 +134,7 @@ std::vector<DemoSession::Stroke> DemoSession::plan_strokes() const {
   double edge_sum = 0;
   for (const Triangle& t : mesh.triangles) edge_sum += (mesh.positions[t[0]] - mesh.positions[t[1]]).norm();
   const float mean_edge = mesh.face_count() ? static_cast<float>(edge_sum / static_cast<double>(mesh.face_count())) : r;
-  Stroke pull{"displacement (pull)", solid_brush(paint::BrushShapeKind::sphere, r, {}), {}};
+  Stroke pull{"displacement (pull)", solid_brush(paint::BrushShapeKind::sphere, r, {}), {}, {}};
   pull.brush.filter.kind = paint::FilterKind::distance;
   pull.brush.filter.falloff = paint::Falloff::smooth;
   pull.brush.filter.alpha = 1.0f;
@@ -135,13 +143,14 @@ std::vector<DemoSession::Stroke> DemoSession::plan_strokes() const {
   strokes.push_back(pull);
   // A checkerboard whose cells are smaller than the brush, so a stroke shows both colours, with refinement
   // under the brush so that the cells come out square rather than stair-stepped along the scan's edges.
-  Stroke checker{"checkerboard texture", solid_brush(paint::BrushShapeKind::sphere, 1.3f * r, {}), {}};
+  Stroke checker{"checkerboard texture", solid_brush(paint::BrushShapeKind::sphere, 1.3f * r, {}), {}, {}};
   checker.brush.refine = true;
   paint::SolidTextureOptions cells;
   cells.pattern = paint::SolidPattern::checker;
   cells.scale = 0.6f * r;
   cells.colors = kDemoTextureColors;
   checker.brush.source = std::make_shared<paint::SolidTexture>(cells);
+  checker.exact_colors = {kDemoTextureColors[0], kDemoTextureColors[1]};
   strokes.push_back(checker);
   // Last and highest: the specular coefficient shows little on the head and ears.
   strokes.push_back(gloss);
@@ -189,15 +198,40 @@ void DemoSession::start_strokes() {
   TrackerSettings settings;
   settings.kind = TrackerKind::virtual_fastrak;
   settings.seed = options_.seed;  // the same hidden placement as the scan
+  settings.inches_per_mesh_unit = tracker_.virtual_inches_per_mesh_unit().value_or(0.0);  // and size
+  settings.reference_station = 2;
   settings.script.kind = tracking::HandScript::Kind::strokes;
   for (const Stroke& s : strokes_) settings.script.strokes.push_back(s.points);
-  settings.script.stroke_speed_in_s = options_.quick ? 12.0 : 4.0;
+  // 60 samples a second per station: 10 (quick) or 30 samples per inch of stroke.
+  settings.script.stroke_speed_in_s = options_.quick ? 6.0 : 2.0;
   settings.script.max_tilt_deg = 10;
+  if (!options_.quick) {
+    // A slower move to watch in the window.
+    settings.script.approach_s = 0.8;
+    settings.script.lift_s = 0.6;
+  }
+  // Half way, while the stylus is lifted between two strokes, the object turns and shifts (its sensor with
+  // it); the strokes after it are traced on the moved object.
+  move_before_ = strokes_.size() / 2;
+  try {
+    if (!(settings.inches_per_mesh_unit > 0)) throw InvalidInput("the scan left no object size");
+    stroke_starts_s_ = tracking::stroke_start_times_s(settings.script, settings.inches_per_mesh_unit);
+  } catch (const std::exception& e) {
+    return fail(std::string("cannot plan the strokes: ") + e.what());
+  }
+  tracking::ObjectMove move;
+  move.start_s = stroke_starts_s_[move_before_] - settings.script.lift_s;
+  move.duration_s = settings.script.lift_s + settings.script.approach_s;
+  move.axis = Eigen::Vector3d(0.3, 1.0, 0.2);
+  move.turn_deg = 40;
+  move.shift_in = Eigen::Vector3d(2.0, -1.5, 1.0);
+  settings.world.scripted_move = move;
   try {
     tracker_.start(settings, &painter_.mesh());
   } catch (const std::exception& e) {
     return fail(std::string("cannot restart the virtual Fastrak: ") + e.what());
   }
+  script_end_seen_.reset();
   painter_.tracker_painting = true;
   stroke_index_ = -1;
   was_pressed_ = false;
@@ -213,12 +247,64 @@ void DemoSession::feed(std::span<const tracking::PoseSample> samples) {
     if (phase_ == Phase::painting && s.station == 1 && s.pressed && !was_pressed_ &&
         stroke_index_ + 1 < static_cast<int>(strokes_.size())) {
       ++stroke_index_;
-      painter_.set_brush(strokes_[static_cast<std::size_t>(stroke_index_)].brush);
-      report_.strokes.push_back(strokes_[static_cast<std::size_t>(stroke_index_)].name);
-      status_ = "painting with the " + strokes_[static_cast<std::size_t>(stroke_index_)].name;
+      const auto k = static_cast<std::size_t>(stroke_index_);
+      painter_.set_brush(strokes_[k].brush);
+      report_.strokes.push_back(strokes_[k].name);
+      status_ = "painting with the " + strokes_[k].name;
+      if (k >= move_before_) status_ += " on the moved object";
+      if (k == move_before_) report_.first_stroke_after_move = strokes_[k].name;
+    }
+    if (phase_ == Phase::painting && s.station == 1 && !s.pressed && was_pressed_ &&
+        stroke_index_ + 1 == static_cast<int>(move_before_)) {
+      status_ = "moving the object (a turn and a shift): its sensor on station 2 keeps the registration";
     }
     if (s.station == 1) was_pressed_ = s.pressed;
     painter_.tracker_samples(std::span<const tracking::PoseSample>(&s, 1));
+    last_fed_received_ = std::max(last_fed_received_, s.received);
+  }
+}
+
+bool DemoSession::fed_whole_script() {
+  // The device's script clock runs ahead of the samples still queued (a slow frame leaves many): the
+  // script is over for the demo once a sample that arrived after its end has been fed.
+  if (!tracker_.virtual_script_finished()) return false;
+  if (!script_end_seen_) script_end_seen_ = std::chrono::steady_clock::now();
+  return last_fed_received_ > *script_end_seen_;
+}
+
+void DemoSession::record_truth() {
+  const tracking::VirtualWorld* world = tracker_.virtual_world();
+  if (!world || stroke_starts_s_.size() != strokes_.size() + 1) return;
+  // The placement the registration found (the object had not moved during the scan).
+  const Similarity before_move = world->mesh_from_tracker();
+  const Aabb box = bounds(painter_.mesh());
+  const Eigen::Vector3d centre = (0.5 * (box.min + box.max)).cast<double>();
+  const Similarity start = world->tracker_from_mesh(0.0), end = world->tracker_from_mesh(world->script_duration_s());
+  report_.object_turn_deg = start.rotation.angularDistance(end.rotation) * 180.0 / std::numbers::pi;
+  report_.object_shift_in = (end.apply(centre) - start.apply(centre)).norm();
+  report_.stroke_truth.clear();
+  for (std::size_t k = 0; k < strokes_.size(); ++k) {
+    DemoStrokeTruth truth;
+    truth.name = strokes_[k].name;
+    truth.after_move = k >= move_before_;
+    truth.radius = strokes_[k].brush.shape.radius;
+    truth.colors = strokes_[k].exact_colors;
+    std::vector<double> offsets;
+    const double from = stroke_starts_s_[k], to = stroke_starts_s_[k + 1];
+    for (int i = 0;; ++i) {
+      const double t = from + i / 480.0;
+      if (t >= to) break;
+      const tracking::HandState hand = world->hand(t);
+      if (!hand.pressed) continue;
+      const Eigen::Vector3d tip = world->tracker_from_mesh(t).inverse().apply(hand.tip);
+      truth.tips.push_back(tip);
+      offsets.push_back((before_move.apply(hand.tip) - tip).norm());
+    }
+    if (!offsets.empty()) {
+      std::nth_element(offsets.begin(), offsets.begin() + static_cast<std::ptrdiff_t>(offsets.size() / 2), offsets.end());
+      truth.unreferenced_offset = offsets[offsets.size() / 2];
+    }
+    report_.stroke_truth.push_back(std::move(truth));
   }
 }
 
@@ -266,12 +352,9 @@ bool DemoSession::step() {
       break;
     case Phase::scanning:
       if (tracker_.status() == tracking::SourceStatus::failed) return fail(tracker_.status_line()), false;
-      if (tracker_.virtual_script_finished()) {
-        // Let the last records arrive before solving.
-        if (++settle_frames_ > 10) {
-          phase_ = Phase::registering;
-          status_ = "registering automatically";
-        }
+      if (fed_whole_script()) {
+        phase_ = Phase::registering;
+        status_ = "registering automatically";
       } else if (phase_s > 120) {
         fail("the scan did not finish in 2 minutes");
       }
@@ -281,7 +364,8 @@ bool DemoSession::step() {
       break;
     case Phase::painting:
       if (tracker_.status() == tracking::SourceStatus::failed) return fail(tracker_.status_line()), false;
-      if (tracker_.virtual_script_finished() && !was_pressed_) {
+      if (fed_whole_script() && !was_pressed_) {
+        record_truth();
         painter_.end_stroke();
         phase_ = Phase::mouse;
       } else if (phase_s > 180) {
@@ -322,6 +406,11 @@ void print_report(const DemoReport& report, std::ostream& out) {
         << report.registration->method << ", rms " << report.registration->rms << " in); error against the hidden "
         << "placement " << report.registration_error << " mesh units (" << 100 * report.registration_error_relative
         << "% of the diagonal)\n";
+  }
+  if (!report.first_stroke_after_move.empty()) {
+    out << "moved the object before the " << report.first_stroke_after_move << " stroke: a " << report.object_turn_deg
+        << " degree turn and a " << report.object_shift_in
+        << " in shift, painted on through its sensor (station 2) with the same registration\n";
   }
   out << "painted " << report.strokes.size() << " strokes:";
   for (const std::string& s : report.strokes) out << " [" << s << "]";

@@ -1,10 +1,12 @@
 // The demo's headless session: the virtual Fastrak scans the bunny, the registration is automatic, each
-// brush paints a stroke, and the outputs appear.
+// brush paints a stroke (the object turned and shifted half way, its sensor on station 2), and the outputs
+// appear.
 #include "app/demo.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include "core/errors.h"
@@ -16,7 +18,37 @@
 namespace scanpaint::app {
 namespace {
 
-float original_diagonal(const Mesh& mesh) { return bounds(mesh).diagonal(); }
+// The distance from p to the nearest of `points` (a stroke's few hundred true tip positions).
+double distance_to_nearest(const Vec3d& p, const std::vector<Eigen::Vector3d>& points) {
+  double best = INFINITY;
+  for (const Eigen::Vector3d& q : points) best = std::min(best, (p - q).squaredNorm());
+  return std::sqrt(best);
+}
+
+// A sphere stroke painted where the stylus truly touched: every vertex in its exact colours lies within
+// the brush (plus `tolerance`) of the virtual stylus's true tips, mapped into mesh coordinates through the
+// object's placement at each moment; and nearly every tip has such a vertex within the brush.
+void expect_paint_follows_the_true_tips(const DemoStrokeTruth& truth, const Mesh& painted, double tolerance) {
+  SCOPED_TRACE(truth.name);
+  ASSERT_GT(truth.tips.size(), 20u);
+  std::vector<Vec3d> stroke_vertices;
+  for (std::size_t v = 0; v < painted.vertex_count(); ++v)
+    if (std::find(truth.colors.begin(), truth.colors.end(), painted.colors[v]) != truth.colors.end())
+      stroke_vertices.push_back(painted.positions[v].cast<double>());
+  ASSERT_GT(stroke_vertices.size(), 50u);
+  std::size_t outside = 0;
+  double farthest = 0;
+  for (const Vec3d& p : stroke_vertices) {
+    const double d = distance_to_nearest(p, truth.tips);
+    farthest = std::max(farthest, d);
+    outside += d > truth.radius + tolerance;
+  }
+  EXPECT_EQ(outside, 0u) << "of " << stroke_vertices.size() << " vertices; the farthest is " << farthest
+                         << " from the true tips, the brush radius " << truth.radius;
+  std::size_t covered = 0;
+  for (const Eigen::Vector3d& tip : truth.tips) covered += distance_to_nearest(tip, stroke_vertices) <= truth.radius;
+  EXPECT_GT(covered, truth.tips.size() * 9 / 10) << covered << " of " << truth.tips.size() << " tips";
+}
 
 // Area-weighted vertex normals of the unpainted mesh, computed here from its triangles.
 std::vector<Vec3f> vertex_normals(const Mesh& mesh) {
@@ -78,11 +110,12 @@ TEST(Demo, HeadlessSessionRegistersPaintsAndWrites) {
 
   // The pull moved original vertices outward, along their normals (the stylus is outside the surface).
   const std::vector<Vec3f> normals = vertex_normals(original);
+  const float original_diagonal = bounds(original).diagonal();
   std::size_t moved = 0, outward = 0;
   double highest = 0;
   for (std::size_t v = 0; v < original.vertex_count(); ++v) {
     const Vec3f d = painted.positions[v] - original.positions[v];
-    if (d.norm() < 1e-6f * original_diagonal(original)) continue;
+    if (d.norm() < 1e-6f * original_diagonal) continue;
     ++moved;
     const float along = d.dot(normals[v]);
     outward += along > 0;
@@ -90,7 +123,28 @@ TEST(Demo, HeadlessSessionRegistersPaintsAndWrites) {
   }
   EXPECT_GT(moved, 20u);
   EXPECT_GT(outward, moved * 9 / 10) << outward << " of " << moved << " moved outward";
-  EXPECT_GT(highest, 1e-3 * original_diagonal(original));
+  EXPECT_GT(highest, 1e-3 * original_diagonal);
+  // Half way the object turned and shifted, with one registration: the strokes before and after the move
+  // land where the stylus truly touched the object. Without its sensor they would land far off.
+  EXPECT_GT(report.object_turn_deg, 20);
+  EXPECT_GT(report.object_shift_in, 1);
+  ASSERT_FALSE(report.first_stroke_after_move.empty());
+  EXPECT_NE(std::find(report.strokes.begin(), report.strokes.end(), report.first_stroke_after_move),
+            report.strokes.end());
+  ASSERT_EQ(report.stroke_truth.size() + 1, report.strokes.size()) << "one truth per tracker stroke";
+  const double tolerance = report.registration_error + 0.01 * original_diagonal;
+  std::size_t checked_before = 0, checked_after = 0;
+  for (const DemoStrokeTruth& truth : report.stroke_truth) {
+    if (truth.after_move) {
+      EXPECT_GT(truth.unreferenced_offset, 4 * (truth.radius + tolerance)) << truth.name;
+    }
+    if (truth.colors.empty()) continue;
+    expect_paint_follows_the_true_tips(truth, painted, tolerance);
+    ++(truth.after_move ? checked_after : checked_before);
+  }
+  EXPECT_GE(checked_before, 1u);
+  EXPECT_GE(checked_after, 1u);
+
   std::size_t coloured = 0;
   for (const Rgba8& c : painted.colors) coloured += !(c == Rgba8{255, 255, 255, 255});
   EXPECT_GT(coloured, 500u);
