@@ -286,24 +286,26 @@ TEST(Displace, RepeatedPullsAtOnePointOfTheBunnyKeepTheHeapAndIndexSound) {
   expect_bitwise_equal(mesh, before);
 }
 
+// Two planes, the lower one `gap` below the upper one: inside a tall brush but hidden behind the upper plane.
+Mesh stacked_planes(int n, float spacing, float gap) {
+  Mesh upper = scanpaint::test::grid_plane(n, n, spacing);
+  const Mesh lower = scanpaint::test::grid_plane(n, n, spacing, Vec3f(0, 0, -gap));
+  const auto offset = static_cast<std::uint32_t>(upper.vertex_count());
+  upper.positions.insert(upper.positions.end(), lower.positions.begin(), lower.positions.end());
+  for (Triangle t : lower.triangles) {
+    for (std::uint32_t& v : t) v += offset;
+    upper.triangles.push_back(t);
+  }
+  compute_vertex_normals(upper);
+  return upper;
+}
+
 // Displacement with `visible` occlusion tests its rays against the faces near the brush (no commit of the
 // ray index each sample). Two stacked planes: the lower one lies inside the brush but behind the upper one, so
 // occlusion must keep it still while the upper one is pulled and split; and the result must be bit for bit
 // the one the whole-mesh ray index gives.
 TEST(Displace, VisibleOcclusionNearTheBrushEqualsTheWholeMeshIndex) {
-  const auto stacked = [] {
-    Mesh upper = scanpaint::test::grid_plane(24, 24, 0.05f);
-    const Mesh lower = scanpaint::test::grid_plane(24, 24, 0.05f, Vec3f(0, 0, -0.08f));
-    const auto offset = static_cast<std::uint32_t>(upper.vertex_count());
-    upper.positions.insert(upper.positions.end(), lower.positions.begin(), lower.positions.end());
-    for (Triangle t : lower.triangles) {
-      for (std::uint32_t& v : t) v += offset;
-      upper.triangles.push_back(t);
-    }
-    compute_vertex_normals(upper);
-    return upper;
-  };
-  Mesh local_mesh = stacked(), global_mesh = stacked();
+  Mesh local_mesh = stacked_planes(24, 0.05f, 0.08f), global_mesh = stacked_planes(24, 0.05f, 0.08f);
   const std::size_t upper_vertices = local_mesh.vertex_count() / 2;
   // The tip stays well above the rising surface, so the lower plane stays hidden all along.
   Brush brush = displace_brush(0.32f, 0.004f, 1, 0.06f);
@@ -337,7 +339,7 @@ TEST(Displace, VisibleOcclusionNearTheBrushEqualsTheWholeMeshIndex) {
   for (std::size_t v = upper_vertices; v < before.vertex_count(); ++v)
     ASSERT_TRUE(same(local_mesh.positions[v], before.positions[v])) << "hidden vertex " << v << " moved";
   // Without the occlusion test the lower plane is pulled too (so the test above is not vacuous).
-  Mesh open = stacked();
+  Mesh open = stacked_planes(24, 0.05f, 0.08f);
   brush.occlusion = Occlusion::facing;
   Canvas facing(open, brush);
   for (int i = 0; i < 5; ++i) facing.paint(BrushPose::pointing(Vec3f(0.6f, 0.6f, 0.2f), Vec3f(0, 0, -1)));
@@ -348,19 +350,6 @@ TEST(Displace, VisibleOcclusionNearTheBrushEqualsTheWholeMeshIndex) {
   test::expect_index_matches_rebuilt(local, 9, /*check_rays=*/true);
 }
 
-// Two planes, the lower one `gap` below the upper one: inside a tall brush but hidden behind the upper plane.
-Mesh stacked_planes(int n, float spacing, float gap) {
-  Mesh upper = scanpaint::test::grid_plane(n, n, spacing);
-  const Mesh lower = scanpaint::test::grid_plane(n, n, spacing, Vec3f(0, 0, -gap));
-  const auto offset = static_cast<std::uint32_t>(upper.vertex_count());
-  upper.positions.insert(upper.positions.end(), lower.positions.begin(), lower.positions.end());
-  for (Triangle t : lower.triangles) {
-    for (std::uint32_t& v : t) v += offset;
-    upper.triangles.push_back(t);
-  }
-  compute_vertex_normals(upper);
-  return upper;
-}
 
 // The same edits on two copies of a mesh: one canvas with the local occlusion index kept for the stroke, one
 // with the whole mesh's ray index (the independent truth). After every step both meshes are compared bit for bit.
