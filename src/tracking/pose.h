@@ -34,6 +34,9 @@ struct PoseSample {
   //! Rotation from the sensor frame to the tracker frame; the stylus points along the sensor's +X axis.
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
   bool pressed = false;
+  //! Tip force or analog button, 0 (none) to 1 (full), for the brush's pressure curve. 0 from devices that
+  //! have no force sensor.
+  float force = 0;
   //! pose_status bits.
   std::uint32_t status = 0;
   //! When the host had the whole sample (the last byte of a serial record, a datagram, a replay tick).
