@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libembree-dev libtbb-dev
   libtinygltf-dev libstb-dev
   nlohmann-json3-dev libcli11-dev
+  libopenxr-dev libopenxr-loader1
   libglfw3-dev libepoxy-dev libimgui-dev libegl-dev libgl-dev libosmesa6-dev libegl-mesa0 libgl1-mesa-dri
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   clang-14 libclang-rt-14-dev
