@@ -1,5 +1,8 @@
 scanpaint_add_library(tracking
   SOURCES
+    dtrack_emulator.cpp
+    dtrack_protocol.cpp
+    dtrack_source.cpp
     fastrak_protocol.cpp
     fastrak_source.cpp
     object_reference.cpp

@@ -1,5 +1,6 @@
 scanpaint_add_test(tracking
   SOURCES
+    dtrack_test.cpp
     fastrak_protocol_test.cpp
     fastrak_source_test.cpp
     object_move_test.cpp
