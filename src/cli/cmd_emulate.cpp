@@ -45,9 +45,9 @@ void add_emulate_command(CLI::App& app) {
     if (!extras.empty()) {
       const auto device = std::find_if(extras.begin(), extras.end(), [](const std::string& a) { return !a.empty() && a[0] != '-'; });
       throw InvalidInput("emulate: unknown device '" + (device == extras.end() ? extras.front() : *device) +
-                         "' (known devices: fastrak)");
+                         "' (known devices: fastrak, vrpn)");
     }
-    if (emulate->get_subcommands().empty()) throw InvalidInput("emulate: name a device (known devices: fastrak)");
+    if (emulate->get_subcommands().empty()) throw InvalidInput("emulate: name a device (known devices: fastrak, vrpn)");
   });
   CLI::App* cmd = emulate->add_subcommand(
       "fastrak",
@@ -203,6 +203,7 @@ void add_emulate_command(CLI::App& app) {
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
   });
+  add_emulate_vrpn_command(*emulate);
 }
 
 }  // namespace scanpaint::cli

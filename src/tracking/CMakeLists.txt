@@ -17,4 +17,7 @@ scanpaint_add_library(tracking
     serial_port.cpp
     virtual_fastrak.cpp
     virtual_world.cpp
+    vrpn_emulator.cpp
+    vrpn_protocol.cpp
+    vrpn_source.cpp
   DEPS scanpaint::core scanpaint::io Threads::Threads)

@@ -13,6 +13,7 @@ scanpaint_add_test(tracking
     replay_opentrack_test.cpp
     surface_sampling_test.cpp
     virtual_fastrak_test.cpp
+    vrpn_test.cpp
     tracking_cli_test.cpp
   DEPS scanpaint::tracking scanpaint::io nlohmann_json::nlohmann_json)
 if(TARGET scanpaint)
