@@ -12,8 +12,9 @@
 namespace scanpaint::tracking {
 namespace {
 
-constexpr std::string_view kColumns[] = {"t", "x", "y", "z", "qw", "qx", "qy", "qz", "pressed", "station"};
+constexpr std::string_view kColumns[] = {"t", "x", "y", "z", "qw", "qx", "qy", "qz", "pressed"};
 constexpr std::size_t kBaseColumns = 9;
+constexpr std::string_view kLayout = "t,x,y,z,qw,qx,qy,qz,pressed[,station][,force]";
 constexpr int kMaxStation = 64;
 
 std::string quoted(std::string_view token) {
@@ -50,9 +51,13 @@ void check_writable(const PoseSample& s, std::size_t index) {
     throw InvalidInput("pose log: sample " + std::to_string(index) + " has station " + std::to_string(s.station) +
                        " (1.." + std::to_string(kMaxStation) + " allowed)");
   }
+  if (!(s.force >= 0.0f && s.force <= 1.0f)) {
+    throw InvalidInput("pose log: sample " + std::to_string(index) + " has force " + std::to_string(s.force) +
+                       " (0..1 allowed)");
+  }
 }
 
-void format_line(std::string& out, const PoseSample& s, bool with_station) {
+void format_line(std::string& out, const PoseSample& s, bool with_station, bool with_force) {
   // Normalized on the way out so that a log written from slightly drifted quaternions still reads back.
   const Eigen::Quaterniond q = s.orientation.normalized();
   append_number(out, s.t_s);
@@ -65,16 +70,32 @@ void format_line(std::string& out, const PoseSample& s, bool with_station) {
     out += ',';
     out += std::to_string(s.station);
   }
+  if (with_force) {
+    out += ',';
+    std::array<char, 32> buffer{};
+    auto [ptr, ec] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), s.force);
+    if (ec != std::errc()) throw InvalidInput("pose log: cannot format a number");
+    out.append(buffer.data(), ptr);
+  }
   out += '\n';
 }
 
-std::string header(bool with_station) {
+std::string header(bool with_station, bool with_force) {
   std::string out;
-  for (std::size_t i = 0; i < kBaseColumns + (with_station ? 1 : 0); ++i) {
+  for (std::size_t i = 0; i < kBaseColumns; ++i) {
     if (i) out += ',';
     out += kColumns[i];
   }
+  if (with_station) out += ",station";
+  if (with_force) out += ",force";
   return out + "\n";
+}
+
+bool wants_column(OptionalColumn column, bool needed, const char* what) {
+  if (column == OptionalColumn::never && needed) {
+    throw InvalidInput(std::string("pose log: samples with ") + what + " need the " + what + " column");
+  }
+  return column == OptionalColumn::always || (column == OptionalColumn::automatic && needed);
 }
 
 }  // namespace
@@ -86,6 +107,7 @@ std::vector<PoseSample> parse_pose_log(std::string_view text, const std::filesys
   std::uint64_t line_number = 0;
   std::size_t pos = 0;
   std::size_t columns = 0;
+  std::size_t station_column = 0, force_column = 0;  // 0: absent
   double previous_t = -INFINITY;
   auto fail = [&](const std::string& message) -> IoError {
     return IoError(name, message, FileLocation{line_number, std::nullopt});
@@ -100,14 +122,22 @@ std::vector<PoseSample> parse_pose_log(std::string_view text, const std::filesys
 
     if (line_number == 1) {
       const auto fields = split_commas(line);
-      if (fields.size() != kBaseColumns && fields.size() != kBaseColumns + 1) {
-        throw fail("bad header " + quoted(line) + ": expected t,x,y,z,qw,qx,qy,qz,pressed[,station]");
+      if (fields.size() < kBaseColumns || fields.size() > kBaseColumns + 2) {
+        throw fail("bad header " + quoted(line) + ": expected " + std::string(kLayout));
       }
       for (std::size_t i = 0; i < fields.size(); ++i) {
-        if (fields[i] != kColumns[i]) {
+        const std::string_view expected = i < kBaseColumns                              ? kColumns[i]
+                                          : i == kBaseColumns && fields[i] == "station" ? "station"
+                                                                                        : "force";
+        if (fields[i] != expected) {
           throw fail("bad header: column " + std::to_string(i + 1) + " is " + quoted(fields[i]) + ", expected '" +
-                     std::string(kColumns[i]) + "' (t,x,y,z,qw,qx,qy,qz,pressed[,station])");
+                     std::string(expected) + "' (" + std::string(kLayout) + ")");
         }
+        if (expected == "station") station_column = i;
+        if (expected == "force") force_column = i;
+      }
+      if (fields.size() == kBaseColumns + 2 && station_column != kBaseColumns) {
+        throw fail("bad header " + quoted(line) + ": expected " + std::string(kLayout));
       }
       columns = fields.size();
       if (pos >= text.size()) break;
@@ -151,14 +181,23 @@ std::vector<PoseSample> parse_pose_log(std::string_view text, const std::filesys
     } else {
       throw fail("column pressed: " + quoted(fields[8]) + " is not 0 or 1");
     }
-    if (columns > kBaseColumns) {
+    if (station_column) {
       int station = 0;
-      const std::string_view f = fields[9];
+      const std::string_view f = fields[station_column];
       auto [ptr, ec] = std::from_chars(f.data(), f.data() + f.size(), station);
       if (f.empty() || ptr != f.data() + f.size() || ec != std::errc() || station < 1 || station > kMaxStation) {
         throw fail("column station: " + quoted(f) + " is not a station 1.." + std::to_string(kMaxStation));
       }
       s.station = station;
+    }
+    if (force_column) {
+      const std::string_view f = fields[force_column];
+      float force = 0;
+      auto [ptr, ec] = std::from_chars(f.data(), f.data() + f.size(), force);
+      if (f.empty() || ptr != f.data() + f.size() || ec != std::errc() || !(force >= 0.0f && force <= 1.0f)) {
+        throw fail("column force: " + quoted(f) + " is not a number from 0 to 1");
+      }
+      s.force = force;
     }
     if (s.t_s < previous_t) {
       throw fail("time goes backwards: " + std::string(fields[0]) + " s after " + std::to_string(previous_t) + " s");
@@ -177,21 +216,24 @@ std::vector<PoseSample> read_pose_log(const std::filesystem::path& path, std::ve
 }
 
 std::string format_pose_log(std::span<const PoseSample> samples, const PoseLogWriteOptions& options) {
-  bool any_other_station = false;
-  for (const PoseSample& s : samples) any_other_station |= s.station != 1;
-  const bool with_station = options.station_column == StationColumn::always ||
-                            (options.station_column == StationColumn::automatic && any_other_station);
-  if (!with_station && any_other_station) {
+  bool any_other_station = false, any_force = false;
+  for (const PoseSample& s : samples) {
+    any_other_station |= s.station != 1;
+    any_force |= s.force != 0.0f;
+  }
+  if (options.station_column == OptionalColumn::never && any_other_station) {
     throw InvalidInput("pose log: samples of stations other than 1 need the station column");
   }
-  std::string out = header(with_station);
+  const bool with_station = wants_column(options.station_column, any_other_station, "station");
+  const bool with_force = wants_column(options.force_column, any_force, "force");
+  std::string out = header(with_station, with_force);
   out.reserve(out.size() + samples.size() * 96);
   for (std::size_t i = 0; i < samples.size(); ++i) {
     check_writable(samples[i], i);
     if (i > 0 && samples[i].t_s < samples[i - 1].t_s) {
       throw InvalidInput("pose log: sample " + std::to_string(i) + " is earlier than the one before");
     }
-    format_line(out, samples[i], with_station);
+    format_line(out, samples[i], with_station, with_force);
   }
   return out;
 }
@@ -202,9 +244,12 @@ void write_pose_log(std::span<const PoseSample> samples, const std::filesystem::
   write_file_atomically(path, text);
 }
 
-PoseLogRecorder::PoseLogRecorder(const std::filesystem::path& path, bool with_station_column)
-    : file_(std::make_unique<AtomicFile>(path)), with_station_column_(with_station_column) {
-  file_->write(header(with_station_column_));
+PoseLogRecorder::PoseLogRecorder(const std::filesystem::path& path, bool with_station_column,
+                                 bool with_force_column)
+    : file_(std::make_unique<AtomicFile>(path)),
+      with_station_column_(with_station_column),
+      with_force_column_(with_force_column) {
+  file_->write(header(with_station_column_, with_force_column_));
 }
 
 PoseLogRecorder::~PoseLogRecorder() = default;
@@ -215,12 +260,15 @@ void PoseLogRecorder::append(const PoseSample& sample) {
     throw InvalidInput("pose log recorder: a station " + std::to_string(sample.station) +
                        " sample needs the station column");
   }
+  if (!with_force_column_ && sample.force != 0.0f) {
+    throw InvalidInput("pose log recorder: a sample with force needs the force column");
+  }
   if (count_ > 0 && sample.t_s < last_t_s_) {
     throw InvalidInput("pose log recorder: sample " + std::to_string(count_) + " at " +
                        std::to_string(sample.t_s) + " s is earlier than the one before");
   }
   line_.clear();
-  format_line(line_, sample, with_station_column_);
+  format_line(line_, sample, with_station_column_, with_force_column_);
   file_->write(line_);
   last_t_s_ = sample.t_s;
   ++count_;

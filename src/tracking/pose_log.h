@@ -1,14 +1,15 @@
 #pragma once
 // POSES.csv: a recorded tracker session, read by `scanpaint replay` and `scanpaint calibrate-tip`.
 //
-//   t,x,y,z,qw,qx,qy,qz,pressed[,station]
+//   t,x,y,z,qw,qx,qy,qz,pressed[,station][,force]
 //   0.008333,12.5,-3.25,4.1,1,0,0,0,0
 //
 // t in seconds (never decreasing from one line to the next), the tip position in tracker units, the sensor
 // orientation (w, x, y, z: sensor frame to tracker frame; the stylus points along the sensor's +X axis),
 // pressed 1 while the button is held, else 0. The optional tenth column is the 1-based station of a
-// multi-station log; without it every sample is station 1. Quaternions must be unit within
-// kPoseLogQuaternionTolerance and are normalized on reading.
+// multi-station log; without it every sample is station 1. The optional force column (last) is the tip force
+// or analog button of devices that have one, 0 to 1; without it every sample has force 0. Quaternions must be
+// unit within kPoseLogQuaternionTolerance and are normalized on reading.
 
 #include <cstddef>
 #include <cstdint>
@@ -26,16 +27,19 @@ namespace scanpaint::tracking {
 
 inline constexpr double kPoseLogQuaternionTolerance = 1e-3;
 
-enum class StationColumn { automatic, always, never };
+enum class OptionalColumn { automatic, always, never };
+using StationColumn = OptionalColumn;
 
 struct PoseLogWriteOptions {
   //! automatic: written when any sample is not station 1.
-  StationColumn station_column = StationColumn::automatic;
+  OptionalColumn station_column = OptionalColumn::automatic;
+  //! automatic: written when any sample has a force other than 0.
+  OptionalColumn force_column = OptionalColumn::automatic;
 };
 
 //! Parses POSES.csv text; `name` is used in messages only. Throws IoError naming the file and line for a bad
 //! header, a wrong column count, an unparsable, infinite or NaN number, a non-unit quaternion, pressed not 0
-//! or 1, a station outside 1..64, or a time earlier than the line before. With `lines`, it receives the
+//! or 1, a station outside 1..64, a force outside 0..1, or a time earlier than the line before. With `lines`, it receives the
 //! 1-based line of each sample (blank lines are skipped, so a sample's line is not its index + 2), for
 //! messages about a sample that only a later step finds unusable.
 std::vector<PoseSample> parse_pose_log(std::string_view text, const std::filesystem::path& name,
@@ -44,7 +48,8 @@ std::vector<PoseSample> parse_pose_log(std::string_view text, const std::filesys
 std::vector<PoseSample> read_pose_log(const std::filesystem::path& path, std::vector<std::uint64_t>* lines = nullptr);
 
 //! The CSV text of samples (numbers in shortest round-trip form). Throws InvalidInput for a non-finite value,
-//! a station other than 1 under StationColumn::never, or times that go backwards.
+//! a station other than 1 under StationColumn::never, a force outside 0..1 (or other than 0 when its column
+//! is `never`), or times that go backwards.
 std::string format_pose_log(std::span<const PoseSample> samples, const PoseLogWriteOptions& options = {});
 //! Writes POSES.csv atomically: on any failure an existing file at path is left as it was. Throws as
 //! format_pose_log, and IoError when the file cannot be written.
@@ -56,15 +61,17 @@ void write_pose_log(std::span<const PoseSample> samples, const std::filesystem::
 //! Not thread-safe: feed it from one thread (e.g. the one that drains the source's queue).
 class PoseLogRecorder {
  public:
-  //! with_station_column writes the tenth column (needed for a multi-station recording). Throws IoError
-  //! when the temporary file cannot be created.
-  explicit PoseLogRecorder(const std::filesystem::path& path, bool with_station_column = false);
+  //! with_station_column writes the station column (needed for a multi-station recording), with_force_column
+  //! the force column. Throws IoError when the temporary file cannot be created.
+  explicit PoseLogRecorder(const std::filesystem::path& path, bool with_station_column = false,
+                           bool with_force_column = false);
   ~PoseLogRecorder();
   PoseLogRecorder(const PoseLogRecorder&) = delete;
   PoseLogRecorder& operator=(const PoseLogRecorder&) = delete;
 
   //! Appends one line. Throws InvalidInput for a non-finite value, a time earlier than the previous sample's,
-  //! or a station other than 1 without the station column; IoError when the disk write fails.
+  //! a station other than 1 without the station column, or a force outside 0..1 (other than 0 without the
+  //! force column); IoError when the disk write fails.
   void append(const PoseSample& sample);
   std::size_t count() const { return count_; }
   //! Flushes and atomically renames into place. Throws IoError on failure (the target is untouched).
@@ -73,6 +80,7 @@ class PoseLogRecorder {
  private:
   std::unique_ptr<AtomicFile> file_;
   bool with_station_column_;
+  bool with_force_column_;
   std::size_t count_ = 0;
   double last_t_s_ = 0;
   std::string line_;

@@ -44,6 +44,7 @@ void expect_same(const std::vector<PoseSample>& a, const std::vector<PoseSample>
     EXPECT_NEAR(a[i].orientation.angularDistance(b[i].orientation), 0.0, 1e-12) << i;
     EXPECT_EQ(a[i].pressed, b[i].pressed) << i;
     EXPECT_EQ(a[i].station, b[i].station) << i;
+    EXPECT_EQ(a[i].force, b[i].force) << i;
   }
 }
 
@@ -81,6 +82,65 @@ TEST(PoseLog, RoundTripsExactlyWithAndWithoutStations) {
     std::getline(in, header);
     EXPECT_EQ(header, stations ? "t,x,y,z,qw,qx,qy,qz,pressed,station" : "t,x,y,z,qw,qx,qy,qz,pressed");
   }
+}
+
+TEST(PoseLog, TheForceColumnRoundTripsExactlyWithAndWithoutStations) {
+  scanpaint::test::TempDir dir;
+  for (bool stations : {false, true}) {
+    auto samples = random_samples(300, stations ? 5u : 9u, stations);
+    std::mt19937 rng(stations ? 1u : 2u);
+    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+    for (std::size_t i = 0; i < samples.size(); ++i) samples[i].force = i % 7 == 0 ? 0.0f : i % 5 == 0 ? 1.0f : unit(rng);
+    write_pose_log(samples, dir / "poses.csv");
+    expect_same(read_pose_log(dir / "poses.csv"), samples);
+    std::ifstream in(dir / "poses.csv");
+    std::string header;
+    std::getline(in, header);
+    EXPECT_EQ(header, stations ? "t,x,y,z,qw,qx,qy,qz,pressed,station,force" : "t,x,y,z,qw,qx,qy,qz,pressed,force");
+  }
+  // Written by hand: force alone, and after the station.
+  auto samples = parse_pose_log("t,x,y,z,qw,qx,qy,qz,pressed,force\n0,1,2,3,1,0,0,0,1,0.25\n", "p.csv");
+  ASSERT_EQ(samples.size(), 1u);
+  EXPECT_EQ(samples[0].force, 0.25f);
+  EXPECT_EQ(samples[0].station, 1);
+  samples = parse_pose_log("t,x,y,z,qw,qx,qy,qz,pressed,station,force\n0,1,2,3,1,0,0,0,1,2,1\n", "p.csv");
+  ASSERT_EQ(samples.size(), 1u);
+  EXPECT_EQ(samples[0].force, 1.0f);
+  EXPECT_EQ(samples[0].station, 2);
+  // No force anywhere: no column (older readers keep working), unless asked for.
+  samples = random_samples(3, 4, false);
+  EXPECT_EQ(format_pose_log(samples).substr(0, 28), "t,x,y,z,qw,qx,qy,qz,pressed\n");
+  EXPECT_EQ(format_pose_log(samples, {StationColumn::automatic, OptionalColumn::always}).substr(0, 34),
+            "t,x,y,z,qw,qx,qy,qz,pressed,force\n");
+}
+
+TEST(PoseLog, RejectsBadForcesAndColumnOrders) {
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed,force\n0,1,2,3,1,0,0,0,0,1.5\n"),
+              HasSubstr("line 2: column force: '1.5' is not a number from 0 to 1"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed,force\n0,1,2,3,1,0,0,0,0,-0.1\n"), HasSubstr("column force"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed,force\n0,1,2,3,1,0,0,0,0,nan\n"), HasSubstr("column force"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed,force\n0,1,2,3,1,0,0,0,0,\n"), HasSubstr("column force"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed,force,station\n"), HasSubstr("line 1: bad header"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed,force,force\n"), HasSubstr("line 1: bad header"));
+  EXPECT_THAT(error_of("t,x,y,z,qw,qx,qy,qz,pressed,pressure\n"), HasSubstr("column 10 is 'pressure'"));
+  auto samples = random_samples(3, 1, false);
+  samples[1].force = 0.5f;
+  EXPECT_THROW(format_pose_log(samples, {StationColumn::automatic, OptionalColumn::never}), InvalidInput);
+  samples[1].force = std::nanf("");
+  EXPECT_THROW(format_pose_log(samples), InvalidInput);
+  samples[1].force = 2.0f;
+  EXPECT_THROW(format_pose_log(samples), InvalidInput);
+  scanpaint::test::TempDir dir;
+  PoseLogRecorder without(dir / "a.csv");
+  samples[1].force = 0.5f;
+  EXPECT_THROW(without.append(samples[1]), InvalidInput);
+  PoseLogRecorder with(dir / "b.csv", false, true);
+  with.append(samples[0]);
+  with.append(samples[1]);
+  with.commit();
+  const auto back = read_pose_log(dir / "b.csv");
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[1].force, 0.5f);
 }
 
 TEST(PoseLog, AcceptsCrLfBlankLinesAndNearUnitQuaternions) {
