@@ -45,9 +45,9 @@ void add_emulate_command(CLI::App& app) {
     if (!extras.empty()) {
       const auto device = std::find_if(extras.begin(), extras.end(), [](const std::string& a) { return !a.empty() && a[0] != '-'; });
       throw InvalidInput("emulate: unknown device '" + (device == extras.end() ? extras.front() : *device) +
-                         "' (known devices: fastrak, vrpn)");
+                         "' (known devices: fastrak, vrpn, dtrack)");
     }
-    if (emulate->get_subcommands().empty()) throw InvalidInput("emulate: name a device (known devices: fastrak, vrpn)");
+    if (emulate->get_subcommands().empty()) throw InvalidInput("emulate: name a device (known devices: fastrak, vrpn, dtrack)");
   });
   CLI::App* cmd = emulate->add_subcommand(
       "fastrak",
@@ -204,6 +204,7 @@ void add_emulate_command(CLI::App& app) {
     std::signal(SIGTERM, SIG_DFL);
   });
   add_emulate_vrpn_command(*emulate);
+  add_emulate_dtrack_command(*emulate);
 }
 
 }  // namespace scanpaint::cli

@@ -22,6 +22,8 @@ void add_register_command(CLI::App& app);
 void add_emulate_command(CLI::App& app);
 //! `emulate vrpn`, added to the `emulate` subcommand by add_emulate_command.
 void add_emulate_vrpn_command(CLI::App& emulate);
+//! `emulate dtrack`, added to the `emulate` subcommand by add_emulate_command.
+void add_emulate_dtrack_command(CLI::App& emulate);
 void add_calibrate_tip_command(CLI::App& app);
 #endif
 #ifdef SCANPAINT_HAVE_PAINT

@@ -10,12 +10,16 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <mutex>
 #include <random>
 
 #include "core/errors.h"
 #include "emulator_rig.h"
+#include "io/mesh_io.h"
+#include "support/run.h"
 #include "tracking/dtrack_emulator.h"
 #include "tracking/dtrack_protocol.h"
 #include "tracking/dtrack_source.h"
@@ -732,6 +736,51 @@ TEST(DTrackEmulator, APausedSenderStallsTheSourceWhichRecovers) {
   EXPECT_GE(sent.frames_paused, 50u);
   EXPECT_EQ(run.source().stats().frames_missing, sent.frames_paused + sent.frames_skipped);
   check_against_world(samples, *world, 60, run.source().units(), false);
+}
+
+// `scanpaint emulate dtrack` as a user runs it, received here: the tips of a scan (button held on the
+// surface), mapped through the truth file it wrote (room millimetres -> mesh), lie on the ball.
+TEST(DTrackEmulator, TheEmulateCommandSendsAScanThatItsTruthPutsOnTheMesh) {
+  scanpaint::test::TempDir dir;
+  write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
+  DTrackConfig receiver = loopback_config();
+  receiver.stylus_kind = DTrackStylusKind::flystick;
+  receiver.stylus_id = 1;
+  receiver.object_body_id = 3;
+  receiver.force_controller = 1;
+  receiver.queue_capacity = 1024;
+  DTrackSource source(receiver);
+  source.start();
+  const auto result = scanpaint::test::run(
+      {scanpaint::test::cli_path(), "emulate", "dtrack", "--object", (dir / "ball.ply").string(), "--mesh-units", "in",
+       "--to", "127.0.0.1:" + std::to_string(source.port()), "--flystick", "1", "--object-body", "3", "--scan", "100",
+       "--rate", "100", "--noise-mm", "0", "--noise-deg", "0", "--truth", (dir / "truth.json").string(), "--exit-when-done"});
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.err.find("frames sent"), std::string::npos) << result.err;
+  const nlohmann::json truth = nlohmann::json::parse(std::ifstream(dir / "truth.json"));
+  EXPECT_EQ(truth.at("tracker_units"), "mm");
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m(r, c) = truth.at("mesh_from_tracker").at(static_cast<std::size_t>(r)).at(static_cast<std::size_t>(c));
+  // The emulator has exited: its datagrams are all in the socket or read already.
+  eventually([&] { return source.stats().frames >= 100; }, std::chrono::seconds(5));
+  std::vector<PoseSample> samples;
+  source.drain(samples);
+  source.stop();
+  std::size_t on_surface = 0, objects = 0;
+  for (const auto& s : samples) {
+    if (s.station == kDTrackObjectStation) {
+      ++objects;
+      continue;
+    }
+    if (!s.pressed) continue;
+    const Eigen::Vector3d on_mesh = (m * s.position.homogeneous()).head<3>();
+    EXPECT_NEAR(on_mesh.norm(), 1.0, 0.02);  // on the unit ball, to its faceting
+    EXPECT_GT(s.force, 0.1f);                 // the emulated trigger's analog value while pressed
+    ++on_surface;
+  }
+  EXPECT_GT(on_surface, 50u);
+  EXPECT_GT(objects, 50u);
 }
 
 TEST(DTrackEmulator, FaultPlanParsing) {
