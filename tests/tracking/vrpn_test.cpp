@@ -786,6 +786,96 @@ TEST(VrpnSource, NoServerMeansDisconnectedAndRetrying) {
   EXPECT_EQ(source.status(), SourceStatus::stopped);
 }
 
+// ---- The fuzz target's seeds (fuzz/corpus/vrpn/), made by the encoders ----
+
+// Byte 0 is the target's mode (bit 0: a cookie first; bits 1-4: read size), then the stream.
+std::map<std::string, std::string> vrpn_fuzz_seeds() {
+  const vrpn::TimeValue t{1700000000, 250000};
+  std::string greeting = vrpn::encode_cookie();
+  vrpn::encode_description(greeting, -1, 0, vrpn::kControlSender, t);
+  vrpn::encode_description(greeting, -1, 1, "Tracker0", t);
+  vrpn::encode_description(greeting, -1, 2, "Button0", t);
+  const std::vector<std::string_view> types{vrpn::type_name::pos_quat, vrpn::type_name::velocity, vrpn::type_name::ping,
+                                            vrpn::type_name::pong,     vrpn::type_name::text,     vrpn::type_name::button_change,
+                                            vrpn::type_name::button_states};
+  for (std::size_t i = 0; i < types.size(); ++i) vrpn::encode_description(greeting, -2, static_cast<std::int32_t>(i), types[i], t);
+  vrpn::encode_message(greeting, t, 2, 6, vrpn::button_states_payload({false, true, false}));
+  std::vector<std::string> reports;
+  for (int i = 0; i < 6; ++i) {
+    vrpn::PosQuat r;
+    r.sensor = i % 2;
+    r.position = {0.1 * i, -0.25, 0.5 + 0.01 * i};
+    r.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * i, Eigen::Vector3d(0, 1, 1).normalized()));
+    std::string m;
+    vrpn::encode_message(m, {t.seconds, t.microseconds + 8000 * i}, 1, 0, vrpn::pos_quat_payload(r), static_cast<std::uint32_t>(i));
+    if (i % 2 == 0) vrpn::encode_message(m, t, 1, 1, std::string(72, '\0'));
+    reports.push_back(m);
+  }
+  std::string tail;
+  vrpn::encode_message(tail, t, 2, 5, vrpn::button_change_payload(1, false));
+  vrpn::encode_message(tail, t, 1, 3, {});
+  vrpn::encode_message(tail, t, 1, 4, vrpn::text_payload(1, "No response from server"));
+  std::string all = greeting;
+  for (const auto& r : reports) all += r;
+  all += tail;
+
+  std::map<std::string, std::string> seeds;
+  seeds["server-stream"] = std::string(1, '\x01') + all;
+  seeds["server-stream-5-byte-reads"] = std::string(1, static_cast<char>(0x01 | (5 << 1))) + all;
+  std::string garbage = greeting;
+  for (const auto& r : reports) garbage += r + std::string("\xde\xad\xbe\xef\x00\x00\x00\x19garbage", 15);
+  seeds["garbage"] = std::string(1, static_cast<char>(0x01 | (3 << 1))) + garbage + tail;
+  std::string cut = greeting + reports[0] + reports[1].substr(0, 50) + reports[2] + reports[3] + reports[4].substr(0, 30);
+  seeds["truncated"] = std::string(1, '\x01') + cut;
+  // Messages alone, numbered as the target's datagram decoder's descriptions.
+  std::string datagram;
+  vrpn::PosQuat r;
+  r.sensor = 2;
+  r.position = {1, 2, 3};
+  vrpn::encode_message(datagram, t, 0, 0, vrpn::pos_quat_payload(r));
+  vrpn::encode_message(datagram, t, 1, 1, vrpn::button_change_payload(0, true));
+  vrpn::encode_message(datagram, t, 1, 2, vrpn::button_states_payload({true, false}));
+  seeds["datagram"] = std::string(1, '\0') + datagram;
+  std::string client = vrpn::encode_cookie();
+  vrpn::encode_description(client, -1, 0, "Tracker0", t);
+  vrpn::encode_description(client, -2, 0, vrpn::type_name::ping, t);
+  vrpn::encode_message(client, t, 0, 0, {});
+  seeds["client-stream"] = std::string(1, '\x01') + client;
+  std::string lob_server = vrpn::encode_cookie();
+  vrpn::encode_udp_description(lob_server, "127.0.0.1", 3883, t);
+  lob_server += all.substr(vrpn::kCookieBytes);
+  seeds["lob-server-stream"] = std::string(1, '\x01') + lob_server;
+  seeds["lob"] = std::string(1, '\0') + vrpn::encode_lob("127.0.0.1", 45678);
+  std::string other_version = vrpn::encode_cookie();
+  other_version.replace(11, 5, "08.01");
+  seeds["other-version"] = std::string(1, '\x01') + other_version + all.substr(vrpn::kCookieBytes);
+  return seeds;
+}
+
+TEST(VrpnFuzzSeeds, TheCommittedSeedsAreTheEncodersOutput) {
+  // SCANPAINT_WRITE_FUZZ_SEEDS=1 rewrites them (after a change to the encoders).
+  const std::filesystem::path dir = std::filesystem::path(SCANPAINT_SOURCE_DIR) / "fuzz" / "corpus" / "vrpn";
+  const auto seeds = vrpn_fuzz_seeds();
+  if (std::getenv("SCANPAINT_WRITE_FUZZ_SEEDS")) {
+    std::filesystem::create_directories(dir);
+    for (const auto& [name, bytes] : seeds) std::ofstream(dir / name, std::ios::binary) << bytes;
+  }
+  for (const auto& [name, bytes] : seeds) {
+    std::ifstream in(dir / name, std::ios::binary);
+    ASSERT_TRUE(in) << (dir / name) << " is missing; run with SCANPAINT_WRITE_FUZZ_SEEDS=1";
+    const std::string committed((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(committed, bytes) << name;
+  }
+  // The server stream decodes whole: a seed that the decoder refused would explore nothing.
+  vrpn::StreamDecoder decoder;
+  std::vector<vrpn::Event> events;
+  decoder.feed(std::string_view(seeds.at("server-stream")).substr(1), events);
+  std::size_t poses = 0;
+  for (const auto& e : events) poses += e.kind == vrpn::Event::Kind::pos_quat ? 1 : 0;
+  EXPECT_EQ(poses, 6u);
+  EXPECT_EQ(decoder.counters().malformed + decoder.counters().bytes_discarded, 0u);
+}
+
 // ---- `scanpaint emulate vrpn`, run as a user would ----
 
 TEST(VrpnCli, EmulateVrpnServesTheStrokesAndWritesTheTruthInMetres) {
