@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
 #ifdef SCANPAINT_HAVE_TRACKING
   scanpaint::cli::add_emulate_command(app);
   scanpaint::cli::add_calibrate_tip_command(app);
+  scanpaint::cli::add_record_command(app);
 #endif
 #ifdef SCANPAINT_HAVE_PAINT
   scanpaint::cli::add_replay_command(app);

@@ -138,6 +138,91 @@ TEST(TrackingCli, EmulateThenRecordThenCalibrateTip) {
   EXPECT_NEAR(nlohmann::json::parse(with_current.out)["tip_offset"][0].get<double>(), 5.5, 0.02);
 }
 
+TEST(TrackingCli, RecordWritesWhatTheSourceDeliveredEveryColumnIncluded) {
+  scanpaint::test::TempDir dir;
+  std::vector<PoseSample> samples(120);
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    samples[i].t_s = 0.004 * static_cast<double>(i);
+    samples[i].position = {0.5 * static_cast<double>(i), -1.25, 3.0 + 1e-7 * static_cast<double>(i)};
+    samples[i].orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.01 * static_cast<double>(i), Eigen::Vector3d::UnitY()));
+    samples[i].station = 1 + static_cast<int>(i % 2);
+    samples[i].pressed = i % 10 > 4;
+    samples[i].force = samples[i].pressed ? static_cast<float>(i) / 128.0f : 0.0f;
+  }
+  write_pose_log(samples, dir / "in.csv");
+  const auto r = scanpaint::test::run({scanpaint::test::cli_path(), "record", "--source",
+                                       "replay:" + (dir / "in.csv").string() + "?speed=0", "-o",
+                                       (dir / "out.csv").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("record: 120 samples from replay"));
+  const auto back = read_pose_log(dir / "out.csv");
+  ASSERT_EQ(back.size(), samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    EXPECT_EQ(back[i].position, samples[i].position) << i;
+    EXPECT_NEAR(back[i].orientation.angularDistance(samples[i].orientation), 0.0, 1e-12) << i;
+    EXPECT_EQ(back[i].station, samples[i].station) << i;
+    EXPECT_EQ(back[i].pressed, samples[i].pressed) << i;
+    EXPECT_EQ(back[i].force, samples[i].force) << i;
+  }
+  // --samples stops early.
+  const auto some = scanpaint::test::run({scanpaint::test::cli_path(), "record", "--source",
+                                          "replay:" + (dir / "in.csv").string() + "?speed=0", "-o",
+                                          (dir / "some.csv").string(), "--samples", "25"});
+  ASSERT_EQ(some.exit_code, 0) << some.err;
+  EXPECT_EQ(read_pose_log(dir / "some.csv").size(), 25u);
+}
+
+TEST(TrackingCli, RecordRefusesBadSourcesAndWritesNothingWithoutSamples) {
+  scanpaint::test::TempDir dir;
+  const auto unknown = scanpaint::test::run(
+      {scanpaint::test::cli_path(), "record", "--source", "polaris:/dev/x", "-o", (dir / "a.csv").string()});
+  EXPECT_EQ(unknown.exit_code, 1);
+  EXPECT_THAT(unknown.err, HasSubstr("unknown source kind 'polaris' (known: fastrak, opentrack, replay"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "a.csv"));
+  const auto bad_key = scanpaint::test::run(
+      {scanpaint::test::cli_path(), "record", "--source", "opentrack:0?rate=5", "-o", (dir / "a.csv").string()});
+  EXPECT_EQ(bad_key.exit_code, 1);
+  EXPECT_THAT(bad_key.err, HasSubstr("unknown key 'rate' for opentrack"));
+  {
+    std::ofstream empty(dir / "empty.csv");
+    empty << "t,x,y,z,qw,qx,qy,qz,pressed\n";
+  }
+  const auto none = scanpaint::test::run({scanpaint::test::cli_path(), "record", "--source",
+                                          "replay:" + (dir / "empty.csv").string(), "-o", (dir / "a.csv").string()});
+  EXPECT_EQ(none.exit_code, 1);
+  EXPECT_THAT(none.err, HasSubstr("no samples from replay"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "a.csv"));
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1) << "a temporary file was left";
+  // A silent UDP port for a short while: nothing received, nothing written.
+  const auto silent = scanpaint::test::run({scanpaint::test::cli_path(), "record", "--source", "opentrack:127.0.0.1:0",
+                                            "-o", (dir / "a.csv").string(), "--duration", "0.3"});
+  EXPECT_EQ(silent.exit_code, 1);
+  EXPECT_THAT(silent.err, HasSubstr("no samples from opentrack udp 127.0.0.1:"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "a.csv"));
+}
+
+TEST(TrackingCli, RecordTheVirtualFastrakWithItsObjectSensor) {
+  scanpaint::test::TempDir dir;
+  write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
+  const auto link = dir / "fastrak";
+  Child emulator({scanpaint::test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(), "--link",
+                  link.string(), "--reference-sensor", "--rate", "240", "--baud", "0", "--duration", "60"});
+  ASSERT_TRUE(emulator.started());
+  ASSERT_TRUE(test_rig::eventually([&] { return std::filesystem::exists(link); }));
+  const auto r = scanpaint::test::run({scanpaint::test::cli_path(), "record", "--source",
+                                       "fastrak:" + link.string() + "?stations=1,2", "-o", (dir / "poses.csv").string(),
+                                       "--samples", "200", "--duration", "40"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(emulator.stop(), 0);
+  const auto samples = read_pose_log(dir / "poses.csv");
+  ASSERT_EQ(samples.size(), 200u);
+  std::size_t second = 0;
+  for (const auto& s : samples) second += s.station == 2 ? 1 : 0;
+  // The device sends both stations each cycle.
+  EXPECT_GT(second, 80u);
+  EXPECT_LT(second, 120u);
+}
+
 TEST(TrackingCli, CalibrateTipErrorsNameTheFileAndLine) {
   scanpaint::test::TempDir dir;
   const auto missing = scanpaint::test::run({scanpaint::test::cli_path(), "calibrate-tip", "--poses", (dir / "none.csv").string()});
