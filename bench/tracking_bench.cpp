@@ -1,21 +1,21 @@
 // Tracker input: samples per second the Fastrak driver parses (ASCII and binary records, through the same
-// parser and conversion the driver thread runs), and the age of a sample from the virtual device's write to
-// the driver's queue, over a real pseudo-terminal at the device's own 120 Hz.
+// parser and conversion the driver thread runs), the cost of one DTrack datagram (decoded and turned into
+// samples), and the age of a sample from the virtual device's write to the driver's queue, over a real
+// pseudo-terminal at the device's own 120 Hz.
 
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
-#include <map>
 #include <mutex>
 #include <random>
 #include <unistd.h>
 
 #include "io/mesh_io.h"
+#include "tracking/dtrack_protocol.h"
+#include "tracking/dtrack_source.h"
 #include "tracking/fastrak_source.h"
 #include "tracking/sample_age.h"
 #include "tracking/virtual_fastrak.h"
-#include "tracking/vrpn_emulator.h"
-#include "tracking/vrpn_source.h"
 
 namespace scanpaint::tracking {
 namespace {
@@ -66,6 +66,56 @@ void BM_ParseRecords(benchmark::State& state) {
   state.counters["record_bytes"] = static_cast<double>(fastrak::record_bytes(list, format));
 }
 BENCHMARK(BM_ParseRecords)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMicrosecond);
+
+// One DTrack datagram decoded and turned into samples, as the receiver's thread does per frame. range(0): 0 a
+// frame as DTrack sends it for a stylus body and an object body (fr, ts, 6dcal, 6d with three bodies, a
+// 3d line), 1 the same with a 6df2 line of two Flysticks (the stylus a Flystick).
+void BM_DTrackDecode(benchmark::State& state) {
+  const bool flystick = state.range(0) == 1;
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> p(-2000, 2000), u(-1, 1);
+  dtrack::Frame frame;
+  frame.frame = 123456;
+  frame.time_of_day_s = 43210.123456;
+  frame.calibrated_bodies = 3;
+  for (int id = 0; id < 3; ++id) {
+    const Eigen::Quaterniond q = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized();
+    frame.bodies.push_back({id, 0.95, Eigen::Vector3d(p(rng), p(rng), p(rng)), q.toRotationMatrix()});
+  }
+  if (flystick) {
+    frame.flystick_format = dtrack::FlystickFormat::new_6df2;
+    for (int id = 0; id < 2; ++id) {
+      dtrack::Flystick f;
+      f.id = id;
+      f.quality = 1;
+      f.position_mm = Eigen::Vector3d(p(rng), p(rng), p(rng));
+      f.rotation = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized().toRotationMatrix();
+      f.button_count = 6;
+      f.buttons = 33;
+      f.controllers = {-0.5, 0.75};
+      frame.flysticks.push_back(f);
+    }
+  }
+  const std::string datagram = dtrack::encode_frame(frame) + "3d 2 [7 1.000][1.000 2.000 3.000] [9 1.000][4.000 5.000 6.000]\r\n";
+  DTrackConfig config;
+  config.stylus_kind = flystick ? DTrackStylusKind::flystick : DTrackStylusKind::body;
+  config.stylus_id = flystick ? 1 : 2;
+  config.object_body_id = 0;
+  if (flystick) config.force_controller = 1;
+  for (auto _ : state) {
+    dtrack::DecodeResult r = dtrack::decode_frame(datagram);
+    if (!r.ok()) {
+      state.SkipWithError(r.error.message.c_str());
+      break;
+    }
+    auto samples = samples_from_dtrack_frame(*r.frame, config);
+    benchmark::DoNotOptimize(samples);
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * datagram.size()));
+  state.counters["datagram_bytes"] = static_cast<double>(datagram.size());
+}
+BENCHMARK(BM_DTrackDecode)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // range(0): 0 ASCII, 1 binary; range(1): samples to collect at 120 Hz.
 void BM_SampleAgeDeviceToQueue(benchmark::State& state) {
@@ -137,110 +187,6 @@ BENCHMARK(BM_SampleAgeDeviceToQueue)
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
-
-// VRPN: the decoder's cost per Pos_Quat message, the stream fed in 1460-byte reads (one TCP segment) after the
-// cookie and descriptions; range(0): 0 reports only, 1 with a Velocity after each (vrpn_Tracker_NULL's mix).
-void BM_VrpnDecode(benchmark::State& state) {
-  const vrpn::TimeValue t{1700000000, 0};
-  std::string greeting = vrpn::encode_cookie();
-  vrpn::encode_description(greeting, vrpn::system_type::sender_description, 0, "Tracker0", t);
-  vrpn::encode_description(greeting, vrpn::system_type::type_description, 0, vrpn::type_name::pos_quat, t);
-  vrpn::encode_description(greeting, vrpn::system_type::type_description, 1, vrpn::type_name::velocity, t);
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<double> p(-1, 1);
-  constexpr std::size_t kReports = 4096;
-  std::string stream;
-  for (std::size_t i = 0; i < kReports; ++i) {
-    vrpn::PosQuat r;
-    r.sensor = static_cast<std::int32_t>(i % 2);
-    r.position = Eigen::Vector3d(p(rng), p(rng), p(rng));
-    r.orientation = Eigen::Quaterniond(p(rng), p(rng), p(rng), p(rng)).normalized();
-    vrpn::encode_message(stream, {t.seconds, static_cast<std::int32_t>(i % 1000000)}, 0, 0, vrpn::pos_quat_payload(r));
-    if (state.range(0) == 1) vrpn::encode_message(stream, t, 0, 1, std::string(72, '\0'));
-  }
-  vrpn::StreamDecoder decoder;
-  std::vector<vrpn::Event> events;
-  decoder.feed(greeting, events);
-  constexpr std::size_t kChunk = 1460;
-  std::size_t reports = 0;
-  for (auto _ : state) {
-    for (std::size_t pos = 0; pos < stream.size(); pos += kChunk) {
-      events.clear();
-      decoder.feed(std::string_view(stream).substr(pos, kChunk), events);
-      for (const auto& e : events) reports += e.kind == vrpn::Event::Kind::pos_quat ? 1 : 0;
-      benchmark::DoNotOptimize(events.data());
-    }
-  }
-  if (decoder.counters().malformed + decoder.counters().bytes_discarded != 0) state.SkipWithError("the stream did not decode");
-  state.SetItemsProcessed(static_cast<std::int64_t>(reports));
-  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * stream.size()));
-}
-BENCHMARK(BM_VrpnDecode)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
-
-// VRPN: a sample's age from the emulator queuing its report (vrpn_emulator.h) to the client's queue and to
-// the consumer, over TCP on loopback at 240 report cycles a second (stylus and object sensors).
-void BM_VrpnSampleAge(benchmark::State& state) {
-  const auto wanted = static_cast<std::size_t>(state.range(0));
-  Mesh mesh = read_mesh("/usr/share/glmark2/models/bunny.obj");
-  const double inches_per_unit = 8.0 / bounds(mesh).diagonal();
-  const Similarity placement = random_placement(mesh, inches_per_unit, 7);
-  auto world = std::make_shared<const VirtualWorld>(std::move(mesh), placement, HandScript{});
-  std::vector<double> to_queue_ms, to_consumer_ms;
-  for (auto _ : state) {
-    VrpnEmulatorConfig server_config;
-    server_config.port = 0;
-    server_config.rate_hz = 240;
-    VrpnEmulator server(world, server_config);
-    std::mutex m;
-    std::map<std::pair<int, std::int64_t>, Clock::time_point> queued;
-    server.set_emission_callback([&](const VrpnEmission& e) {
-      std::lock_guard lock(m);
-      queued[{e.sensor, e.time.total_microseconds()}] = e.queued;
-    });
-    server.start();
-    VrpnConfig config;
-    config.tracker = "Tracker0@tcp://127.0.0.1:" + std::to_string(server.port());
-    config.object_sensor = 1;
-    VrpnSource source(config);
-    source.start();
-    std::vector<PoseSample> samples;
-    std::vector<Clock::time_point> popped;
-    const auto give_up = Clock::now() + std::chrono::seconds(120);
-    while (samples.size() < wanted && Clock::now() < give_up) {
-      if (auto s = source.pop_for(std::chrono::milliseconds(100))) {
-        popped.push_back(Clock::now());
-        samples.push_back(*s);
-      }
-    }
-    source.stop();
-    server.stop();
-    const auto anchor = source.clock_anchor();
-    if (samples.size() != wanted || !anchor) {
-      state.SkipWithError("the source did not deliver the samples");
-      return;
-    }
-    std::lock_guard lock(m);
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-      const std::int64_t us = anchor->first_server_us + std::llround((samples[i].t_s - anchor->first_t_s) * 1e6);
-      const auto it = queued.find({samples[i].station == 1 ? 0 : 1, us});
-      if (it == queued.end()) {
-        state.SkipWithError("a sample matches no report");
-        return;
-      }
-      to_queue_ms.push_back(std::chrono::duration<double, std::milli>(samples[i].received - it->second).count());
-      to_consumer_ms.push_back(std::chrono::duration<double, std::milli>(popped[i] - it->second).count());
-    }
-  }
-  const SampleAgeSummary q = summarize_ages_ms(to_queue_ms);
-  const SampleAgeSummary c = summarize_ages_ms(to_consumer_ms);
-  state.counters["samples"] = static_cast<double>(q.count);
-  state.counters["queue_p50_ms"] = q.median_ms;
-  state.counters["queue_p99_ms"] = q.p99_ms;
-  state.counters["queue_max_ms"] = q.max_ms;
-  state.counters["consumer_p50_ms"] = c.median_ms;
-  state.counters["consumer_p99_ms"] = c.p99_ms;
-}
-BENCHMARK(BM_VrpnSampleAge)->Arg(2400)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace scanpaint::tracking

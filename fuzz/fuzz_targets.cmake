@@ -1,6 +1,6 @@
 # The fuzz targets and the modules each needs; shared by fuzz/CMakeLists.txt (libFuzzer executables) and
 # tests/session/CMakeLists.txt (corpus replay in the normal build).
-set(SCANPAINT_FUZZ_TARGETS ply obj off stl glb fastrak opentrack vrpn pose_log reg_json brush_json journal project paint_soak)
+set(SCANPAINT_FUZZ_TARGETS ply obj off stl glb fastrak opentrack dtrack vrpn pose_log reg_json brush_json journal project paint_soak)
 set(SCANPAINT_FUZZ_DEPS_ply core io)
 set(SCANPAINT_FUZZ_DEPS_obj core io)
 set(SCANPAINT_FUZZ_DEPS_off core io)
@@ -8,6 +8,7 @@ set(SCANPAINT_FUZZ_DEPS_stl core io)
 set(SCANPAINT_FUZZ_DEPS_glb core io)
 set(SCANPAINT_FUZZ_DEPS_fastrak core tracking)
 set(SCANPAINT_FUZZ_DEPS_opentrack core tracking)
+set(SCANPAINT_FUZZ_DEPS_dtrack core tracking)
 set(SCANPAINT_FUZZ_DEPS_vrpn core tracking)
 set(SCANPAINT_FUZZ_DEPS_pose_log core tracking)
 set(SCANPAINT_FUZZ_DEPS_reg_json core registration)

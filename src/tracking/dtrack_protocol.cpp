@@ -14,6 +14,28 @@ struct LineError {
   std::string message;
 };
 
+// Which item of a line a message is about ("body 2 of 3: rotation", "b4", "frame counter"), rendered only
+// when there is an error, so that decoding a good frame builds no strings.
+struct Item {
+  const char* kind = nullptr;  // "body", "Flystick"
+  std::uint32_t index = 0;     // 0-based
+  std::uint32_t count = 0;
+  std::string prefix() const {
+    return kind ? std::string(kind) + " " + std::to_string(std::uint64_t{index} + 1) + " of " + std::to_string(count) + ": " : std::string();
+  }
+};
+struct Where {
+  const Item* item = nullptr;
+  const char* part = "";
+  int part_index = -1;  // appended to part when set: "b" 4 -> "b4"
+  std::string text() const {
+    std::string out = item ? item->prefix() : std::string();
+    out += part;
+    if (part_index >= 0) out += std::to_string(part_index);
+    return out;
+  }
+};
+
 bool is_line_end(char c) { return c == '\r' || c == '\n'; }
 bool is_token_end(char c) { return c == ' ' || c == '[' || c == ']'; }
 
@@ -39,21 +61,21 @@ class LineCursor {
     while (pos_ < text_.size() && !is_token_end(text_[pos_])) ++pos_;
     return text_.substr(start, pos_ - start);
   }
-  //! The tokens of the next `[...]` block into `out` (cleared first). `what` names the block in errors.
-  void block(std::vector<std::string_view>& out, const std::string& what) {
+  //! The tokens of the next `[...]` block into `out` (cleared first). `where` names the block in errors.
+  void block(std::vector<std::string_view>& out, const Where& where) {
     out.clear();
     skip_spaces();
-    if (pos_ >= text_.size()) throw LineError{what + " block missing (the line ends)"};
-    if (text_[pos_] != '[') throw LineError{what + " block missing (found '" + printable(text_[pos_]) + "')"};
+    if (pos_ >= text_.size()) throw LineError{where.text() + " block missing (the line ends)"};
+    if (text_[pos_] != '[') throw LineError{where.text() + " block missing (found '" + printable(text_[pos_]) + "')"};
     ++pos_;
     while (true) {
       skip_spaces();
-      if (pos_ >= text_.size()) throw LineError{what + " block not closed (the line ends)"};
+      if (pos_ >= text_.size()) throw LineError{where.text() + " block not closed (the line ends)"};
       if (text_[pos_] == ']') {
         ++pos_;
         return;
       }
-      if (text_[pos_] == '[') throw LineError{what + " block not closed before the next '['"};
+      if (text_[pos_] == '[') throw LineError{where.text() + " block not closed before the next '['"};
       const std::size_t start = pos_;
       while (pos_ < text_.size() && !is_token_end(text_[pos_])) ++pos_;
       out.push_back(text_.substr(start, pos_ - start));
@@ -80,48 +102,54 @@ std::string shown(std::string_view id) {
 }
 std::string quoted(std::string_view token) { return "'" + shown(token) + "'"; }
 
-double to_double(std::string_view token, const std::string& what) {
+double to_double(std::string_view token, const Where& what) {
   double v = 0;
   const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), v);
-  if (ec != std::errc() || end != token.data() + token.size()) throw LineError{what + ": " + quoted(token) + " is not a number"};
-  if (!std::isfinite(v)) throw LineError{what + ": " + quoted(token) + " is not finite"};
+  if (ec != std::errc() || end != token.data() + token.size()) throw LineError{what.text() + ": " + quoted(token) + " is not a number"};
+  if (!std::isfinite(v)) throw LineError{what.text() + ": " + quoted(token) + " is not finite"};
   return v;
 }
 
 template <typename Int>
-Int to_integer(std::string_view token, const std::string& what) {
+Int to_integer(std::string_view token, const Where& what) {
   Int v = 0;
   const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), v);
-  if (ec == std::errc::result_out_of_range) throw LineError{what + ": " + quoted(token) + " is out of range"};
-  if (ec != std::errc() || end != token.data() + token.size()) throw LineError{what + ": " + quoted(token) + " is not an integer"};
+  if (ec == std::errc::result_out_of_range) throw LineError{what.text() + ": " + quoted(token) + " is out of range"};
+  if (ec != std::errc() || end != token.data() + token.size()) throw LineError{what.text() + ": " + quoted(token) + " is not an integer"};
   return v;
 }
 
-int to_id(std::string_view token, const std::string& what) {
+int to_id(std::string_view token, const Where& what) {
   const int id = to_integer<int>(token, what);
-  if (id < 0) throw LineError{what + ": " + quoted(token) + " is negative"};
+  if (id < 0) throw LineError{what.text() + ": " + quoted(token) + " is negative"};
   return id;
 }
 
-void need(const std::vector<std::string_view>& tokens, std::size_t n, const std::string& what) {
+void need(const std::vector<std::string_view>& tokens, std::size_t n, const Where& block) {
   if (tokens.size() < n) {
-    throw LineError{what + " block has " + std::to_string(tokens.size()) + " number" + (tokens.size() == 1 ? "" : "s") +
+    throw LineError{block.text() + " block has " + std::to_string(tokens.size()) + " number" + (tokens.size() == 1 ? "" : "s") +
                     ", needs " + std::to_string(n)};
   }
   // Extra numbers are allowed (older DTrack2 appends Euler angles) but must still be numbers.
-  for (std::size_t i = n; i < tokens.size(); ++i) to_double(tokens[i], what + " block, extra value " + std::to_string(i + 1));
+  for (std::size_t i = n; i < tokens.size(); ++i) {
+    double v = 0;
+    const auto [end, ec] = std::from_chars(tokens[i].data(), tokens[i].data() + tokens[i].size(), v);
+    if (ec != std::errc() || end != tokens[i].data() + tokens[i].size() || !std::isfinite(v)) {
+      throw LineError{block.text() + " block, extra value " + std::to_string(i + 1) + ": " + quoted(tokens[i]) + " is not a number"};
+    }
+  }
 }
 
-Eigen::Vector3d position_of(const std::vector<std::string_view>& tokens, const std::string& what) {
-  need(tokens, 3, what + ": position");
-  return {to_double(tokens[0], what + ": x"), to_double(tokens[1], what + ": y"), to_double(tokens[2], what + ": z")};
+Eigen::Vector3d position_of(const std::vector<std::string_view>& tokens, const Item& item) {
+  need(tokens, 3, {&item, "position"});
+  return {to_double(tokens[0], {&item, "x"}), to_double(tokens[1], {&item, "y"}), to_double(tokens[2], {&item, "z"})};
 }
 
-Eigen::Matrix3d rotation_of(const std::vector<std::string_view>& tokens, const std::string& what) {
-  need(tokens, 9, what + ": rotation");
+Eigen::Matrix3d rotation_of(const std::vector<std::string_view>& tokens, const Item& item) {
+  need(tokens, 9, {&item, "rotation"});
   Eigen::Matrix3d r;
   // Column by column: b0 b1 b2 is the first column.
-  for (int i = 0; i < 9; ++i) r(i % 3, i / 3) = to_double(tokens[static_cast<std::size_t>(i)], what + ": b" + std::to_string(i));
+  for (int i = 0; i < 9; ++i) r(i % 3, i / 3) = to_double(tokens[static_cast<std::size_t>(i)], {&item, "b", i});
   return r;
 }
 
@@ -131,52 +159,50 @@ void expect_line_end(LineCursor& cursor, std::size_t announced, const char* item
   }
 }
 
-std::string item_name(const char* kind, std::size_t i, std::uint64_t n) {
-  return std::string(kind) + " " + std::to_string(i + 1) + " of " + std::to_string(n);
-}
-
 void decode_6d(LineCursor& cursor, Frame& out, std::vector<std::string_view>& tokens) {
-  const auto n = to_integer<std::uint32_t>(cursor.token("body count"), "body count");
+  const auto n = to_integer<std::uint32_t>(cursor.token("body count"), {nullptr, "body count"});
   out.bodies.reserve(std::min<std::size_t>(n, 64));
   for (std::uint32_t i = 0; i < n; ++i) {
-    const std::string what = item_name("body", i, n);
+    const Item item{"body", i, n};
     Body b;
-    cursor.block(tokens, what + ": [id qu]");
-    need(tokens, 2, what + ": [id qu]");
-    b.id = to_id(tokens[0], what + ": id");
-    b.quality = to_double(tokens[1], what + ": quality");
-    cursor.block(tokens, what + ": position");
-    b.position_mm = position_of(tokens, what);
-    cursor.block(tokens, what + ": rotation");
-    b.rotation = rotation_of(tokens, what);
+    cursor.block(tokens, {&item, "[id qu]"});
+    need(tokens, 2, {&item, "[id qu]"});
+    b.id = to_id(tokens[0], {&item, "id"});
+    b.quality = to_double(tokens[1], {&item, "quality"});
+    cursor.block(tokens, {&item, "position"});
+    b.position_mm = position_of(tokens, item);
+    cursor.block(tokens, {&item, "rotation"});
+    b.rotation = rotation_of(tokens, item);
     out.bodies.push_back(b);
   }
   expect_line_end(cursor, n, "bodies");
 }
 
-void check_flystick_order(int id, std::uint32_t i, const std::string& what) {
+void check_flystick_order(int id, const Item& item) {
   // DTrack lists every defined Flystick in id order, tracked or not; ART's SDK refuses gaps.
-  if (static_cast<std::uint32_t>(id) != i) throw LineError{what + ": id " + std::to_string(id) + " out of order (expected " + std::to_string(i) + ")"};
+  if (static_cast<std::uint32_t>(id) != item.index) {
+    throw LineError{item.prefix() + "id " + std::to_string(id) + " out of order (expected " + std::to_string(item.index) + ")"};
+  }
 }
 
 std::vector<Flystick> decode_6df(LineCursor& cursor, std::vector<std::string_view>& tokens) {
-  const auto n = to_integer<std::uint32_t>(cursor.token("Flystick count"), "Flystick count");
+  const auto n = to_integer<std::uint32_t>(cursor.token("Flystick count"), {nullptr, "Flystick count"});
   std::vector<Flystick> out;
   out.reserve(std::min<std::size_t>(n, 16));
   for (std::uint32_t i = 0; i < n; ++i) {
-    const std::string what = item_name("Flystick", i, n);
+    const Item item{"Flystick", i, n};
     Flystick f;
-    cursor.block(tokens, what + ": [id qu bt]");
-    need(tokens, 3, what + ": [id qu bt]");
-    f.id = to_id(tokens[0], what + ": id");
-    check_flystick_order(f.id, i, what);
-    f.quality = to_double(tokens[1], what + ": quality");
-    f.buttons = to_integer<std::uint32_t>(tokens[2], what + ": buttons");
+    cursor.block(tokens, {&item, "[id qu bt]"});
+    need(tokens, 3, {&item, "[id qu bt]"});
+    f.id = to_id(tokens[0], {&item, "id"});
+    check_flystick_order(f.id, item);
+    f.quality = to_double(tokens[1], {&item, "quality"});
+    f.buttons = to_integer<std::uint32_t>(tokens[2], {&item, "buttons"});
     f.button_count = kOldFlystickButtons;
-    cursor.block(tokens, what + ": position");
-    f.position_mm = position_of(tokens, what);
-    cursor.block(tokens, what + ": rotation");
-    f.rotation = rotation_of(tokens, what);
+    cursor.block(tokens, {&item, "position"});
+    f.position_mm = position_of(tokens, item);
+    cursor.block(tokens, {&item, "rotation"});
+    f.rotation = rotation_of(tokens, item);
     const double x = (f.buttons & 0x20u) ? -1.0 : (f.buttons & 0x80u) ? 1.0 : 0.0;
     const double y = (f.buttons & 0x10u) ? -1.0 : (f.buttons & 0x40u) ? 1.0 : 0.0;
     f.controllers = {x, y};
@@ -187,49 +213,49 @@ std::vector<Flystick> decode_6df(LineCursor& cursor, std::vector<std::string_vie
 }
 
 std::vector<Flystick> decode_6df2(LineCursor& cursor, std::vector<std::string_view>& tokens) {
-  const auto defined = to_integer<std::uint32_t>(cursor.token("number of defined Flysticks"), "number of defined Flysticks");
-  const auto n = to_integer<std::uint32_t>(cursor.token("Flystick count"), "Flystick count");
+  const auto defined = to_integer<std::uint32_t>(cursor.token("number of defined Flysticks"), {nullptr, "number of defined Flysticks"});
+  const auto n = to_integer<std::uint32_t>(cursor.token("Flystick count"), {nullptr, "Flystick count"});
   if (n > defined) {
     throw LineError{"Flystick count " + std::to_string(n) + " is more than the " + std::to_string(defined) + " defined"};
   }
   std::vector<Flystick> out;
   out.reserve(std::min<std::size_t>(n, 16));
   for (std::uint32_t i = 0; i < n; ++i) {
-    const std::string what = item_name("Flystick", i, n);
+    const Item item{"Flystick", i, n};
     Flystick f;
-    cursor.block(tokens, what + ": [id qu nbt nct]");
-    need(tokens, 4, what + ": [id qu nbt nct]");
-    f.id = to_id(tokens[0], what + ": id");
-    check_flystick_order(f.id, i, what);
-    f.quality = to_double(tokens[1], what + ": quality");
-    const int buttons = to_id(tokens[2], what + ": number of buttons");
-    const int controllers = to_id(tokens[3], what + ": number of controllers");
+    cursor.block(tokens, {&item, "[id qu nbt nct]"});
+    need(tokens, 4, {&item, "[id qu nbt nct]"});
+    f.id = to_id(tokens[0], {&item, "id"});
+    check_flystick_order(f.id, item);
+    f.quality = to_double(tokens[1], {&item, "quality"});
+    const int buttons = to_id(tokens[2], {&item, "number of buttons"});
+    const int controllers = to_id(tokens[3], {&item, "number of controllers"});
     if (buttons > kMaxFlystickButtons) {
-      throw LineError{what + ": " + std::to_string(buttons) + " buttons, at most " + std::to_string(kMaxFlystickButtons)};
+      throw LineError{item.prefix() + std::to_string(buttons) + " buttons, at most " + std::to_string(kMaxFlystickButtons)};
     }
     if (controllers > kMaxFlystickControllers) {
-      throw LineError{what + ": " + std::to_string(controllers) + " controllers, at most " + std::to_string(kMaxFlystickControllers)};
+      throw LineError{item.prefix() + std::to_string(controllers) + " controllers, at most " + std::to_string(kMaxFlystickControllers)};
     }
     f.button_count = buttons;
-    cursor.block(tokens, what + ": position");
-    f.position_mm = position_of(tokens, what);
-    cursor.block(tokens, what + ": rotation");
-    f.rotation = rotation_of(tokens, what);
+    cursor.block(tokens, {&item, "position"});
+    f.position_mm = position_of(tokens, item);
+    cursor.block(tokens, {&item, "rotation"});
+    f.rotation = rotation_of(tokens, item);
     // ceil(nbt / 32) integers of button bits (at most one, with at most 16 buttons), then the controllers.
     const std::size_t words = static_cast<std::size_t>((buttons + 31) / 32);
-    cursor.block(tokens, what + ": buttons and controllers");
-    need(tokens, words + static_cast<std::size_t>(controllers), what + ": buttons and controllers");
+    cursor.block(tokens, {&item, "buttons and controllers"});
+    need(tokens, words + static_cast<std::size_t>(controllers), {&item, "buttons and controllers"});
     if (words > 0) {
-      f.buttons = to_integer<std::uint32_t>(tokens[0], what + ": button bits");
+      f.buttons = to_integer<std::uint32_t>(tokens[0], {&item, "button bits"});
       const std::uint32_t allowed = buttons >= 32 ? ~0u : ((1u << buttons) - 1u);
       if ((f.buttons & ~allowed) != 0) {
-        throw LineError{what + ": button bits " + std::to_string(f.buttons) + " name buttons beyond its " + std::to_string(buttons)};
+        throw LineError{item.prefix() + "button bits " + std::to_string(f.buttons) + " name buttons beyond its " + std::to_string(buttons)};
       }
     }
     f.controllers.reserve(static_cast<std::size_t>(controllers));
     for (int c = 0; c < controllers; ++c) {
-      const double v = to_double(tokens[words + static_cast<std::size_t>(c)], what + ": controller " + std::to_string(c));
-      if (v < -1.0 || v > 1.0) throw LineError{what + ": controller " + std::to_string(c) + " is " + std::to_string(v) + ", outside -1..1"};
+      const double v = to_double(tokens[words + static_cast<std::size_t>(c)], {&item, "controller ", c});
+      if (v < -1.0 || v > 1.0) throw LineError{item.prefix() + "controller " + std::to_string(c) + " is " + std::to_string(v) + ", outside -1..1"};
       f.controllers.push_back(v);
     }
     out.push_back(std::move(f));
@@ -270,7 +296,7 @@ bool decode_lines(std::string_view datagram, Frame& frame, DecodeError& error) {
     try {
       if (!have_fr) {
         if (id != "fr") return fail("the first line must be the frame counter 'fr'");
-        frame.frame = to_integer<std::uint32_t>(cursor.token("frame counter"), "frame counter");
+        frame.frame = to_integer<std::uint32_t>(cursor.token("frame counter"), {nullptr, "frame counter"});
         if (!cursor.at_end()) return fail("text after the frame counter");
         have_fr = true;
       } else if (id == "fr") {
@@ -279,13 +305,13 @@ bool decode_lines(std::string_view datagram, Frame& frame, DecodeError& error) {
         if (have_ts) return fail("a second timestamp");
         have_ts = true;
         if (id == "ts") {
-          const double t = to_double(cursor.token("timestamp"), "timestamp");
+          const double t = to_double(cursor.token("timestamp"), {nullptr, "timestamp"});
           if (t < 0 || t >= kSecondsPerDay + 1) return fail("timestamp " + std::to_string(t) + " is not a time of day in seconds");
           frame.time_of_day_s = t;
         } else {
-          const auto s = to_integer<std::int64_t>(cursor.token("epoch seconds"), "epoch seconds");
-          const auto us = to_integer<std::uint32_t>(cursor.token("microseconds"), "microseconds");
-          const auto latency = to_integer<std::uint32_t>(cursor.token("latency"), "latency");
+          const auto s = to_integer<std::int64_t>(cursor.token("epoch seconds"), {nullptr, "epoch seconds"});
+          const auto us = to_integer<std::uint32_t>(cursor.token("microseconds"), {nullptr, "microseconds"});
+          const auto latency = to_integer<std::uint32_t>(cursor.token("latency"), {nullptr, "latency"});
           if (s < 0) return fail("epoch seconds are negative");
           if (us >= 1000000) return fail("microseconds " + std::to_string(us) + " are not below 1000000");
           frame.epoch_s = s;
@@ -297,7 +323,7 @@ bool decode_lines(std::string_view datagram, Frame& frame, DecodeError& error) {
       } else if (id == "6dcal") {
         if (have_6dcal) return fail("a second 6dcal line");
         have_6dcal = true;
-        frame.calibrated_bodies = to_integer<std::uint32_t>(cursor.token("number of calibrated bodies"), "number of calibrated bodies");
+        frame.calibrated_bodies = to_integer<std::uint32_t>(cursor.token("number of calibrated bodies"), {nullptr, "number of calibrated bodies"});
         if (!cursor.at_end()) return fail("text after the number of calibrated bodies");
       } else if (id == "6d") {
         if (have_6d) return fail("a second 6d line");
