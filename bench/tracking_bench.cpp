@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
+#include <map>
 #include <mutex>
 #include <random>
 #include <unistd.h>
@@ -16,6 +17,8 @@
 #include "tracking/fastrak_source.h"
 #include "tracking/sample_age.h"
 #include "tracking/virtual_fastrak.h"
+#include "tracking/vrpn_emulator.h"
+#include "tracking/vrpn_source.h"
 
 namespace scanpaint::tracking {
 namespace {
@@ -187,6 +190,110 @@ BENCHMARK(BM_SampleAgeDeviceToQueue)
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// VRPN: the decoder's cost per Pos_Quat message, the stream fed in 1460-byte reads (one TCP segment) after the
+// cookie and descriptions; range(0): 0 reports only, 1 with a Velocity after each (vrpn_Tracker_NULL's mix).
+void BM_VrpnDecode(benchmark::State& state) {
+  const vrpn::TimeValue t{1700000000, 0};
+  std::string greeting = vrpn::encode_cookie();
+  vrpn::encode_description(greeting, vrpn::system_type::sender_description, 0, "Tracker0", t);
+  vrpn::encode_description(greeting, vrpn::system_type::type_description, 0, vrpn::type_name::pos_quat, t);
+  vrpn::encode_description(greeting, vrpn::system_type::type_description, 1, vrpn::type_name::velocity, t);
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> p(-1, 1);
+  constexpr std::size_t kReports = 4096;
+  std::string stream;
+  for (std::size_t i = 0; i < kReports; ++i) {
+    vrpn::PosQuat r;
+    r.sensor = static_cast<std::int32_t>(i % 2);
+    r.position = Eigen::Vector3d(p(rng), p(rng), p(rng));
+    r.orientation = Eigen::Quaterniond(p(rng), p(rng), p(rng), p(rng)).normalized();
+    vrpn::encode_message(stream, {t.seconds, static_cast<std::int32_t>(i % 1000000)}, 0, 0, vrpn::pos_quat_payload(r));
+    if (state.range(0) == 1) vrpn::encode_message(stream, t, 0, 1, std::string(72, '\0'));
+  }
+  vrpn::StreamDecoder decoder;
+  std::vector<vrpn::Event> events;
+  decoder.feed(greeting, events);
+  constexpr std::size_t kChunk = 1460;
+  std::size_t reports = 0;
+  for (auto _ : state) {
+    for (std::size_t pos = 0; pos < stream.size(); pos += kChunk) {
+      events.clear();
+      decoder.feed(std::string_view(stream).substr(pos, kChunk), events);
+      for (const auto& e : events) reports += e.kind == vrpn::Event::Kind::pos_quat ? 1 : 0;
+      benchmark::DoNotOptimize(events.data());
+    }
+  }
+  if (decoder.counters().malformed + decoder.counters().bytes_discarded != 0) state.SkipWithError("the stream did not decode");
+  state.SetItemsProcessed(static_cast<std::int64_t>(reports));
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * stream.size()));
+}
+BENCHMARK(BM_VrpnDecode)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// VRPN: a sample's age from the emulator queuing its report (vrpn_emulator.h) to the client's queue and to
+// the consumer, over TCP on loopback at 240 report cycles a second (stylus and object sensors).
+void BM_VrpnSampleAge(benchmark::State& state) {
+  const auto wanted = static_cast<std::size_t>(state.range(0));
+  Mesh mesh = read_mesh("/usr/share/glmark2/models/bunny.obj");
+  const double inches_per_unit = 8.0 / bounds(mesh).diagonal();
+  const Similarity placement = random_placement(mesh, inches_per_unit, 7);
+  auto world = std::make_shared<const VirtualWorld>(std::move(mesh), placement, HandScript{});
+  std::vector<double> to_queue_ms, to_consumer_ms;
+  for (auto _ : state) {
+    VrpnEmulatorConfig server_config;
+    server_config.port = 0;
+    server_config.rate_hz = 240;
+    VrpnEmulator server(world, server_config);
+    std::mutex m;
+    std::map<std::pair<int, std::int64_t>, Clock::time_point> queued;
+    server.set_emission_callback([&](const VrpnEmission& e) {
+      std::lock_guard lock(m);
+      queued[{e.sensor, e.time.total_microseconds()}] = e.queued;
+    });
+    server.start();
+    VrpnConfig config;
+    config.tracker = "Tracker0@tcp://127.0.0.1:" + std::to_string(server.port());
+    config.object_sensor = 1;
+    VrpnSource source(config);
+    source.start();
+    std::vector<PoseSample> samples;
+    std::vector<Clock::time_point> popped;
+    const auto give_up = Clock::now() + std::chrono::seconds(120);
+    while (samples.size() < wanted && Clock::now() < give_up) {
+      if (auto s = source.pop_for(std::chrono::milliseconds(100))) {
+        popped.push_back(Clock::now());
+        samples.push_back(*s);
+      }
+    }
+    source.stop();
+    server.stop();
+    const auto anchor = source.clock_anchor();
+    if (samples.size() != wanted || !anchor) {
+      state.SkipWithError("the source did not deliver the samples");
+      return;
+    }
+    std::lock_guard lock(m);
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const std::int64_t us = anchor->first_server_us + std::llround((samples[i].t_s - anchor->first_t_s) * 1e6);
+      const auto it = queued.find({samples[i].station == 1 ? 0 : 1, us});
+      if (it == queued.end()) {
+        state.SkipWithError("a sample matches no report");
+        return;
+      }
+      to_queue_ms.push_back(std::chrono::duration<double, std::milli>(samples[i].received - it->second).count());
+      to_consumer_ms.push_back(std::chrono::duration<double, std::milli>(popped[i] - it->second).count());
+    }
+  }
+  const SampleAgeSummary q = summarize_ages_ms(to_queue_ms);
+  const SampleAgeSummary c = summarize_ages_ms(to_consumer_ms);
+  state.counters["samples"] = static_cast<double>(q.count);
+  state.counters["queue_p50_ms"] = q.median_ms;
+  state.counters["queue_p99_ms"] = q.p99_ms;
+  state.counters["queue_max_ms"] = q.max_ms;
+  state.counters["consumer_p50_ms"] = c.median_ms;
+  state.counters["consumer_p99_ms"] = c.p99_ms;
+}
+BENCHMARK(BM_VrpnSampleAge)->Arg(2400)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace scanpaint::tracking
