@@ -23,7 +23,7 @@ scanpaint_cli_commands(render cmd_render.cpp)
 scanpaint_cli_commands(app cmd_paint.cpp cmd_demo.cpp)
 # The virtual Fastrak writes its hidden truth as REG.json, so the tracking commands need registration too.
 if(TARGET scanpaint_registration)
-  scanpaint_cli_commands(tracking cmd_emulate.cpp cmd_emulate_dtrack.cpp cmd_emulate_vrpn.cpp cmd_calibrate_tip.cpp cmd_record.cpp)
+  scanpaint_cli_commands(tracking cmd_emulate.cpp cmd_emulate_dtrack.cpp cmd_emulate_vrpn.cpp cmd_calibrate_tip.cpp)
   if(TARGET scanpaint_tracking)
     target_link_libraries(scanpaint PRIVATE scanpaint::registration)
   endif()
@@ -39,4 +39,12 @@ if(TARGET scanpaint_tracking AND TARGET scanpaint_registration)
     target_link_libraries(scanpaint PRIVATE scanpaint::session)
     target_compile_definitions(scanpaint PRIVATE SCANPAINT_HAVE_SESSION)
   endif()
+endif()
+# `emulate openxr-runtime`, when the OpenXR loader was found (tracking/CMakeLists.txt): the manifest it writes
+# names the test runtime built here.
+if(TARGET scanpaint_openxr_test_runtime AND TARGET scanpaint_registration)
+  target_sources(scanpaint PRIVATE cmd_emulate_openxr.cpp)
+  target_compile_definitions(scanpaint PRIVATE
+    SCANPAINT_OPENXR_TEST_RUNTIME_PATH="$<TARGET_FILE:scanpaint_openxr_test_runtime>")
+  add_dependencies(scanpaint scanpaint_openxr_test_runtime)
 endif()

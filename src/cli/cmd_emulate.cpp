@@ -45,9 +45,9 @@ void add_emulate_command(CLI::App& app) {
     if (!extras.empty()) {
       const auto device = std::find_if(extras.begin(), extras.end(), [](const std::string& a) { return !a.empty() && a[0] != '-'; });
       throw InvalidInput("emulate: unknown device '" + (device == extras.end() ? extras.front() : *device) +
-                         "' (known devices: fastrak, vrpn, dtrack)");
+                         "' (known devices: fastrak, vrpn, dtrack, openxr-runtime)");
     }
-    if (emulate->get_subcommands().empty()) throw InvalidInput("emulate: name a device (known devices: fastrak, vrpn, dtrack)");
+    if (emulate->get_subcommands().empty()) throw InvalidInput("emulate: name a device (known devices: fastrak, vrpn, dtrack, openxr-runtime)");
   });
   CLI::App* cmd = emulate->add_subcommand(
       "fastrak",
@@ -205,6 +205,9 @@ void add_emulate_command(CLI::App& app) {
   });
   add_emulate_vrpn_command(*emulate);
   add_emulate_dtrack_command(*emulate);
+#ifdef SCANPAINT_HAVE_OPENXR
+  add_emulate_openxr_command(*emulate);
+#endif
 }
 
 }  // namespace scanpaint::cli
