@@ -23,7 +23,7 @@ scanpaint_cli_commands(render cmd_render.cpp)
 scanpaint_cli_commands(app cmd_paint.cpp cmd_demo.cpp)
 # The virtual Fastrak writes its hidden truth as REG.json, so the tracking commands need registration too.
 if(TARGET scanpaint_registration)
-  scanpaint_cli_commands(tracking cmd_emulate.cpp cmd_emulate_dtrack.cpp cmd_emulate_vrpn.cpp cmd_calibrate_tip.cpp)
+  scanpaint_cli_commands(tracking cmd_emulate.cpp cmd_emulate_dtrack.cpp cmd_emulate_vrpn.cpp cmd_calibrate_tip.cpp cmd_record.cpp)
   if(TARGET scanpaint_tracking)
     target_link_libraries(scanpaint PRIVATE scanpaint::registration)
   endif()

@@ -27,6 +27,8 @@ void add_emulate_dtrack_command(CLI::App& emulate);
 //! `emulate openxr-runtime`: the test OpenXR runtime's manifest and motion (when the OpenXR loader is built in).
 void add_emulate_openxr_command(CLI::App& emulate);
 void add_calibrate_tip_command(CLI::App& app);
+//! `record --source SPEC -o POSES.csv`: any pose source into a pose log.
+void add_record_command(CLI::App& app);
 #endif
 #ifdef SCANPAINT_HAVE_PAINT
 void add_replay_command(CLI::App& app);

@@ -15,6 +15,7 @@ scanpaint_add_library(tracking
     replay_source.cpp
     sample_age.cpp
     serial_port.cpp
+    source_spec.cpp
     virtual_fastrak.cpp
     virtual_world.cpp
     vrpn_emulator.cpp

@@ -12,6 +12,7 @@ scanpaint_add_test(tracking
     pose_log_test.cpp
     pose_queue_test.cpp
     replay_opentrack_test.cpp
+    source_spec_test.cpp
     surface_sampling_test.cpp
     virtual_fastrak_test.cpp
     vrpn_test.cpp
