@@ -163,7 +163,9 @@ void DTrackSource::use_frame(const dtrack::Frame& frame, std::chrono::steady_clo
     if (config_.object_body_id && !samples.object) ++stats_.object_not_tracked;
   }
   const double t_s = frame_time_s(frame, received);
-  for (auto* s : {&samples.stylus, &samples.object}) {
+  // The object's sample first: the stylus of this frame is then re-expressed against the object as measured
+  // in the same frame (object_reference.h takes the newest reference sample).
+  for (auto* s : {&samples.object, &samples.stylus}) {
     if (!*s) continue;
     (*s)->t_s = t_s;
     (*s)->received = received;

@@ -6,7 +6,8 @@
 //      (the value in ART's and VRPN's examples; DTrack has no fixed default). Port 0: the system picks one.
 //      Unicast only: joining a multicast group is not done.
 //  [X] Roles: the stylus (station 1) is a `6d` body or a Flystick (from `6df2` or `6df`), chosen by id; an
-//      optional `6d` body on the object (station 2, the painter's object-reference station).
+//      optional `6d` body on the object (station 2, the painter's object-reference station). A frame's
+//      object sample is queued before its stylus sample, both with the frame's time.
 //  [X] Flystick: one button (0 = the trigger) is `pressed`; optionally one analog controller becomes
 //      PoseSample::force, clamped to 0..1 (its rest position and everything below give 0). A `6d` stylus
 //      has no button: `pressed` is the configured constant and force is 0.

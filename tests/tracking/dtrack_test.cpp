@@ -611,7 +611,17 @@ TEST(DTrackEmulator, BodyStylusAndObjectBodyArriveAsTheWorldScriptsThem) {
   EXPECT_GT(c.stylus, 20u);
   EXPECT_GT(c.object, 20u);
   // Both roles of a frame share its time; time runs on across midnight.
-  for (std::size_t i = 1; i < samples.size(); ++i) EXPECT_GE(samples[i].t_s, samples[i - 1].t_s);
+  std::size_t pairs = 0;
+  for (std::size_t i = 1; i < samples.size(); ++i) {
+    EXPECT_GE(samples[i].t_s, samples[i - 1].t_s);
+    // Within a frame the object comes first, so that the stylus is anchored to its own frame's object.
+    if (samples[i].t_s == samples[i - 1].t_s) {
+      EXPECT_EQ(samples[i - 1].station, kDTrackObjectStation);
+      EXPECT_EQ(samples[i].station, kDTrackStylusStation);
+      ++pairs;
+    }
+  }
+  EXPECT_GT(pairs, 20u);
   EXPECT_GT(samples.back().t_s, 86400.0);
   const DTrackStats stats = run.source().stats();
   EXPECT_EQ(run.source().counters().malformed, 0u);
