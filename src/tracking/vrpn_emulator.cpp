@@ -363,6 +363,7 @@ void VrpnEmulator::emit_cycle(Clock::time_point now) {
       message.resize(1 + static_cast<std::size_t>(u(rng_) * static_cast<double>(message.size() - 1)));
       e.truncated = true;
     }
+    e.bytes_sent = message.size();
     l.out += message;
     if (r.sensor == config_.stylus_sensor) {
       // What vrpn_Tracker_NULL sends beside each report: a client must skip the types it does not use.

@@ -81,6 +81,7 @@ struct VrpnEmission {
   Eigen::Quaterniond true_orientation = Eigen::Quaterniond::Identity();
   bool pressed = false;  //!< the paint button's state as of this report
   bool truncated = false;
+  std::size_t bytes_sent = 0;  //!< of the Pos_Quat message: 88, or fewer when truncated
 };
 
 struct VrpnEmulatorStats {

@@ -19,7 +19,9 @@
 //   are no header, and a header starts inside the message, the message is refused and decoding resumes at
 //   that header. A message is never held back for what follows it (latency), so a cut whose successor has
 //   not arrived yet passes with its tail made of the next message's first bytes: the Pos_Quat checks refuse
-//   it unless only the low bytes of the quaternion's w were replaced (then w is off by less than 0.03%).
+//   it unless only bytes of the quaternion's w (the last field) were replaced and the norm stays within 1%
+//   of 1, so such a report's orientation can be off by up to about 1% (position and sensor intact). A TCP
+//   stream does not cut messages; only a faulty server would.
 // - A Pos_Quat must carry finite values, a sensor 0..65535, and a quaternion whose norm is within 1% of 1
 //   (it is normalized); otherwise it is counted as malformed (a zero quaternion: a sensor out of sight).
 // - A cookie whose major version ("vrpn: ver. 07.") differs, or whose log digit is not '0'..'3', is a fatal

@@ -679,12 +679,18 @@ TEST(VrpnSource, GarbageAndTruncatedReportsAreCountedNotFatal) {
   std::size_t cut = 0;
   for (const auto& [s, e] : matched) {
     EXPECT_EQ(s.position, e.position_m);
-    // A report cut within the low bytes of its last double, whose successor had not arrived yet, passes with
-    // that double's tail taken from the next message (vrpn_protocol.h); all others are bit for bit.
-    EXPECT_LT((s.orientation.coeffs() - e.orientation.coeffs()).norm(), e.truncated ? 1e-3 : 1e-15);
-    cut += e.truncated ? 1 : 0;
+    // A report cut within its last double (w), whose successor had not arrived yet, may pass with w's tail
+    // taken from the next message, within the quaternion's 1% norm check (vrpn_protocol.h); all others are
+    // bit for bit.
+    if (e.truncated) {
+      EXPECT_GT(e.bytes_sent, 80u);
+      EXPECT_LT((s.orientation.coeffs() - e.orientation.coeffs()).norm(), 0.03);
+      ++cut;
+    } else {
+      EXPECT_LT((s.orientation.coeffs() - e.orientation.coeffs()).norm(), 1e-15);
+    }
   }
-  EXPECT_LE(cut, 3u);
+  EXPECT_LT(cut, rig.server().stats().truncated);
   const auto stats = rig.server().stats();
   ASSERT_GT(stats.garbage_bursts, 5u);
   ASSERT_GT(stats.truncated, 5u);
