@@ -147,8 +147,15 @@ void DTrackSource::count_frame(const dtrack::Frame& frame) {
 double DTrackSource::frame_time_s(const dtrack::Frame& frame, std::chrono::steady_clock::time_point received) {
   if (!frame.time_of_day_s) return seconds_since_start(received);
   const double t = *frame.time_of_day_s;
-  // Midnight UTC: the time of day falls by (nearly) a day. Half a day tells a wrap from a late datagram.
-  if (last_time_of_day_s_ && t < *last_time_of_day_s_ - dtrack::kSecondsPerDay / 2) day_offset_s_ += dtrack::kSecondsPerDay;
+  // Midnight UTC: the time of day falls by (nearly) a day. Half a day tells a wrap from a late datagram,
+  // and a datagram from before the last midnight that arrives after it keeps its own day.
+  if (last_time_of_day_s_) {
+    if (t < *last_time_of_day_s_ - dtrack::kSecondsPerDay / 2) {
+      day_offset_s_ += dtrack::kSecondsPerDay;
+    } else if (t > *last_time_of_day_s_ + dtrack::kSecondsPerDay / 2) {
+      return day_offset_s_ - dtrack::kSecondsPerDay + t;
+    }
+  }
   last_time_of_day_s_ = t;
   return day_offset_s_ + t;
 }

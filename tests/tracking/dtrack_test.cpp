@@ -449,10 +449,18 @@ TEST(DTrackSource, HandSentDatagramsNewestWinsCountsAndMidnight) {
   EXPECT_NEAR(second->t_s, 86400.025, 1e-9);
   EXPECT_NEAR(second->t_s - first->t_s, 0.05, 1e-9);
 
-  // The counter restarting (DTrack restarted) is counted, not fatal.
-  sender.send(body_frame(2, 0.5, 6));
-  ASSERT_TRUE(source.pop_for(std::chrono::seconds(10)));
+  // A datagram from before midnight arriving late keeps its day; the counter going back is counted.
+  sender.send(body_frame(14, 86399.99, 4));
+  auto late = source.pop_for(std::chrono::seconds(10));
+  ASSERT_TRUE(late);
+  EXPECT_NEAR(late->t_s, 86399.99, 1e-9);
   EXPECT_EQ(source.stats().counter_restarts, 1u);
+  // The counter restarting (DTrack restarted) is counted, not fatal; the clock is still after midnight.
+  sender.send(body_frame(2, 0.5, 6));
+  auto restarted = source.pop_for(std::chrono::seconds(10));
+  ASSERT_TRUE(restarted);
+  EXPECT_NEAR(restarted->t_s, 86400.5, 1e-9);
+  EXPECT_EQ(source.stats().counter_restarts, 2u);
   // No timestamp: stamped with the host's seconds since start.
   sender.send(body_frame(3, std::nullopt, 7));
   auto untimed = source.pop_for(std::chrono::seconds(10));
