@@ -282,7 +282,8 @@ void DTrackEmulator::send_frame(std::uint64_t k, std::chrono::steady_clock::time
     for (int id = 0; id <= config_.stylus_id; ++id) {
       dtrack::Flystick s;
       s.id = id;
-      s.button_count = old_format ? dtrack::kOldFlystickButtons : 6;
+      // A Flystick2 has 6 buttons; more when the paint button is beyond them.
+      s.button_count = old_format ? dtrack::kOldFlystickButtons : std::max(6, config_.paint_button + 1);
       s.controllers = old_format ? std::vector<double>{} : std::vector<double>{0.0, 0.0};
       s.quality = -1;
       s.position_mm = Eigen::Vector3d::Zero();

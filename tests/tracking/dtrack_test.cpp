@@ -647,7 +647,7 @@ TEST(DTrackEmulator, FlystickButtonsForceAndALostStylus) {
   emulator.rate_hz = 100;
   emulator.stylus_kind = DTrackStylusKind::flystick;
   emulator.stylus_id = 1;  // Flystick 0 is listed untracked before it
-  emulator.paint_button = 2;
+  emulator.paint_button = 7;  // beyond a Flystick2's 6 buttons: the emulator lists 8
   emulator.object_body_id = 3;
   emulator.use_ts2 = true;
   emulator.line_end = "\n";
@@ -656,7 +656,7 @@ TEST(DTrackEmulator, FlystickButtonsForceAndALostStylus) {
   DTrackConfig receiver;
   receiver.stylus_kind = DTrackStylusKind::flystick;
   receiver.stylus_id = 1;
-  receiver.paint_button = 2;
+  receiver.paint_button = 7;
   receiver.force_controller = 1;
   receiver.object_body_id = 3;
   EmulatorRun run(world, emulator, receiver);
