@@ -43,8 +43,9 @@ void add_record_command(CLI::App& app) {
   cmd->add_option("--samples", o->samples, "Stop after this many samples (0: no limit)")->check(unsigned_64());
   cmd->callback([o] {
     std::unique_ptr<tracking::PoseSource> source = tracking::open_source(o->source);
-    // Both optional columns: a recording does not know ahead whether station 2 or a force will turn up.
-    tracking::PoseLogRecorder recorder(o->output, /*with_station_column=*/true, /*with_force_column=*/true);
+    // The station column always (station 2 may turn up at any time); the force column when the source's samples
+    // carry force readings.
+    tracking::PoseLogRecorder recorder(o->output, /*with_station_column=*/true, tracking::OptionalColumn::automatic);
     source->set_status_callback([name = source->name()](tracking::SourceStatus status, std::string_view message) {
       std::cerr << "record: " << name << ": " << tracking::to_string(status)
                 << (message.empty() ? "" : ": " + std::string(message)) << "\n";

@@ -47,6 +47,26 @@ struct Displacement {
   float max_edge_length = 0;
 };
 
+//! Brush dynamics: the tip force of the pose (a pressure-sensitive stylus, an analog trigger) shapes the brush
+//! per sample. response = force^gamma (0..1); each range present is then min + response · (max - min).
+//! Applied only to poses that carry a force reading (BrushPose::force >= 0); others paint the brush as set.
+struct PressureRange {
+  float min = 1.0f;
+  float max = 1.0f;
+  float at(float response) const { return min + response * (max - min); }
+};
+struct Pressure {
+  //! Factors of the brush's size (every dimension of its shape; a cone's angle stays), each in (0, 16].
+  //! Applied in steps of 1/64 so that the brush volume is rebuilt only when the size really changes.
+  std::optional<PressureRange> radius;
+  //! The filter's alpha, each in [0, 1].
+  std::optional<PressureRange> alpha;
+  //! > 0: 1 linear, < 1 soft (light touches count more), > 1 firm.
+  float gamma = 1.0f;
+  //! force clamped to [0, 1], then raised to gamma.
+  float response(float force) const;
+};
+
 struct Brush {
   BrushShape shape;
   Fill fill = Fill::volume;
@@ -62,6 +82,8 @@ struct Brush {
   //! Before painting, split the triangles under the brush until their edges are at most half the source's
   //! detail_length() (nothing happens for sources without detail), so the paint shows it.
   bool refine = false;
+  //! Tip force shapes the size and alpha per sample (see Pressure).
+  std::optional<Pressure> pressure;
 };
 
 //! Throws InvalidInput naming the value when the shape, the filter, the source, the channels or the

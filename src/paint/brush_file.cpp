@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "core/errors.h"
+#include "core/text.h"
 #include "io/image_file.h"
 #include "io/volume_file.h"
 #include "paint/image_texture.h"
@@ -91,6 +92,52 @@ Displacement parse_displace(const json& value, const std::filesystem::path& name
   d.amount = *amount;
   d.max_edge_length = *max_edge;
   return d;
+}
+
+constexpr std::pair<const char*, float> kPressureCurves[] = {{"linear", 1.0f}, {"soft", 0.5f}, {"firm", 2.0f}};
+
+PressureRange pressure_range(const json& value, const std::filesystem::path& name, const std::string& key, float lo,
+                             float hi, bool open_low) {
+  if (!value.is_array() || value.size() != 2) bad_key(name, key, "must be [min, max], got " + value.dump());
+  PressureRange r;
+  r.min = number(value[0], name, key);
+  r.max = number(value[1], name, key);
+  for (const float f : {r.min, r.max}) {
+    if (!(open_low ? f > lo : f >= lo) || !(f <= hi)) {
+      bad_key(name, key,
+              std::string("values must be in ") + (open_low ? "(" : "[") + format_number(lo) + ", " + format_number(hi) +
+                  "], got " + value.dump());
+    }
+  }
+  return r;
+}
+
+Pressure parse_pressure(const json& value, const std::filesystem::path& name) {
+  if (!value.is_object())
+    bad_key(name, "pressure", "must be an object {\"radius\": [min, max], \"alpha\": [min, max], \"curve\"}, got " +
+                                  value.dump());
+  Pressure p;
+  bool curve = false, gamma = false;
+  for (const auto& [key, item] : value.items()) {
+    const std::string path = "pressure." + key;
+    if (key == "radius") {
+      p.radius = pressure_range(item, name, path, 0.0f, 16.0f, true);
+    } else if (key == "alpha") {
+      p.alpha = pressure_range(item, name, path, 0.0f, 1.0f, false);
+    } else if (key == "curve") {
+      p.gamma = choice(item, name, path, kPressureCurves);
+      curve = true;
+    } else if (key == "gamma") {
+      p.gamma = positive(item, name, path);
+      if (p.gamma > 100.0f) bad_key(name, path, "must be at most 100, got " + item.dump());
+      gamma = true;
+    } else {
+      bad_key(name, path, "unknown key (known: radius, alpha, curve, gamma)");
+    }
+  }
+  if (curve && gamma) bad_key(name, "pressure", "takes \"curve\" or \"gamma\", not both");
+  if (!p.radius && !p.alpha) bad_key(name, "pressure", "needs \"radius\" or \"alpha\" (or both)");
+  return p;
 }
 
 Rgba8 rgba(const json& value, const std::filesystem::path& name, const std::string& key) {
@@ -394,6 +441,8 @@ Brush parse_brush_json(std::string_view text, const std::filesystem::path& name,
       brush.occlusion = choice(value, name, key, kOcclusions);
     } else if (key == "displace") {
       brush.displace = parse_displace(value, name);
+    } else if (key == "pressure") {
+      brush.pressure = parse_pressure(value, name);
     } else if (key == "refine") {
       if (!value.is_boolean()) bad_key(name, key, "must be true or false, got " + value.dump());
       brush.refine = value.get<bool>();
@@ -403,7 +452,7 @@ Brush parse_brush_json(std::string_view text, const std::filesystem::path& name,
     } else {
       bad_key(name, key,
               "unknown key (known: shape, radius, length, angle_deg, height, color, texture, channel, filter, "
-              "alpha, falloff, fill, occlusion, glue, displace, refine)");
+              "alpha, falloff, fill, occlusion, glue, displace, refine, pressure)");
     }
   }
   const bool needs_default = !radius || (!length && brush.shape.kind == BrushShapeKind::cylinder) ||
@@ -462,6 +511,13 @@ std::string brush_to_json(const Brush& brush, const std::filesystem::path& base_
     j["displace"] = displace;
   }
   j["refine"] = brush.refine;
+  if (const auto& p = brush.pressure) {
+    nlohmann::ordered_json pressure;
+    if (p->radius) pressure["radius"] = {p->radius->min, p->radius->max};
+    if (p->alpha) pressure["alpha"] = {p->alpha->min, p->alpha->max};
+    pressure["gamma"] = p->gamma;
+    j["pressure"] = pressure;
+  }
   return j.dump(2) + "\n";
 }
 

@@ -147,6 +147,14 @@ BrushVolume::AxialBall ConeVolume::enclosing_ball() const {
   return {c, c};
 }
 
+BrushShape scaled_shape(const BrushShape& shape, float factor) {
+  BrushShape s = shape;
+  s.radius *= factor;
+  s.length *= factor;
+  s.height *= factor;
+  return s;
+}
+
 std::unique_ptr<BrushVolume> make_brush_volume(const BrushShape& shape) {
   switch (shape.kind) {
     case BrushShapeKind::sphere:

@@ -16,6 +16,9 @@ namespace scanpaint::paint {
 struct BrushPose {
   Vec3f tip = Vec3f::Zero();
   Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();
+  //! The tip force of the sample, 0..1, for the brush's pressure (Brush::pressure); negative: the pose has no
+  //! force reading (a device without a force sensor, the mouse), and the brush paints as set.
+  float force = -1.0f;
 
   Vec3f direction() const { return orientation * Vec3f::UnitX(); }
   //! A pose whose +X axis is `direction` (normalized here; the roll about it is the shortest rotation from
@@ -110,6 +113,9 @@ struct BrushShape {
   float angle_deg = 30.0f;  //!< cone half-angle
   float height = 3.0f;      //!< cone
 };
+
+//! The shape with its size scaled by `factor` (radius, length, height; a cone's angle stays).
+BrushShape scaled_shape(const BrushShape& shape, float factor);
 
 //! Throws InvalidInput naming the parameter when one used by `shape.kind` is out of range.
 std::unique_ptr<BrushVolume> make_brush_volume(const BrushShape& shape);

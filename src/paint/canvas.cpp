@@ -49,7 +49,24 @@ void validate_brush(const Brush& brush) {
       throw InvalidInput("displacement max_edge_length must be positive and finite, got " +
                          std::to_string(d->max_edge_length));
   }
+  if (const auto& p = brush.pressure) {
+    if (!(p->gamma > 0.0f && p->gamma <= 100.0f))
+      throw InvalidInput("pressure gamma must be in (0, 100], got " + std::to_string(p->gamma));
+    if (const auto& r = p->radius) {
+      for (const float f : {r->min, r->max})
+        if (!(f > 0.0f && f <= 16.0f))
+          throw InvalidInput("pressure radius factors must be in (0, 16], got " + std::to_string(f));
+      (void)make_brush_volume(scaled_shape(brush.shape, std::min(r->min, r->max)));
+      (void)make_brush_volume(scaled_shape(brush.shape, std::max(r->min, r->max)));
+    }
+    if (const auto& a = p->alpha) {
+      for (const float f : {a->min, a->max})
+        if (!(f >= 0.0f && f <= 1.0f)) throw InvalidInput("pressure alpha must be in [0, 1], got " + std::to_string(f));
+    }
+  }
 }
+
+float Pressure::response(float force) const { return std::pow(std::clamp(force, 0.0f, 1.0f), gamma); }
 
 Canvas::Canvas(Mesh& mesh, const Brush& brush, const CanvasOptions& options)
     : mesh_(mesh), options_(options), history_(options.undo_budget_bytes) {
@@ -57,6 +74,7 @@ Canvas::Canvas(Mesh& mesh, const Brush& brush, const CanvasOptions& options)
   if (mesh_.vertex_count() >= kOutside) throw InvalidInput("mesh has too many vertices for 32-bit indices");
   brush_ = brush;
   volume_ = make_brush_volume(brush_.shape);
+  sample_filter_ = brush_.filter;
   rebuild_index();
   if (brush_.channels.materials()) mesh_.ensure_materials();
 }
@@ -125,6 +143,8 @@ void Canvas::set_brush(const Brush& brush) {
   end_stroke();
   brush_ = brush;
   volume_ = std::move(volume);
+  size_factor_ = 1.0f;
+  sample_filter_ = brush_.filter;
   ensure_voxel_hash();
   if (needs_surface_query(brush_)) ensure_surface_query();
   if (brush_.channels.materials()) mesh_.ensure_materials();
@@ -258,7 +278,24 @@ void Canvas::note_edges_of(std::span<const std::uint32_t> vertices) {
   }
 }
 
+void Canvas::apply_pressure(float force) {
+  // The volume follows the size in steps of 1/64 of the brush's own (rebuilding a volume is cheap; the voxel
+  // hash keeps the cell size chosen for the brush as set, which answers any radius exactly).
+  float factor = 1.0f;
+  sample_filter_ = brush_.filter;
+  if (brush_.pressure && force >= 0.0f) {
+    const float response = brush_.pressure->response(force);
+    if (const auto& r = brush_.pressure->radius) factor = std::max(1.0f, std::round(r->at(response) * 64.0f)) / 64.0f;
+    if (const auto& a = brush_.pressure->alpha) sample_filter_.alpha = std::clamp(a->at(response), 0.0f, 1.0f);
+  }
+  if (factor != size_factor_) {
+    volume_ = make_brush_volume(scaled_shape(brush_.shape, factor));
+    size_factor_ = factor;
+  }
+}
+
 const ChangeSet& Canvas::paint(const BrushPose& sensor_pose) {
+  apply_pressure(sensor_pose.force);
   const BrushPose pose = glued(sensor_pose);
   if (!in_stroke_) begin_stroke();
   const BrushPose from = last_pose_ ? *last_pose_ : pose;
@@ -409,7 +446,7 @@ void Canvas::flood_fill() {
 
 void Canvas::weigh_paint() {
   const std::vector<Vec3f>& positions = mesh_.positions;
-  const Filter& filter = brush_.filter;
+  const Filter& filter = sample_filter_;
   const ColorSource& source = *brush_.source;
   const float reach = volume_->reach();
   pending_.clear();
@@ -777,6 +814,7 @@ ChangeSet paint_sample(Mesh& mesh, const Brush& brush, const BrushPose& sensor_p
   options.undo_budget_bytes = 0;  // nothing to undo in a one-shot
   Canvas canvas(mesh, brush, options);
   canvas.begin_stroke();
+  canvas.apply_pressure(sensor_pose.force);
   const BrushPose to = canvas.glued(sensor_pose);
   const BrushPose from = previous ? canvas.glued(*previous) : to;
   ChangeSet changes = canvas.paint_segment(from, to);

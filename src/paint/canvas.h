@@ -227,11 +227,17 @@ class Canvas {
   friend ChangeSet paint_sample(Mesh&, const Brush&, const BrushPose&, const std::optional<BrushPose>&);
   BrushPose glued(const BrushPose& sensor_pose);
   const ChangeSet& paint_segment(const BrushPose& from, const BrushPose& to);
+  //! Sets the volume and filter of the next sample from its force (Brush::pressure).
+  void apply_pressure(float force);
 
   Mesh& mesh_;
   CanvasOptions options_;
   Brush brush_;
+  //! The brush's volume at the current sample's size (brush_.shape scaled by size_factor_ under pressure).
   std::unique_ptr<BrushVolume> volume_;
+  float size_factor_ = 1.0f;
+  //! brush_.filter with the current sample's pressure alpha.
+  Filter sample_filter_;
   BrushSweep sweep_;
   std::unique_ptr<EditableTopology> topology_;
   std::unique_ptr<VoxelHash> voxels_;

@@ -190,7 +190,7 @@ void Canvas::weigh_displacement() {
   const float reach = volume_->reach();
   pending_.clear();
   for (const std::uint32_t slot : selected_) {
-    const float alpha = filter_alpha(brush_.filter, inside_[slot].tip_distance, reach);
+    const float alpha = filter_alpha(sample_filter_, inside_[slot].tip_distance, reach);
     if (alpha > 0.0f) pending_.push_back({slot, alpha, Rgba8{}});
   }
 }

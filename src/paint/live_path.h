@@ -34,8 +34,11 @@ namespace scanpaint::paint {
 //! the tip or orientation is not finite, before or after the conversion to float (a tip of 1e300).
 std::optional<BrushPose> brush_pose(const Eigen::Vector3d& tip, const Eigen::Quaterniond& orientation,
                                     const Similarity& mesh_from_tracker);
+//! As above, with the sample's force when it carries a reading (pose_status::kForce; otherwise force < 0).
 inline std::optional<BrushPose> brush_pose(const tracking::PoseSample& sample, const Similarity& mesh_from_tracker) {
-  return brush_pose(sample.position, sample.orientation, mesh_from_tracker);
+  std::optional<BrushPose> pose = brush_pose(sample.position, sample.orientation, mesh_from_tracker);
+  if (pose && (sample.status & tracking::pose_status::kForce)) pose->force = sample.force;
+  return pose;
 }
 
 //! Where a pose predictor plugs in (to paint where the stylus will be when the frame shows, hiding the

@@ -558,6 +558,7 @@ void OpenXrSource::run(std::stop_token stop) {
     s.pressed = false;
     if (value.isActive && std::isfinite(value.currentState)) {
       s.force = std::clamp(value.currentState, 0.0f, 1.0f);
+      s.status |= pose_status::kForce;
       s.pressed = s.force >= c.press_threshold;
     }
     if (click.isActive && click.currentState) s.pressed = true;

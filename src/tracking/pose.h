@@ -20,6 +20,8 @@ inline constexpr std::uint32_t kReferenceStale = 1u << 9;
 inline constexpr std::uint32_t kReferenceDeviceError = 1u << 10;
 //! Smoothed by the One Euro filter.
 inline constexpr std::uint32_t kFiltered = 1u << 11;
+//! PoseSample::force holds a reading (a force-sensing tip, an analog trigger); without it force means nothing.
+inline constexpr std::uint32_t kForce = 1u << 12;
 
 inline constexpr std::uint32_t device_code(std::uint32_t status) { return status & kDeviceCodeMask; }
 }  // namespace pose_status
@@ -34,8 +36,8 @@ struct PoseSample {
   //! Rotation from the sensor frame to the tracker frame; the stylus points along the sensor's +X axis.
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
   bool pressed = false;
-  //! Tip force or analog button, 0 (none) to 1 (full), for the brush's pressure curve. 0 from devices that
-  //! have no force sensor.
+  //! Tip force or analog button, 0 (none) to 1 (full), for the brush's pressure curve; a reading only when
+  //! status has pose_status::kForce (0 from devices that have no force sensor).
   float force = 0;
   //! pose_status bits.
   std::uint32_t status = 0;

@@ -198,6 +198,7 @@ std::vector<PoseSample> parse_pose_log(std::string_view text, const std::filesys
         throw fail("column force: " + quoted(f) + " is not a number from 0 to 1");
       }
       s.force = force;
+      s.status |= pose_status::kForce;
     }
     if (s.t_s < previous_t) {
       throw fail("time goes backwards: " + std::string(fields[0]) + " s after " + std::to_string(previous_t) + " s");
@@ -219,7 +220,7 @@ std::string format_pose_log(std::span<const PoseSample> samples, const PoseLogWr
   bool any_other_station = false, any_force = false;
   for (const PoseSample& s : samples) {
     any_other_station |= s.station != 1;
-    any_force |= s.force != 0.0f;
+    any_force |= s.force != 0.0f || (s.status & pose_status::kForce) != 0;
   }
   if (options.station_column == OptionalColumn::never && any_other_station) {
     throw InvalidInput("pose log: samples of stations other than 1 need the station column");
@@ -245,11 +246,16 @@ void write_pose_log(std::span<const PoseSample> samples, const std::filesystem::
 }
 
 PoseLogRecorder::PoseLogRecorder(const std::filesystem::path& path, bool with_station_column,
-                                 bool with_force_column)
+                                 OptionalColumn force_column)
     : file_(std::make_unique<AtomicFile>(path)),
       with_station_column_(with_station_column),
-      with_force_column_(with_force_column) {
+      force_column_(force_column),
+      with_force_column_(force_column == OptionalColumn::always) {}
+
+void PoseLogRecorder::write_header() {
+  if (header_written_) return;
   file_->write(header(with_station_column_, with_force_column_));
+  header_written_ = true;
 }
 
 PoseLogRecorder::~PoseLogRecorder() = default;
@@ -260,6 +266,8 @@ void PoseLogRecorder::append(const PoseSample& sample) {
     throw InvalidInput("pose log recorder: a station " + std::to_string(sample.station) +
                        " sample needs the station column");
   }
+  if (!header_written_ && force_column_ == OptionalColumn::automatic)
+    with_force_column_ = (sample.status & pose_status::kForce) != 0 || sample.force != 0.0f;
   if (!with_force_column_ && sample.force != 0.0f) {
     throw InvalidInput("pose log recorder: a sample with force needs the force column");
   }
@@ -267,6 +275,7 @@ void PoseLogRecorder::append(const PoseSample& sample) {
     throw InvalidInput("pose log recorder: sample " + std::to_string(count_) + " at " +
                        std::to_string(sample.t_s) + " s is earlier than the one before");
   }
+  write_header();
   line_.clear();
   format_line(line_, sample, with_station_column_, with_force_column_);
   file_->write(line_);
@@ -274,6 +283,9 @@ void PoseLogRecorder::append(const PoseSample& sample) {
   ++count_;
 }
 
-void PoseLogRecorder::commit() { file_->commit(); }
+void PoseLogRecorder::commit() {
+  write_header();
+  file_->commit();
+}
 
 }  // namespace scanpaint::tracking

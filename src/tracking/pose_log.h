@@ -8,7 +8,8 @@
 // orientation (w, x, y, z: sensor frame to tracker frame; the stylus points along the sensor's +X axis),
 // pressed 1 while the button is held, else 0. The optional tenth column is the 1-based station of a
 // multi-station log; without it every sample is station 1. The optional force column (last) is the tip force
-// or analog button of devices that have one, 0 to 1; without it every sample has force 0. Quaternions must be
+// or analog button of devices that have one, 0 to 1 (its samples carry pose_status::kForce); without it no
+// sample has a force reading. Quaternions must be
 // unit within kPoseLogQuaternionTolerance and are normalized on reading.
 
 #include <cstddef>
@@ -33,7 +34,7 @@ using StationColumn = OptionalColumn;
 struct PoseLogWriteOptions {
   //! automatic: written when any sample is not station 1.
   OptionalColumn station_column = OptionalColumn::automatic;
-  //! automatic: written when any sample has a force other than 0.
+  //! automatic: written when any sample has a force reading (pose_status::kForce) or a force other than 0.
   OptionalColumn force_column = OptionalColumn::automatic;
 };
 
@@ -61,10 +62,11 @@ void write_pose_log(std::span<const PoseSample> samples, const std::filesystem::
 //! Not thread-safe: feed it from one thread (e.g. the one that drains the source's queue).
 class PoseLogRecorder {
  public:
-  //! with_station_column writes the station column (needed for a multi-station recording), with_force_column
-  //! the force column. Throws IoError when the temporary file cannot be created.
+  //! with_station_column writes the station column (needed for a multi-station recording); force_column
+  //! `automatic` writes the force column when the first sample has a force reading (pose_status::kForce: a
+  //! source either has a force sensor or not). Throws IoError when the temporary file cannot be created.
   explicit PoseLogRecorder(const std::filesystem::path& path, bool with_station_column = false,
-                           bool with_force_column = false);
+                           OptionalColumn force_column = OptionalColumn::never);
   ~PoseLogRecorder();
   PoseLogRecorder(const PoseLogRecorder&) = delete;
   PoseLogRecorder& operator=(const PoseLogRecorder&) = delete;
@@ -80,7 +82,10 @@ class PoseLogRecorder {
  private:
   std::unique_ptr<AtomicFile> file_;
   bool with_station_column_;
-  bool with_force_column_;
+  OptionalColumn force_column_;
+  bool with_force_column_ = false;
+  bool header_written_ = false;
+  void write_header();
   std::size_t count_ = 0;
   double last_t_s_ = 0;
   std::string line_;

@@ -8,6 +8,7 @@ set(paint_test_sources
   refine_test.cpp
   image_texture_test.cpp
   live_path_test.cpp
+  pressure_test.cpp
   solid_texture_test.cpp
   sweep_test.cpp
   undo_test.cpp)

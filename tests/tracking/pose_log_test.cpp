@@ -134,13 +134,29 @@ TEST(PoseLog, RejectsBadForcesAndColumnOrders) {
   PoseLogRecorder without(dir / "a.csv");
   samples[1].force = 0.5f;
   EXPECT_THROW(without.append(samples[1]), InvalidInput);
-  PoseLogRecorder with(dir / "b.csv", false, true);
+  PoseLogRecorder with(dir / "b.csv", false, OptionalColumn::always);
   with.append(samples[0]);
   with.append(samples[1]);
   with.commit();
   const auto back = read_pose_log(dir / "b.csv");
   ASSERT_EQ(back.size(), 2u);
   EXPECT_EQ(back[1].force, 0.5f);
+  EXPECT_NE(back[0].status & pose_status::kForce, 0u) << "a force column is a reading";
+  // automatic: the first sample decides; a source without force readings gets no column.
+  samples = random_samples(3, 2, false);
+  PoseLogRecorder plain(dir / "c.csv", false, OptionalColumn::automatic);
+  for (const auto& s : samples) plain.append(s);
+  plain.commit();
+  EXPECT_EQ(read_pose_log(dir / "c.csv")[0].status & pose_status::kForce, 0u);
+  for (auto& s : samples) s.status |= pose_status::kForce;
+  samples[0].force = 0.0f;
+  PoseLogRecorder sensed(dir / "d.csv", false, OptionalColumn::automatic);
+  for (const auto& s : samples) sensed.append(s);
+  sensed.commit();
+  const auto d = read_pose_log(dir / "d.csv");
+  ASSERT_EQ(d.size(), 3u);
+  EXPECT_NE(d[0].status & pose_status::kForce, 0u);
+  EXPECT_EQ(d[0].force, 0.0f);
 }
 
 TEST(PoseLog, AcceptsCrLfBlankLinesAndNearUnitQuaternions) {

@@ -216,6 +216,7 @@ TEST(TrackingCli, RecordTheVirtualFastrakWithItsObjectSensor) {
   EXPECT_EQ(emulator.stop(), 0);
   const auto samples = read_pose_log(dir / "poses.csv");
   ASSERT_EQ(samples.size(), 200u);
+  EXPECT_EQ(samples[0].status & pose_status::kForce, 0u) << "the Fastrak has no force sensor: no force column";
   std::size_t second = 0;
   for (const auto& s : samples) second += s.station == 2 ? 1 : 0;
   // The device sends both stations each cycle.
