@@ -43,9 +43,11 @@ void add_record_command(CLI::App& app) {
   cmd->add_option("--samples", o->samples, "Stop after this many samples (0: no limit)")->check(unsigned_64());
   cmd->callback([o] {
     std::unique_ptr<tracking::PoseSource> source = tracking::open_source(o->source);
-    // The station column always (station 2 may turn up at any time); the force column when the source's samples
-    // carry force readings.
-    tracking::PoseLogRecorder recorder(o->output, /*with_station_column=*/true, tracking::OptionalColumn::automatic);
+    // The station column always (station 2 may turn up at any time); the force column when the source reads
+    // force (its samples carry pose_status::kForce).
+    tracking::PoseLogRecorder recorder(
+        o->output, /*with_station_column=*/true,
+        source->has_force() ? tracking::OptionalColumn::always : tracking::OptionalColumn::never);
     source->set_status_callback([name = source->name()](tracking::SourceStatus status, std::string_view message) {
       std::cerr << "record: " << name << ": " << tracking::to_string(status)
                 << (message.empty() ? "" : ": " + std::string(message)) << "\n";

@@ -123,6 +123,8 @@ class OpenXrSource final : public PoseSource {
 
   LengthUnit units() const override { return LengthUnit::m; }
   std::string name() const override;
+  //! Every paint button but khr/simple's select click is read as a value (trigger, squeeze, the MX Ink's forces).
+  bool has_force() const override { return config_.button != OpenXrButton::select; }
   OpenXrStats stats() const;
   const OpenXrConfig& config() const { return config_; }
 

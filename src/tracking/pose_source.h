@@ -83,6 +83,8 @@ class PoseSource {
   virtual LengthUnit units() const = 0;
   //! A short name for messages ("fastrak /dev/ttyUSB0", "opentrack udp 127.0.0.1:4242").
   virtual std::string name() const = 0;
+  //! Its stylus samples carry force readings (pose_status::kForce): a force-sensing tip or an analog button.
+  virtual bool has_force() const { return false; }
   //! What happens before PoseSample::received: the device's latency and the wire time of a record.
   virtual std::chrono::nanoseconds estimated_device_latency() const { return std::chrono::nanoseconds{0}; }
 

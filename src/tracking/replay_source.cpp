@@ -1,5 +1,6 @@
 #include "tracking/replay_source.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/errors.h"
@@ -54,6 +55,11 @@ void ReplaySource::run(std::stop_token stop) {
     t_offset_s += span_s + interval_s;
   } while (config_.loop && !stop.stop_requested());
   set_status(SourceStatus::finished, std::to_string(samples_.size()) + " samples replayed");
+}
+
+bool ReplaySource::has_force() const {
+  return std::any_of(samples_.begin(), samples_.end(),
+                     [](const PoseSample& s) { return (s.status & pose_status::kForce) != 0; });
 }
 
 std::size_t record_source(PoseSource& source, PoseLogRecorder& recorder, const RecordingLimits& limits,

@@ -33,6 +33,8 @@ class ReplaySource final : public PoseSource {
 
   LengthUnit units() const override { return config_.units; }
   std::string name() const override { return "replay"; }
+  //! The log had a force column.
+  bool has_force() const override;
 
  protected:
   void run(std::stop_token stop) override;

@@ -10,6 +10,9 @@
 #include "core/errors.h"
 #include "tracking/fastrak_source.h"
 #include "tracking/opentrack_source.h"
+#ifdef SCANPAINT_HAVE_OPENXR
+#include "tracking/openxr_source.h"
+#endif
 #include "tracking/replay_source.h"
 
 namespace scanpaint::tracking {
@@ -136,6 +139,57 @@ std::unique_ptr<PoseSource> open_replay(const SourceSpec& spec) {
   return std::make_unique<ReplaySource>(std::filesystem::path(spec.target), config);
 }
 
+#ifdef SCANPAINT_HAVE_OPENXR
+template <class Enum, std::size_t N>
+Enum openxr_choice(const SourceSpec& spec, const SpecOptions& o, std::string_view key, Enum fallback,
+                   const std::pair<std::string_view, Enum> (&names)[N]) {
+  const std::string* v = o.find(key);
+  if (!v) return fallback;
+  std::string accepted;
+  for (const auto& [name, value] : names) {
+    if (name == *v) return value;
+    accepted += (accepted.empty() ? "" : ", ") + std::string(name);
+  }
+  spec_error(spec, std::string(key) + " '" + *v + "' not accepted (" + accepted + ")");
+}
+
+// openxr[?stylus=controller|vive-tracker|mx-ink&hand=left|right&pose=aim|grip|tip&role=ROLE&object=ROLE&
+//        button=trigger|squeeze|select|tip&space=stage|local&rate=HZ]
+std::unique_ptr<PoseSource> open_openxr(const SourceSpec& spec) {
+  const SpecOptions o(spec, {"stylus", "hand", "pose", "role", "object", "button", "space", "rate"});
+  if (!spec.target.empty()) spec_error(spec, "openxr takes no target (the runtime is the system's, or XR_RUNTIME_JSON)");
+  OpenXrConfig c;
+  c.stylus = openxr_choice(spec, o, "stylus", c.stylus,
+                           {std::pair<std::string_view, OpenXrStylusDevice>{"controller", OpenXrStylusDevice::controller},
+                            {"vive-tracker", OpenXrStylusDevice::vive_tracker},
+                            {"mx-ink", OpenXrStylusDevice::mx_ink}});
+  c.hand = openxr_choice(spec, o, "hand", c.hand,
+                         {std::pair<std::string_view, OpenXrHand>{"left", OpenXrHand::left}, {"right", OpenXrHand::right}});
+  // The MX Ink's natural pose and button are its tip and tip force; a VIVE tracker has only its grip.
+  if (c.stylus == OpenXrStylusDevice::mx_ink) {
+    c.pose = OpenXrPose::tip;
+    c.button = OpenXrButton::tip;
+  } else if (c.stylus == OpenXrStylusDevice::vive_tracker) {
+    c.pose = OpenXrPose::grip;
+  }
+  c.pose = openxr_choice(spec, o, "pose", c.pose,
+                         {std::pair<std::string_view, OpenXrPose>{"aim", OpenXrPose::aim}, {"grip", OpenXrPose::grip},
+                          {"tip", OpenXrPose::tip}});
+  if (const std::string* role = o.find("role")) c.stylus_tracker_role = *role;
+  if (const std::string* role = o.find("object")) c.object_tracker_role = *role;
+  c.button = openxr_choice(spec, o, "button", c.button,
+                           {std::pair<std::string_view, OpenXrButton>{"trigger", OpenXrButton::trigger},
+                            {"squeeze", OpenXrButton::squeeze},
+                            {"select", OpenXrButton::select},
+                            {"tip", OpenXrButton::tip}});
+  c.space = openxr_choice(spec, o, "space", c.space,
+                          {std::pair<std::string_view, OpenXrSpace>{"stage", OpenXrSpace::stage},
+                           {"local", OpenXrSpace::local}});
+  c.poll_rate_hz = o.number("rate", c.poll_rate_hz, 1.0, 2000.0);
+  return std::make_unique<OpenXrSource>(c);
+}
+#endif
+
 struct Kind {
   std::string_view name;
   std::string_view help;
@@ -147,6 +201,12 @@ const std::vector<Kind>& kinds() {
       {"fastrak", "fastrak:PORT[?baud=115200&stations=1,2&stylus=1&units=in|cm]", open_fastrak},
       {"opentrack", "opentrack[:ADDRESS][:PORT][?pressed=0|1]  (default 127.0.0.1:4242)", open_opentrack},
       {"replay", "replay:POSES.csv[?speed=1&loop=0|1&units=in|cm|mm|m]  (speed 0: as fast as read)", open_replay},
+#ifdef SCANPAINT_HAVE_OPENXR
+      {"openxr",
+       "openxr[?stylus=controller|vive-tracker|mx-ink&hand=right&pose=aim|grip|tip&button=trigger|squeeze|select|tip"
+       "&role=ROLE&object=ROLE&space=stage|local&rate=250]",
+       open_openxr},
+#endif
   };
   return all;
 }

@@ -224,6 +224,66 @@ TEST(TrackingCli, RecordTheVirtualFastrakWithItsObjectSensor) {
   EXPECT_LT(second, 120u);
 }
 
+#ifdef SCANPAINT_HAVE_OPENXR
+// The whole OpenXR path from outside: `emulate openxr-runtime` writes the test runtime's manifest and motion,
+// `record --source openxr?...` reads it through the Khronos loader (XR_RUNTIME_JSON) into POSES.csv.
+TEST(TrackingCli, RecordTheMxInkThroughTheEmulatedOpenXrRuntime) {
+  scanpaint::test::TempDir dir;
+  write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
+  {
+    std::ofstream strokes(dir / "strokes.csv");
+    strokes << "stroke,x,y,z\n1,0,0,1\n1,0.3,0,0.95\n";
+  }
+  const auto emulated = scanpaint::test::run({scanpaint::test::cli_path(), "emulate", "openxr-runtime", "--object",
+                                              (dir / "ball.ply").string(), "--out", (dir / "xr").string(), "--stylus",
+                                              "mx-ink", "--strokes", (dir / "strokes.csv").string(), "--object-role",
+                                              "waist", "--mesh-units", "in"});
+  ASSERT_EQ(emulated.exit_code, 0) << emulated.err;
+  ASSERT_TRUE(std::filesystem::exists(dir / "xr" / "runtime.json"));
+  // The child inherits this process's environment: the manifest, and LeakSanitizer told about the loader's
+  // own per-instance leak (see openxr_test.cpp).
+  {
+    std::ofstream suppressions(dir / "lsan.supp");
+    suppressions << "leak:libopenxr_loader.so\n";
+  }
+  ::setenv("XR_RUNTIME_JSON", (dir / "xr" / "runtime.json").c_str(), 1);
+  const char* old_lsan = std::getenv("LSAN_OPTIONS");
+  const std::string saved_lsan = old_lsan ? old_lsan : "";
+  ::setenv("LSAN_OPTIONS", ("suppressions=" + (dir / "lsan.supp").string()).c_str(), 1);
+  const auto r = scanpaint::test::run({scanpaint::test::cli_path(), "record", "--source",
+                                       "openxr?stylus=mx-ink&object=waist", "-o", (dir / "poses.csv").string(),
+                                       "--samples", "300", "--duration", "30"});
+  ::unsetenv("XR_RUNTIME_JSON");
+  if (old_lsan) {
+    ::setenv("LSAN_OPTIONS", saved_lsan.c_str(), 1);
+  } else {
+    ::unsetenv("LSAN_OPTIONS");
+  }
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("units m"));
+  const auto samples = read_pose_log(dir / "poses.csv");
+  ASSERT_EQ(samples.size(), 300u);
+  std::size_t stylus = 0, object = 0, pressed_with_force = 0, pressed = 0;
+  for (const auto& s : samples) {
+    (s.station == 2 ? object : stylus) += 1;
+    EXPECT_NE(s.status & pose_status::kForce, 0u) << "the MX Ink's tip force is a reading";
+    if (s.station == 1 && s.pressed) {
+      ++pressed;
+      pressed_with_force += s.force > 0.0f ? 1 : 0;
+    }
+  }
+  EXPECT_GT(stylus, 100u);
+  EXPECT_GT(object, 100u);
+  EXPECT_GT(pressed, 0u) << "the stroke was pressed";
+  EXPECT_EQ(pressed_with_force, pressed) << "a pressed MX Ink tip has force";
+  // Bad OpenXR options are refused by name before any runtime is touched.
+  const auto bad = scanpaint::test::run({scanpaint::test::cli_path(), "record", "--source", "openxr?stylus=wand", "-o",
+                                         (dir / "x.csv").string()});
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_THAT(bad.err, HasSubstr("stylus 'wand' not accepted (controller, vive-tracker, mx-ink)"));
+}
+#endif
+
 TEST(TrackingCli, CalibrateTipErrorsNameTheFileAndLine) {
   scanpaint::test::TempDir dir;
   const auto missing = scanpaint::test::run({scanpaint::test::cli_path(), "calibrate-tip", "--poses", (dir / "none.csv").string()});
