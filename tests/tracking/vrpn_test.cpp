@@ -707,15 +707,15 @@ TEST(VrpnSource, GarbageAndTruncatedReportsAreCountedNotFatal) {
 TEST(VrpnSource, APausedServerStallsTheSourceUntilItResumes) {
   VrpnEmulatorConfig config;
   config.faults.pause_at_s = 0.3;
-  config.faults.pause_for_s = 1.2;
+  config.faults.pause_for_s = 0.9;
   VrpnRig rig(stroke_world(), config);
   VrpnConfig c = rig.client();
-  c.silence_timeout = std::chrono::milliseconds(400);
+  c.silence_timeout = std::chrono::milliseconds(300);
   VrpnSource source(c);
   StatusLog log;
   log.attach(source);
   source.start();
-  const auto samples = test_rig::collect(source, [&](const std::vector<PoseSample>&) { return rig.server().script_time_s() > 1.9; });
+  const auto samples = test_rig::collect(source, [&](const std::vector<PoseSample>&) { return rig.server().script_time_s() > 1.5; });
   source.stop();
   EXPECT_TRUE(log.saw_in_order({SourceStatus::running, SourceStatus::stalled, SourceStatus::running}));
   EXPECT_EQ(source.counters().disconnects, 0u);
@@ -725,11 +725,36 @@ TEST(VrpnSource, APausedServerStallsTheSourceUntilItResumes) {
   std::size_t before = 0, during = 0, after = 0;
   for (const auto& m : matched) {
     const double t = m.emission.script_t_s;
-    (t < 0.3 ? before : t < 1.5 ? during : after) += 1;
+    (t < 0.3 ? before : t < 1.2 ? during : after) += 1;
   }
   EXPECT_GT(before, 10u);
   EXPECT_EQ(during, 0u);
   EXPECT_GT(after, 10u);
+}
+
+TEST(VrpnSource, ASilenceLongerThanTheDeadTimeoutReconnects) {
+  // The server neither reports nor answers pings: the link is taken for dead, dropped and made again (the
+  // new link's greeting waits for the pause to end).
+  VrpnEmulatorConfig config;
+  config.faults.pause_at_s = 0.2;
+  config.faults.pause_for_s = 1.0;
+  VrpnRig rig(stroke_world(), config);
+  VrpnConfig c = rig.client(false);  // through the lob, which the server answers again
+  c.silence_timeout = std::chrono::milliseconds(150);
+  c.dead_timeout = std::chrono::milliseconds(500);
+  VrpnSource source(c);
+  StatusLog log;
+  log.attach(source);
+  source.start();
+  test_rig::collect(source, [&](const std::vector<PoseSample>&) {
+    return source.counters().reconnects > 0 && rig.server().script_time_s() > 1.5;
+  });
+  source.stop();
+  EXPECT_TRUE(log.saw_in_order({SourceStatus::running, SourceStatus::stalled, SourceStatus::disconnected,
+                                SourceStatus::connecting, SourceStatus::running}));
+  EXPECT_EQ(source.counters().disconnects, 1u);
+  EXPECT_EQ(source.counters().reconnects, 1u);
+  EXPECT_GE(rig.server().stats().lob_callbacks, 2u);
 }
 
 TEST(VrpnSource, AServerOfAnotherMajorVersionFailsWithAClearMessage) {
