@@ -14,6 +14,7 @@
 #include "tracking/openxr_source.h"
 #endif
 #include "tracking/replay_source.h"
+#include "tracking/vrpn_source.h"
 
 namespace scanpaint::tracking {
 namespace {
@@ -190,6 +191,19 @@ std::unique_ptr<PoseSource> open_openxr(const SourceSpec& spec) {
 }
 #endif
 
+// vrpn:Tracker0@host[:port][?stylus=0&object=1&button=Button0&paint=0]
+std::unique_ptr<PoseSource> open_vrpn(const SourceSpec& spec) {
+  const SpecOptions o(spec, {"stylus", "object", "button", "paint"});
+  if (spec.target.empty()) spec_error(spec, "name the tracker as VRPN does (vrpn:Tracker0@localhost)");
+  VrpnConfig c;
+  c.tracker = spec.target;
+  c.stylus_sensor = o.integer<int>("stylus", 0, 0, 65535);
+  if (o.find("object")) c.object_sensor = o.integer<int>("object", 0, 0, 65535);
+  if (const std::string* button = o.find("button")) c.button = *button;
+  c.paint_button = o.integer<int>("paint", 0, 0, 255);
+  return std::make_unique<VrpnSource>(c);
+}
+
 struct Kind {
   std::string_view name;
   std::string_view help;
@@ -201,6 +215,10 @@ const std::vector<Kind>& kinds() {
       {"fastrak", "fastrak:PORT[?baud=115200&stations=1,2&stylus=1&units=in|cm]", open_fastrak},
       {"opentrack", "opentrack[:ADDRESS][:PORT][?pressed=0|1]  (default 127.0.0.1:4242)", open_opentrack},
       {"replay", "replay:POSES.csv[?speed=1&loop=0|1&units=in|cm|mm|m]  (speed 0: as fast as read)", open_replay},
+      {"vrpn",
+       "vrpn:Tracker0@host[:3883][?stylus=SENSOR&object=SENSOR&button=Button0&paint=N]  (tcp://host:port to skip the "
+       "UDP call back)",
+       open_vrpn},
 #ifdef SCANPAINT_HAVE_OPENXR
       {"openxr",
        "openxr[?stylus=controller|vive-tracker|mx-ink&hand=right&pose=aim|grip|tip&button=trigger|squeeze|select|tip"

@@ -10,6 +10,7 @@
 #include "tracking/opentrack_source.h"
 #include "tracking/pose_log.h"
 #include "tracking/source_spec.h"
+#include "tracking/vrpn_source.h"
 
 namespace scanpaint::tracking {
 namespace {
@@ -102,6 +103,18 @@ TEST(SourceSpec, OpensOpenTrackOnTheAddressAndPortGiven) {
   // A port already taken is the socket's error, not a crash.
   const std::string taken = "opentrack:127.0.0.1:" + std::to_string(opentrack->port());
   EXPECT_THROW(open_source(taken), IoError);
+}
+
+TEST(SourceSpec, OpensVrpnWithItsSensorsAndButton) {
+  auto source = open_source("vrpn:Tracker0@tcp://127.0.0.1:3883?stylus=3&object=0&button=Button0&paint=2");
+  auto* vrpn = dynamic_cast<VrpnSource*>(source.get());
+  ASSERT_NE(vrpn, nullptr);
+  EXPECT_EQ(source->units(), LengthUnit::m);
+  EXPECT_THAT(source->name(), HasSubstr("Tracker0"));
+  EXPECT_THAT(spec_error("vrpn"), HasSubstr("name the tracker"));
+  EXPECT_THAT(spec_error("vrpn:Tracker0@localhost?stylus=1&object=1"), HasSubstr("object"));
+  EXPECT_THAT(spec_error("vrpn:Tracker0@localhost?paint=300"), HasSubstr("paint '300'"));
+  EXPECT_THAT(spec_error("vrpn:Tracker0@localhost?sensor=1"), HasSubstr("unknown key 'sensor' for vrpn"));
 }
 
 TEST(SourceSpec, OpensAFastrakThatReadsBothStationsOfTheVirtualDevice) {

@@ -224,6 +224,39 @@ TEST(TrackingCli, RecordTheVirtualFastrakWithItsObjectSensor) {
   EXPECT_LT(second, 120u);
 }
 
+// VRPN from outside: `emulate vrpn` serves the virtual world's strokes and object sensor on a port the system
+// picks, `record --source vrpn:...` connects straight to it (tcp://) and writes both stations and the button.
+TEST(TrackingCli, RecordTheEmulatedVrpnServer) {
+  scanpaint::test::TempDir dir;
+  write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
+  {
+    std::ofstream strokes(dir / "strokes.csv");
+    strokes << "stroke,x,y,z\n1,0,0,1\n1,0.3,0,0.95\n";
+  }
+  Child emulator({scanpaint::test::cli_path(), "emulate", "vrpn", "--object", (dir / "ball.ply").string(), "--strokes",
+                  (dir / "strokes.csv").string(), "--object-sensor", "1", "--address", "127.0.0.1", "--port", "0",
+                  "--port-file", (dir / "port").string(), "--mesh-units", "in", "--duration", "60"});
+  ASSERT_TRUE(emulator.started());
+  ASSERT_TRUE(test_rig::eventually([&] { return std::filesystem::exists(dir / "port") && std::filesystem::file_size(dir / "port") > 0; }));
+  std::string port;
+  std::ifstream(dir / "port") >> port;
+  const auto r = scanpaint::test::run({scanpaint::test::cli_path(), "record", "--source",
+                                       "vrpn:Tracker0@tcp://127.0.0.1:" + port + "?stylus=0&object=1&button=Button0",
+                                       "-o", (dir / "poses.csv").string(), "--samples", "400", "--duration", "40"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(emulator.stop(), 0);
+  const auto samples = read_pose_log(dir / "poses.csv");
+  ASSERT_EQ(samples.size(), 400u);
+  std::size_t object = 0, pressed = 0;
+  for (const auto& s : samples) {
+    object += s.station == 2 ? 1 : 0;
+    pressed += s.station == 1 && s.pressed ? 1 : 0;
+    EXPECT_LT(s.position.norm(), 10.0) << "metres, near the origin of the emulated room";
+  }
+  EXPECT_GT(object, 100u);
+  EXPECT_GT(pressed, 0u) << "the stroke's button reached the log";
+}
+
 #ifdef SCANPAINT_HAVE_OPENXR
 // The whole OpenXR path from outside: `emulate openxr-runtime` writes the test runtime's manifest and motion,
 // `record --source openxr?...` reads it through the Khronos loader (XR_RUNTIME_JSON) into POSES.csv.
