@@ -69,6 +69,7 @@ DTrackFrameSamples samples_from_dtrack_frame(const dtrack::Frame& frame, const D
         out.stylus->pressed = f->pressed(config.paint_button);
         if (config.force_controller && static_cast<std::size_t>(*config.force_controller) < f->controllers.size()) {
           out.stylus->force = static_cast<float>(std::clamp(f->controllers[static_cast<std::size_t>(*config.force_controller)], 0.0, 1.0));
+          out.stylus->status |= pose_status::kForce;
         }
       }
     }

@@ -108,6 +108,8 @@ class DTrackSource final : public PoseSource {
   ~DTrackSource() override;
 
   LengthUnit units() const override { return LengthUnit::mm; }
+  //! A Flystick stylus with a force controller.
+  bool has_force() const override { return config_.force_controller.has_value(); }
   //! "dtrack udp 0.0.0.0:5000".
   std::string name() const override;
   std::chrono::nanoseconds estimated_device_latency() const override;

@@ -8,6 +8,7 @@
 #include <system_error>
 
 #include "core/errors.h"
+#include "tracking/dtrack_source.h"
 #include "tracking/fastrak_source.h"
 #include "tracking/opentrack_source.h"
 #ifdef SCANPAINT_HAVE_OPENXR
@@ -204,6 +205,30 @@ std::unique_ptr<PoseSource> open_vrpn(const SourceSpec& spec) {
   return std::make_unique<VrpnSource>(c);
 }
 
+// dtrack[:[ADDRESS:]PORT][?stylus=ID&flystick=0|1&object=ID&button=N&force=CONTROLLER&pressed=0|1]
+std::unique_ptr<PoseSource> open_dtrack(const SourceSpec& spec) {
+  const SpecOptions o(spec, {"stylus", "flystick", "object", "button", "force", "pressed"});
+  DTrackConfig c;
+  std::string_view target = spec.target;
+  const std::size_t colon = target.rfind(':');
+  std::string_view port = target;
+  if (colon != std::string_view::npos) {
+    c.address = std::string(target.substr(0, colon));
+    port = target.substr(colon + 1);
+  } else if (target.find('.') != std::string_view::npos) {
+    c.address = std::string(target);
+    port = {};
+  }
+  if (!port.empty()) c.port = o.parse_integer<std::uint16_t>(port, "port", 0, 65535);
+  c.stylus_id = o.integer<int>("stylus", 0, 0, 1 << 20);
+  c.stylus_kind = o.integer<int>("flystick", 0, 0, 1) ? DTrackStylusKind::flystick : DTrackStylusKind::body;
+  if (o.find("object")) c.object_body_id = o.integer<int>("object", 0, 0, 1 << 20);
+  c.paint_button = o.integer<int>("button", 0, 0, 15);
+  if (o.find("force")) c.force_controller = o.integer<int>("force", 0, 0, 7);
+  c.pressed = o.integer<int>("pressed", 0, 0, 1) == 1;
+  return std::make_unique<DTrackSource>(c);
+}
+
 struct Kind {
   std::string_view name;
   std::string_view help;
@@ -215,6 +240,10 @@ const std::vector<Kind>& kinds() {
       {"fastrak", "fastrak:PORT[?baud=115200&stations=1,2&stylus=1&units=in|cm]", open_fastrak},
       {"opentrack", "opentrack[:ADDRESS][:PORT][?pressed=0|1]  (default 127.0.0.1:4242)", open_opentrack},
       {"replay", "replay:POSES.csv[?speed=1&loop=0|1&units=in|cm|mm|m]  (speed 0: as fast as read)", open_replay},
+      {"dtrack",
+       "dtrack[:[ADDRESS:]PORT][?stylus=ID&object=ID&flystick=0|1&button=N&force=CONTROLLER&pressed=0|1]  "
+       "(default 0.0.0.0:5000: every interface, the controller is another machine)",
+       open_dtrack},
       {"vrpn",
        "vrpn:Tracker0@host[:3883][?stylus=SENSOR&object=SENSOR&button=Button0&paint=N]  (tcp://host:port to skip the "
        "UDP call back)",

@@ -7,6 +7,7 @@
 #include "core/errors.h"
 #include "emulator_rig.h"
 #include "support/temp_dir.h"
+#include "tracking/dtrack_source.h"
 #include "tracking/opentrack_source.h"
 #include "tracking/pose_log.h"
 #include "tracking/source_spec.h"
@@ -115,6 +116,23 @@ TEST(SourceSpec, OpensVrpnWithItsSensorsAndButton) {
   EXPECT_THAT(spec_error("vrpn:Tracker0@localhost?stylus=1&object=1"), HasSubstr("object"));
   EXPECT_THAT(spec_error("vrpn:Tracker0@localhost?paint=300"), HasSubstr("paint '300'"));
   EXPECT_THAT(spec_error("vrpn:Tracker0@localhost?sensor=1"), HasSubstr("unknown key 'sensor' for vrpn"));
+}
+
+TEST(SourceSpec, OpensDTrackWhereTold) {
+  auto source = open_source("dtrack:127.0.0.1:0?stylus=2&flystick=1&object=1&button=1&force=1");
+  auto* dtrack = dynamic_cast<DTrackSource*>(source.get());
+  ASSERT_NE(dtrack, nullptr);
+  EXPECT_NE(dtrack->port(), 0);
+  EXPECT_EQ(dtrack->config().address, "127.0.0.1");
+  EXPECT_EQ(dtrack->config().stylus_id, 2);
+  EXPECT_EQ(dtrack->config().stylus_kind, DTrackStylusKind::flystick);
+  EXPECT_EQ(dtrack->config().object_body_id, 1);
+  EXPECT_EQ(dtrack->config().paint_button, 1);
+  EXPECT_TRUE(source->has_force());
+  EXPECT_EQ(source->units(), LengthUnit::mm);
+  EXPECT_THAT(spec_error("dtrack:5000?force=1"), HasSubstr("force controller needs a Flystick"));
+  EXPECT_THAT(spec_error("dtrack:5000?button=16"), HasSubstr("button '16'"));
+  EXPECT_THAT(spec_error("dtrack:5000?body=1"), HasSubstr("unknown key 'body' for dtrack"));
 }
 
 TEST(SourceSpec, OpensAFastrakThatReadsBothStationsOfTheVirtualDevice) {
