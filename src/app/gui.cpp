@@ -413,7 +413,8 @@ void Gui::draw_tracker_panel(Painter& painter, TrackerSession& tracker) {
   }
   TrackerSettings& s = tracker_settings;
   int kind = static_cast<int>(s.kind);
-  ImGui::Combo("source", &kind, "Fastrak (serial)\0virtual Fastrak\0OpenTrack UDP\0POSES.csv replay\0");
+  ImGui::Combo("source", &kind,
+               "Fastrak (serial)\0virtual Fastrak\0OpenTrack UDP\0POSES.csv replay\0source spec (OpenXR, VRPN, DTrack)\0");
   s.kind = static_cast<TrackerKind>(kind);
   switch (s.kind) {
     case TrackerKind::fastrak:
@@ -440,6 +441,11 @@ void Gui::draw_tracker_panel(Painter& painter, TrackerSession& tracker) {
       if (ImGui::SmallButton("...")) open_dialog(DialogPurpose::replay, painter.path().parent_path());
       ImGui::InputDouble("speed", &s.replay_speed);
       ImGui::Checkbox("loop", &s.replay_loop);
+      break;
+    case TrackerKind::spec:
+      ImGui::InputText("spec", &s.source_spec);
+      ImGui::TextWrapped("e.g. openxr?stylus=mx-ink&object=waist, vrpn:Tracker0@host?object=1&button=Button0, "
+                         "dtrack:5000?object=1 (the README's Pose sources)");
       break;
   }
   draw_station_choice(painter, tracker);

@@ -852,12 +852,14 @@ void Painter::tracker_samples(std::span<const tracking::PoseSample> samples) {
         press_count_ = 0;
       }
     }
+    // The cursor's sample: extrapolated to the display time when prediction is on (painting never is).
+    const tracking::PoseSample shown = cursor_prediction_ ? cursor_prediction_->predict(sample) : sample;
     if (!wizard_->has_alignment()) continue;
     const Similarity& m = wizard_->mesh_from_tracker();
     if (tracker_painting && step_now == WizardStep::done) {
       const paint::PaintStep painted = live_.paint(step, m, sink);
-      if (painted.pose) stylus_pose_ = painted.pose;
-    } else if (const auto pose = paint::brush_pose(sample, m)) {
+      if (painted.pose) stylus_pose_ = cursor_prediction_ ? paint::brush_pose(shown, m) : painted.pose;
+    } else if (const auto pose = paint::brush_pose(shown, m)) {
       stylus_pose_ = pose;
     }
   }

@@ -29,6 +29,7 @@
 #include "session/session.h"
 #include "spatial/surface_query.h"
 #include "tracking/pose.h"
+#include "tracking/pose_prediction.h"
 
 namespace scanpaint::app {
 
@@ -205,8 +206,17 @@ class Painter {
   bool tracker_painting = true;
   void set_tracker_stats(const TrackerStats& stats) { tracker_stats_ = stats; }
   const TrackerStats& tracker_stats() const { return tracker_stats_; }
-  //! The stylus pose in mesh coordinates from the newest sample, once registered.
+  //! The stylus pose in mesh coordinates from the newest sample, once registered: the brush cursor. With
+  //! cursor prediction on, the sample extrapolated to when the frame is shown (tracking/pose_prediction.h);
+  //! paint always lands where the stylus was measured.
   const std::optional<paint::BrushPose>& stylus_pose() const { return stylus_pose_; }
+  //! Cursor prediction (off by default; `scanpaint paint` turns it on with a 20 ms horizon). Throws as
+  //! validate_prediction_config.
+  void set_cursor_prediction(std::optional<tracking::PredictionConfig> config) {
+    cursor_prediction_.reset();
+    if (config) cursor_prediction_.emplace(*config);
+  }
+  bool cursor_prediction() const { return cursor_prediction_.has_value(); }
   //! The sample a tracker would deliver (station 1, tip offset applied, tracker frame and units) with the
   //! stylus at mouse_pose(x, y) mapped back through the registration: the scripted stand-in for a live
   //! stylus, fed to tracker_samples like one. Off the mesh a released sample keeps the newest stylus pose;
@@ -327,6 +337,7 @@ class Painter {
   Vec3d press_sum_ = Vec3d::Zero();
   std::size_t press_count_ = 0;
   std::optional<paint::BrushPose> stylus_pose_;
+  std::optional<tracking::PosePrediction> cursor_prediction_;
   TrackerStats tracker_stats_;
 
   render::Overlay overlay_;

@@ -9,6 +9,7 @@
 #include "tracking/fastrak_source.h"
 #include "tracking/opentrack_source.h"
 #include "tracking/replay_source.h"
+#include "tracking/source_spec.h"
 
 namespace scanpaint::app {
 
@@ -22,6 +23,8 @@ const char* to_string(TrackerKind kind) {
       return "OpenTrack UDP";
     case TrackerKind::replay:
       return "POSES.csv replay";
+    case TrackerKind::spec:
+      return "source spec (OpenXR, VRPN, DTrack)";
   }
   return "?";
 }
@@ -46,6 +49,10 @@ session::TrackerSettings to_project_settings(const TrackerSettings& s, const ses
     case TrackerKind::replay:
       p.source = "replay";
       p.device = s.replay_path;
+      break;
+    case TrackerKind::spec:
+      p.source = "spec";
+      p.device = s.source_spec;
       break;
   }
   p.baud = s.baud;
@@ -84,6 +91,9 @@ TrackerSettings from_project_settings(const session::TrackerSettings& p) {
   } else if (p.source == "replay") {
     s.kind = TrackerKind::replay;
     s.replay_path = p.device;
+  } else if (p.source == "spec") {
+    s.kind = TrackerKind::spec;
+    s.source_spec = p.device;
   }
   s.baud = p.baud;
   s.replay_speed = p.replay_speed;
@@ -182,6 +192,13 @@ void TrackerSession::start(const TrackerSettings& settings, const Mesh* mesh) {
         config.speed = settings.replay_speed;
         config.loop = settings.replay_loop;
         source_ = std::make_unique<tracking::ReplaySource>(std::filesystem::path(settings.replay_path), config);
+        break;
+      }
+      case TrackerKind::spec: {
+        // Every spec source delivers the stylus as station 1 and the object's sensor as station 2.
+        if (stylus != 1 || (reference && *reference != 2))
+          throw InvalidInput("a source named by spec has its stylus on station 1 and its object sensor on station 2");
+        source_ = tracking::open_source(settings.source_spec);
         break;
       }
     }

@@ -20,7 +20,9 @@
 
 namespace scanpaint::app {
 
-enum class TrackerKind { fastrak, virtual_fastrak, opentrack, replay };
+//! spec: any source named as `scanpaint record --source` takes it (tracking/source_spec.h): OpenXR, VRPN,
+//! ART DTrack, and the others by their spec.
+enum class TrackerKind { fastrak, virtual_fastrak, opentrack, replay, spec };
 const char* to_string(TrackerKind kind);
 
 struct TrackerSettings {
@@ -36,6 +38,8 @@ struct TrackerSettings {
   std::string opentrack_address = "127.0.0.1";
   int opentrack_port = 4242;
   std::string replay_path;
+  //! TrackerKind::spec: the source's spec, e.g. "openxr?stylus=mx-ink&object=waist", "vrpn:Tracker0@host".
+  std::string source_spec = "openxr";
   double replay_speed = 1.0;
   bool replay_loop = false;
   //! The virtual Fastrak's hand (a scan of the surface by default) and its world.

@@ -239,6 +239,7 @@ int run_window(const WindowOptions& options) {
   {
     render::GlRenderer renderer({.offscreen = false});
     Painter painter(renderer);
+    painter.set_cursor_prediction(options.cursor_prediction);
     TrackerSession tracker;
     Gui gui;
     WindowState state{window, &painter, &gui, options.show_ui};

@@ -27,6 +27,8 @@ struct WindowOptions {
   bool weld = false;
   //! Draw the panels (off: only the 3D view).
   bool show_ui = true;
+  //! Draw the stylus cursor extrapolated to the display time (Painter::set_cursor_prediction); unset: off.
+  std::optional<tracking::PredictionConfig> cursor_prediction;
   //! Wait for the display's refresh between frames.
   bool vsync = true;
   //! Called every frame before drawing; returning false closes the window. When set, it (not the window)

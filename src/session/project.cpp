@@ -141,8 +141,9 @@ TrackerSettings tracker_from_json(const json& j, const MetaReader& m) {
   TrackerSettings t;
   t.source = m.string(m.field(j, "source", "tracker."), "tracker.source");
   if (t.source != "none" && t.source != "fastrak" && t.source != "virtual_fastrak" && t.source != "opentrack" &&
-      t.source != "replay")
-    m.fail("tracker.source", "must be none, fastrak, virtual_fastrak, opentrack or replay, got \"" + t.source + "\"");
+      t.source != "replay" && t.source != "spec")
+    m.fail("tracker.source",
+           "must be none, fastrak, virtual_fastrak, opentrack, replay or spec, got \"" + t.source + "\"");
   t.device = m.string(m.field(j, "device", "tracker."), "tracker.device");
   t.baud = m.integer(m.field(j, "baud", "tracker."), "tracker.baud");
   t.stylus_station = m.integer(m.field(j, "stylus_station", "tracker."), "tracker.stylus_station");

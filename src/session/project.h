@@ -52,7 +52,8 @@ struct VirtualFastrakSettings {
 
 //! How the painter reaches its tracker (see tracking/), as its tracker panel sets it.
 struct TrackerSettings {
-  //! "none", "fastrak", "virtual_fastrak", "opentrack" or "replay".
+  //! "none", "fastrak", "virtual_fastrak", "opentrack", "replay" or "spec" (device: the source spec,
+  //! tracking/source_spec.h).
   std::string source = "none";
   //! Serial port (fastrak), "address:port" (opentrack) or POSES.csv (replay).
   std::string device;

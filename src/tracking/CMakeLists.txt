@@ -10,6 +10,7 @@ scanpaint_add_library(tracking
     opentrack_source.cpp
     pivot_calibration.cpp
     pose_log.cpp
+    pose_prediction.cpp
     pose_queue.cpp
     pose_source.cpp
     replay_source.cpp

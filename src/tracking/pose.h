@@ -22,6 +22,8 @@ inline constexpr std::uint32_t kReferenceDeviceError = 1u << 10;
 inline constexpr std::uint32_t kFiltered = 1u << 11;
 //! PoseSample::force holds a reading (a force-sensing tip, an analog trigger); without it force means nothing.
 inline constexpr std::uint32_t kForce = 1u << 12;
+//! Extrapolated to a later time by PosePrediction (the cursor's pose, never painted by default).
+inline constexpr std::uint32_t kPredicted = 1u << 13;
 
 inline constexpr std::uint32_t device_code(std::uint32_t status) { return status & kDeviceCodeMask; }
 }  // namespace pose_status

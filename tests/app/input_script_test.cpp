@@ -217,6 +217,41 @@ TEST_F(ScriptPlayTest, TrackerDragPaintsWhatTheSamplesSentDirectlyPaint) {
   EXPECT_EQ(red_vertices(mouse), red);
 }
 
+TEST_F(ScriptPlayTest, CursorPredictionMovesTheCursorAheadButNotThePaint) {
+  // A stroke across the grid at constant velocity, identity registration, 120 Hz: with prediction the cursor
+  // is the newest tip plus velocity x horizon; the paint is the same as without it.
+  Painter plain(renderer_a_), predicted(renderer_b_);
+  const Vec3d velocity(0.6, 0.15, 0.0);  // mesh units per second
+  const double horizon = 0.025;
+  std::vector<tracking::PoseSample> samples;
+  for (int i = 0; i <= 40; ++i) {
+    tracking::PoseSample s;
+    s.t_s = i / 120.0;
+    s.position = Vec3d(-0.5, -0.2, 0.0) + velocity * s.t_s;
+    s.orientation = Eigen::Quaterniond::FromTwoVectors(Vec3d::UnitX(), -Vec3d::UnitZ());
+    s.pressed = true;
+    samples.push_back(s);
+  }
+  for (Painter* p : {&plain, &predicted}) {
+    open(*p);
+    p->wizard()->set_mesh_from_tracker(Similarity{});
+    p->wizard()->go_to(WizardStep::done);
+  }
+  predicted.set_cursor_prediction(tracking::PredictionConfig{horizon, 0.0, 0.1, 0.25});
+  EXPECT_TRUE(predicted.cursor_prediction());
+  plain.tracker_samples(samples);
+  predicted.tracker_samples(samples);
+  ASSERT_TRUE(plain.stylus_pose());
+  ASSERT_TRUE(predicted.stylus_pose());
+  const Vec3d newest = samples.back().position;
+  EXPECT_LT((plain.stylus_pose()->tip.cast<double>() - newest).norm(), 1e-5);
+  EXPECT_LT((predicted.stylus_pose()->tip.cast<double>() - (newest + velocity * horizon)).norm(), 1e-5);
+  const std::vector<bool> red = red_vertices(plain);
+  EXPECT_EQ(red_vertices(predicted), red) << "paint lands where the stylus was measured";
+  EXPECT_GT(std::count(red.begin(), red.end(), true), 50);
+  EXPECT_THROW(predicted.set_cursor_prediction(tracking::PredictionConfig{-1.0, 0.0, 0.1, 0.25}), InvalidInput);
+}
+
 TEST_F(ScriptPlayTest, ReleasedTrackerSamplesDoNotPaint) {
   Painter painter(renderer_a_);
   open(painter);

@@ -115,6 +115,13 @@ TEST(TrackerSession, BadSettingsLeaveNothingRunning) {
   settings.opentrack_port = 0;
   settings.opentrack_address = "not an address";
   EXPECT_THROW(session.start(settings, nullptr), InvalidInput);
+  settings.kind = TrackerKind::spec;
+  settings.source_spec = "polaris:/dev/x";
+  EXPECT_THROW(session.start(settings, nullptr), InvalidInput);
+  settings.source_spec = "replay";
+  EXPECT_THROW(session.start(settings, nullptr), InvalidInput);
+  settings.source_spec = "replay:/nonexistent/POSES.csv";
+  EXPECT_THROW(session.start(settings, nullptr), IoError);
   EXPECT_FALSE(session.running());
   EXPECT_TRUE(session.poll().empty());
 }
@@ -136,6 +143,32 @@ TEST(TrackerSession, ReplaysAPoseLog) {
   const auto samples = poll_until(session, 20);
   ASSERT_EQ(samples.size(), 20u);
   EXPECT_EQ(samples[7].position.x(), 7.0);
+}
+
+TEST(TrackerSession, StartsASourceNamedBySpec) {
+  test::TempDir dir;
+  std::vector<tracking::PoseSample> log(30);
+  for (std::size_t i = 0; i < log.size(); ++i) {
+    log[i].t_s = 0.001 * static_cast<double>(i);
+    log[i].position = Vec3d(static_cast<double>(i), 1, 0);
+    log[i].station = 1 + static_cast<int>(i % 2);
+  }
+  tracking::write_pose_log(log, dir / "POSES.csv");
+  TrackerSession session;
+  TrackerSettings settings;
+  settings.kind = TrackerKind::spec;
+  settings.source_spec = "replay:" + (dir / "POSES.csv").string() + "?speed=0&units=mm";
+  settings.reference_station = 2;
+  session.start(settings, nullptr);
+  EXPECT_EQ(session.units(), LengthUnit::mm);
+  const auto samples = poll_until(session, 30);
+  ASSERT_EQ(samples.size(), 30u);
+  EXPECT_EQ(samples[7].position.x(), 7.0);
+  EXPECT_EQ(samples[7].station, 2);
+  session.stop();
+  // Spec sources have the stylus on 1 and the object's sensor on 2.
+  settings.stylus_station = 3;
+  EXPECT_THROW(session.start(settings, nullptr), InvalidInput);
 }
 
 }  // namespace
@@ -177,11 +210,13 @@ TEST(TrackerSettingsInProject, EachSourceRoundTripsThroughTheProjectsSettings) {
   EXPECT_EQ(back.stylus_station, 3);
   EXPECT_EQ(back.reference_station, std::optional<int>(4));
 
-  for (const TrackerKind kind : {TrackerKind::fastrak, TrackerKind::virtual_fastrak, TrackerKind::replay}) {
+  for (const TrackerKind kind :
+       {TrackerKind::fastrak, TrackerKind::virtual_fastrak, TrackerKind::replay, TrackerKind::spec}) {
     TrackerSettings t;
     t.kind = kind;
     t.serial_port = "/dev/ttyS3";
     t.replay_path = "/data/POSES.csv";
+    t.source_spec = "vrpn:Tracker0@lab?object=1";
     const TrackerSettings u = from_project_settings(to_project_settings(t, base));
     EXPECT_EQ(u.kind, kind);
     if (kind == TrackerKind::fastrak) {
@@ -189,6 +224,10 @@ TEST(TrackerSettingsInProject, EachSourceRoundTripsThroughTheProjectsSettings) {
     }
     if (kind == TrackerKind::replay) {
       EXPECT_EQ(u.replay_path, "/data/POSES.csv");
+    }
+    if (kind == TrackerKind::spec) {
+      EXPECT_EQ(to_project_settings(t, base).source, "spec");
+      EXPECT_EQ(u.source_spec, "vrpn:Tracker0@lab?object=1");
     }
   }
   // A project with no tracker gives the panel's defaults, with the stations it keeps.

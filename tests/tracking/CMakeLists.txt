@@ -10,6 +10,7 @@ scanpaint_add_test(tracking
     pivot_calibration_test.cpp
     pivot_end_to_end_test.cpp
     pose_log_test.cpp
+    pose_prediction_test.cpp
     pose_queue_test.cpp
     replay_opentrack_test.cpp
     source_spec_test.cpp

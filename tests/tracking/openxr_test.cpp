@@ -90,7 +90,7 @@ OpenXrConfig quick_config() {
 }
 
 // Status changes as the callback saw them.
-struct StatusLog {
+struct XrStatusLog {
   std::mutex mutex;
   std::vector<std::pair<SourceStatus, std::string>> entries;
   void attach(PoseSource& source) {
@@ -367,7 +367,7 @@ TEST(OpenXrSource, SessionStopsLossesAndExitsAreSurvived) {
                     {0.7, OpenXrFaultKind::exiting, 0.1}};
   RuntimeFiles files(openxr_motion_from_world(*world, options));
   OpenXrSource source(quick_config());
-  StatusLog log;
+  XrStatusLog log;
   log.attach(source);
   const std::size_t frames = frame_count(*world);
   const auto after = static_cast<std::size_t>(0.95 * kRateHz);
@@ -408,7 +408,7 @@ TEST(OpenXrSource, AnAbsentRuntimeFailsNamingTheLoadersResult) {
     }
     ::setenv("XR_RUNTIME_JSON", manifest.c_str(), 1);
     OpenXrSource source(quick_config());
-    StatusLog log;
+    XrStatusLog log;
     log.attach(source);
     source.start();
     EXPECT_TRUE(eventually([&] { return source.status() == SourceStatus::failed; }, std::chrono::seconds(10)));
@@ -516,7 +516,7 @@ double distance_to_strokes(const Eigen::Vector3d& p, const std::vector<std::vect
   return best;
 }
 
-std::size_t pressed_runs(const std::vector<PoseSample>& samples) {
+std::size_t xr_pressed_runs(const std::vector<PoseSample>& samples) {
   std::size_t runs = 0;
   bool in = false;
   for (const PoseSample& s : samples) {
@@ -564,8 +564,8 @@ TEST(OpenXrEndToEnd, TheTipsEqualThoseOfTheFastrakEmulatorAfterUnits) {
   const auto fastrak_strokes = pressed_polylines(fastrak_samples, 1.0);  // inches
   const auto xr_strokes = pressed_polylines(xr_samples, 1 / kMetresPerInch);
   // Both painted both strokes.
-  EXPECT_EQ(pressed_runs(fastrak_samples), 2u);
-  EXPECT_EQ(pressed_runs(xr_samples), 2u);
+  EXPECT_EQ(xr_pressed_runs(fastrak_samples), 2u);
+  EXPECT_EQ(xr_pressed_runs(xr_samples), 2u);
   // Every pressed tip of one lies on the other's strokes: to the Fastrak's resolution plus the chord of a
   // stroke sampled at 120 Hz (4 in/s on a 3-inch sphere: 1e-4 in).
   double worst_xr = 0, worst_fastrak = 0;

@@ -1,0 +1,68 @@
+#include "tracking/pose_prediction.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "core/errors.h"
+#include "tracking/one_euro_filter.h"
+
+namespace scanpaint::tracking {
+
+void validate_prediction_config(const PredictionConfig& c) {
+  const auto check = [](double value, const char* what) {
+    if (!(value >= 0.0) || !std::isfinite(value))
+      throw InvalidInput(std::string("prediction: ") + what + " must be finite and >= 0, got " + std::to_string(value));
+  };
+  check(c.horizon_s, "horizon_s");
+  check(c.velocity_cutoff_hz, "velocity_cutoff_hz");
+  check(c.max_horizon_s, "max_horizon_s");
+  check(c.reset_gap_s, "reset_gap_s");
+}
+
+PosePrediction::PosePrediction(PredictionConfig config) : config_(config) { validate_prediction_config(config_); }
+
+PoseSample PosePrediction::predict(const PoseSample& sample, double horizon_s) {
+  if (!sample.position.allFinite() || !sample.orientation.coeffs().allFinite() || !std::isfinite(sample.t_s))
+    return sample;
+  const Eigen::Quaterniond q = sample.orientation.normalized();
+  auto [it, fresh] = states_.try_emplace(sample.station);
+  State& s = it->second;
+  const double dt = sample.t_s - s.t_s;
+  if (fresh || !(dt >= 0.0) || dt > config_.reset_gap_s) {
+    s = State{};
+  } else if (dt > 0.0) {
+    const Eigen::Vector3d v = (sample.position - s.position) / dt;
+    // The rotation from the previous orientation to this one, in the tracker frame, as a rotation vector.
+    Eigen::AngleAxisd turn((q * s.orientation.conjugate()).normalized());
+    if (turn.angle() > M_PI) turn.angle() -= 2.0 * M_PI;
+    const Eigen::Vector3d w = turn.axis() * (turn.angle() / dt);
+    if (s.has_velocity && config_.velocity_cutoff_hz > 0.0) {
+      const double a = one_euro_alpha(config_.velocity_cutoff_hz, dt);
+      s.velocity += a * (v - s.velocity);
+      s.angular_velocity += a * (w - s.angular_velocity);
+    } else {
+      s.velocity = v;
+      s.angular_velocity = w;
+    }
+    s.has_velocity = s.velocity.allFinite() && s.angular_velocity.allFinite();
+    if (!s.has_velocity) s.velocity = s.angular_velocity = Eigen::Vector3d::Zero();
+  }
+  // dt == 0 (a second sample at the same time): the estimate stays, the pose is the newest.
+  s.t_s = sample.t_s;
+  s.position = sample.position;
+  s.orientation = q;
+
+  PoseSample out = sample;
+  const double h = std::isnan(horizon_s) ? 0.0 : std::clamp(horizon_s, 0.0, config_.max_horizon_s);
+  if (!s.has_velocity || h == 0.0) return out;
+  out.position = sample.position + h * s.velocity;
+  const double angle = s.angular_velocity.norm() * h;
+  if (angle > 0.0) {
+    out.orientation = (Eigen::Quaterniond(Eigen::AngleAxisd(angle, s.angular_velocity.normalized())) * q).normalized();
+  }
+  out.status |= pose_status::kPredicted;
+  return out;
+}
+
+}  // namespace scanpaint::tracking
