@@ -5,6 +5,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -13,8 +15,10 @@
 
 #include "io/mesh_io.h"
 #include "tracking/dtrack_protocol.h"
+#include "tracking/dtrack_emulator.h"
 #include "tracking/dtrack_source.h"
 #include "tracking/fastrak_source.h"
+#include "tracking/pose_prediction.h"
 #include "tracking/sample_age.h"
 #include "tracking/virtual_fastrak.h"
 #include "tracking/vrpn_emulator.h"
@@ -294,6 +298,145 @@ void BM_VrpnSampleAge(benchmark::State& state) {
   state.counters["consumer_p99_ms"] = c.p99_ms;
 }
 BENCHMARK(BM_VrpnSampleAge)->Arg(2400)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// ART DTrack: a sample's age from the emulator sending its frame (dtrack_emulator.h) to the receiver's queue
+// and to the consumer, UDP on loopback at 240 frames a second (a stylus body and an object body).
+void BM_DTrackSampleAge(benchmark::State& state) {
+  const auto wanted = static_cast<std::size_t>(state.range(0));
+  Mesh mesh = read_mesh("/usr/share/glmark2/models/bunny.obj");
+  const double inches_per_unit = 8.0 / bounds(mesh).diagonal();
+  const Similarity placement = random_placement(mesh, inches_per_unit, 7);
+  auto world = std::make_shared<const VirtualWorld>(std::move(mesh), placement, HandScript{});
+  std::vector<double> to_queue_ms, to_consumer_ms;
+  for (auto _ : state) {
+    DTrackConfig config;
+    config.address = "127.0.0.1";
+    config.port = 0;
+    config.object_body_id = 1;
+    DTrackSource source(config);
+    DTrackEmulatorConfig sender_config;
+    sender_config.port = source.port();
+    sender_config.rate_hz = 240;
+    sender_config.object_body_id = 1;
+    DTrackEmulator sender(world, sender_config);
+    std::mutex m;
+    std::map<std::int64_t, Clock::time_point> sent;
+    sender.set_emission_callback([&](const DTrackEmission& e) {
+      std::lock_guard lock(m);
+      sent[std::llround(e.time_of_day_s * 1e6)] = e.sent;
+    });
+    source.start();
+    sender.start();
+    std::vector<PoseSample> samples;
+    std::vector<Clock::time_point> popped;
+    const auto give_up = Clock::now() + std::chrono::seconds(120);
+    while (samples.size() < wanted && Clock::now() < give_up) {
+      if (auto s = source.pop_for(std::chrono::milliseconds(100))) {
+        popped.push_back(Clock::now());
+        samples.push_back(*s);
+      }
+    }
+    sender.stop();
+    source.stop();
+    if (samples.size() != wanted) {
+      state.SkipWithError("the receiver did not deliver the samples");
+      return;
+    }
+    std::lock_guard lock(m);
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      // t_s is DTrack's time of day, continued past midnight: the frame's own stamp (modulo a day).
+      const std::int64_t us = std::llround(std::fmod(samples[i].t_s, 86400.0) * 1e6);
+      const auto it = sent.find(us);
+      if (it == sent.end()) continue;  // the stamp's rounding differs: that sample is left out
+      to_queue_ms.push_back(std::chrono::duration<double, std::milli>(samples[i].received - it->second).count());
+      to_consumer_ms.push_back(std::chrono::duration<double, std::milli>(popped[i] - it->second).count());
+    }
+  }
+  const SampleAgeSummary q = summarize_ages_ms(to_queue_ms);
+  const SampleAgeSummary c = summarize_ages_ms(to_consumer_ms);
+  state.counters["samples"] = static_cast<double>(q.count);
+  state.counters["queue_p50_ms"] = q.median_ms;
+  state.counters["queue_p99_ms"] = q.p99_ms;
+  state.counters["queue_max_ms"] = q.max_ms;
+  state.counters["consumer_p50_ms"] = c.median_ms;
+  state.counters["consumer_p99_ms"] = c.p99_ms;
+}
+BENCHMARK(BM_DTrackSampleAge)->Arg(2400)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Not a timing: the brush cursor's error with and without latency prediction. The virtual world's hand traces
+// loops around the bunny (cross-sections of its surface) at 0.5 m/s; samples at 120 Hz, with the Fastrak's
+// noise (0.03 in RMS per axis) when range(1) is 1; each is shown range(0) ms after it was measured. The error
+// is the distance from the cursor to the true tip at display time, over the pressed samples, in mm:
+// raw (the newest sample), predicted by the last difference, and by a 20 Hz low-passed velocity.
+void BM_CursorPrediction(benchmark::State& state) {
+  const double latency_s = static_cast<double>(state.range(0)) * 1e-3;
+  const double noise_in = state.range(1) ? 0.03 : 0.0;
+  Mesh mesh = read_mesh("/usr/share/glmark2/models/bunny.obj");
+  const Aabb box = bounds(mesh);
+  const double inches_per_unit = 8.0 / box.diagonal();
+  const Similarity placement = random_placement(mesh, inches_per_unit, 7);
+  HandScript script;
+  script.kind = HandScript::Kind::strokes;
+  script.stroke_speed_in_s = 0.5 / 0.0254;
+  // Three loops: the vertices in thin slabs across the bunny's height, in order of angle about the slab's
+  // centre, every few degrees.
+  for (const float f : {0.3f, 0.5f, 0.7f}) {
+    const float y = box.min.y() + f * (box.max.y() - box.min.y()), slab = 0.004f * box.diagonal();
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    std::vector<Eigen::Vector3d> ring;
+    for (const Vec3f& p : mesh.positions)
+      if (std::abs(p.y() - y) < slab) ring.push_back(p.cast<double>());
+    for (const auto& p : ring) centre += p / static_cast<double>(ring.size());
+    std::sort(ring.begin(), ring.end(), [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+      return std::atan2(a.z() - centre.z(), a.x() - centre.x()) < std::atan2(b.z() - centre.z(), b.x() - centre.x());
+    });
+    std::vector<Eigen::Vector3d> stroke;
+    for (std::size_t i = 0; i < ring.size(); i += std::max<std::size_t>(1, ring.size() / 90)) stroke.push_back(ring[i]);
+    script.strokes.push_back(stroke);
+  }
+  const VirtualWorld world(std::move(mesh), placement, script);
+  std::vector<double> raw_mm, last_mm, smooth_mm;
+  for (auto _ : state) {
+    raw_mm.clear();
+    last_mm.clear();
+    smooth_mm.clear();
+    PosePrediction last({latency_s, 0.0, 0.1, 0.25});
+    PosePrediction smooth({latency_s, 20.0, 0.1, 0.25});
+    std::mt19937 rng(11);
+    std::normal_distribution<double> noise(0.0, noise_in);
+    for (double t = 0; t < world.script_duration_s(); t += 1.0 / 120) {
+      const HandState hand = world.hand(t);
+      PoseSample s;
+      s.t_s = t;
+      s.position = hand.tip;
+      if (noise_in > 0) s.position += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+      s.orientation = hand.orientation;
+      s.pressed = hand.pressed;
+      const PoseSample a = last.predict(s), b = smooth.predict(s);
+      if (!hand.pressed) continue;
+      const Eigen::Vector3d truth = world.hand(t + latency_s).tip;
+      raw_mm.push_back((s.position - truth).norm() * 25.4);
+      last_mm.push_back((a.position - truth).norm() * 25.4);
+      smooth_mm.push_back((b.position - truth).norm() * 25.4);
+    }
+  }
+  const auto summary = [](std::vector<double> v, double q) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+  };
+  state.counters["samples"] = static_cast<double>(raw_mm.size());
+  state.counters["raw_p50_mm"] = summary(raw_mm, 0.5);
+  state.counters["raw_p95_mm"] = summary(raw_mm, 0.95);
+  state.counters["last_p50_mm"] = summary(last_mm, 0.5);
+  state.counters["last_p95_mm"] = summary(last_mm, 0.95);
+  state.counters["lowpass_p50_mm"] = summary(smooth_mm, 0.5);
+  state.counters["lowpass_p95_mm"] = summary(smooth_mm, 0.95);
+}
+BENCHMARK(BM_CursorPrediction)
+    ->ArgNames({"latency_ms", "noise"})
+    ->ArgsProduct({{10, 25, 50}, {0, 1}})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace scanpaint::tracking
