@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "cli/commands.h"
+#include "cli/emulate_script.h"
 #include "cli/option_checks.h"
 #include "core/errors.h"
 #include "io/mesh_io.h"
@@ -99,24 +100,7 @@ void add_emulate_vrpn_command(CLI::App& emulate) {
     // The world works in inches, as the Fastrak's does; the server reports metres.
     const Similarity mesh_from_tracker_in = o->placement.empty() ? tracking::random_placement(mesh, inches_per_unit, o->seed)
                                                                  : read_registration(o->placement).mesh_from_tracker;
-    tracking::HandScript script;
-    script.dwell_s = o->dwell_s;
-    script.stroke_speed_in_s = o->stroke_speed;
-    script.lift_fraction = o->lift_fraction;
-    script.scan_point_s = 2 / o->rate_hz;
-    if (o->scan > 0) {
-      script.kind = tracking::HandScript::Kind::scan;
-      script.scan_count = o->scan;
-    } else if (!o->pairs.empty()) {
-      script.kind = tracking::HandScript::Kind::pairs;
-      script.pair_vertices = o->pairs;
-    } else if (!o->strokes.empty()) {
-      script.kind = tracking::HandScript::Kind::strokes;
-      script.strokes = tracking::read_strokes_csv(o->strokes);
-    } else if (o->pivot_s > 0) {
-      script.kind = tracking::HandScript::Kind::pivot;
-      script.pivot_s = o->pivot_s;
-    }
+    const tracking::HandScript script = hand_script_from(*o, 2 / o->rate_hz);
     tracking::WorldOptions world_options;
     world_options.move_object = o->move_object;
     world_options.seed = o->seed;
