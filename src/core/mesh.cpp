@@ -34,12 +34,47 @@ void Mesh::validate() const {
       if (v >= n)
         throw InvalidInput("face " + std::to_string(f) + " uses vertex " + std::to_string(v) + " of " +
                            std::to_string(n));
+  if (!uv_triangles.empty()) {
+    if (uv_triangles.size() != triangles.size())
+      throw InvalidInput("mesh has texture coordinates for " + std::to_string(uv_triangles.size()) + " of " +
+                         std::to_string(triangles.size()) + " faces");
+    for (std::size_t f = 0; f < uv_triangles.size(); ++f)
+      for (std::uint32_t t : uv_triangles[f])
+        if (t >= uvs.size())
+          throw InvalidInput("face " + std::to_string(f) + " uses texture coordinate " + std::to_string(t) +
+                             " of " + std::to_string(uvs.size()));
+  } else if (!uvs.empty()) {
+    throw InvalidInput("mesh has " + std::to_string(uvs.size()) + " texture coordinates but no face uses them");
+  }
+  for (std::size_t i = 0; i < uvs.size(); ++i)
+    if (!uvs[i].allFinite()) throw InvalidInput("texture coordinate " + std::to_string(i) + " is not finite");
+  for (std::size_t i = 0; i < textures.size(); ++i) {
+    const Texture& t = textures[i];
+    if (t.width <= 0 || t.height <= 0 || t.texels.size() != t.texel_count())
+      throw InvalidInput("texture " + std::to_string(i) + " (" + t.name + ") has " + std::to_string(t.texels.size()) +
+                         " texels for " + std::to_string(t.width) + " x " + std::to_string(t.height));
+  }
+  if (!face_textures.empty()) {
+    if (face_textures.size() != triangles.size())
+      throw InvalidInput("mesh has texture indices for " + std::to_string(face_textures.size()) + " of " +
+                         std::to_string(triangles.size()) + " faces");
+    for (std::size_t f = 0; f < face_textures.size(); ++f)
+      if (face_textures[f] >= textures.size())
+        throw InvalidInput("face " + std::to_string(f) + " uses texture " + std::to_string(face_textures[f]) +
+                           " of " + std::to_string(textures.size()));
+  }
 }
 
 std::size_t Mesh::memory_bytes() const {
   return positions.capacity() * sizeof(Vec3f) + triangles.capacity() * sizeof(Triangle) +
          normals.capacity() * sizeof(Vec3f) + colors.capacity() * sizeof(Rgba8) +
-         materials.capacity() * sizeof(Material) + source_positions.capacity() * sizeof(Vec3d);
+         materials.capacity() * sizeof(Material) + source_positions.capacity() * sizeof(Vec3d) +
+         uvs.capacity() * sizeof(Vec2f) + uv_triangles.capacity() * sizeof(Triangle) +
+         face_textures.capacity() * sizeof(std::uint16_t) + [this] {
+           std::size_t bytes = 0;
+           for (const Texture& t : textures) bytes += t.texels.capacity() * sizeof(Rgba8);
+           return bytes;
+         }();
 }
 
 Vec3d file_position(const Mesh& mesh, std::size_t i) {

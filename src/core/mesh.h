@@ -9,12 +9,14 @@
 #include <cstdint>
 #include <limits>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "core/units.h"
 
 namespace scanpaint {
 
+using Vec2f = Eigen::Vector2f;
 using Vec3f = Eigen::Vector3f;
 using Vec3d = Eigen::Vector3d;
 using Triangle = std::array<std::uint32_t, 3>;
@@ -30,6 +32,21 @@ struct Material {
   std::uint8_t specular = 51;
   std::uint8_t shininess = 32;
   friend bool operator==(const Material&, const Material&) = default;
+};
+
+//! An RGBA8 image that texture coordinates map: row-major, row 0 at the top as image files store it.
+//! Texture coordinates follow OBJ and OpenGL: (0, 0) is the bottom-left corner of the image, (1, 1) the
+//! top-right, so (u, v) lands on column u * width and row (1 - v) * height (readers of formats with v down,
+//! such as glTF, flip v on reading and writing).
+struct Texture {
+  //! The file name the mesh file gave the image (an MTL map_Kd path, a glTF image name or URI, a PLY
+  //! TextureFile comment), kept for writing back; may be empty.
+  std::string name;
+  int width = 0;
+  int height = 0;
+  std::vector<Rgba8> texels;
+  std::size_t texel_count() const { return static_cast<std::size_t>(width) * static_cast<std::size_t>(height); }
+  friend bool operator==(const Texture&, const Texture&) = default;
 };
 
 inline constexpr Rgba8 kDefaultColor{255, 255, 255, 255};
@@ -66,12 +83,25 @@ struct Mesh {
   //! source_positions[i] for vertex i while positions[i] is still its shifted float (file_position), so an
   //! unedited vertex is written back exactly; a moved or new vertex is written as positions[i] + shift.
   std::vector<Vec3d> source_positions;
+  //! Texture coordinates, by corner: empty, or uv_triangles parallel to triangles, uv_triangles[f][k] the
+  //! index into uvs of corner k of face f (as OBJ's vt indices). A position with several UVs (a seam) keeps
+  //! them all, and vertex identity is that of positions alone, so UVs never split or reorder vertices.
+  std::vector<Vec2f> uvs;
+  std::vector<Triangle> uv_triangles;
+  //! Empty, or the images the UVs map (the scan's own colour, or texel paint). face_textures is empty when
+  //! every face uses textures[0], otherwise one texture index per face.
+  std::vector<Texture> textures;
+  std::vector<std::uint16_t> face_textures;
 
   std::size_t vertex_count() const { return positions.size(); }
   std::size_t face_count() const { return triangles.size(); }
   bool has_normals() const { return !normals.empty(); }
   bool has_colors() const { return !colors.empty(); }
   bool has_materials() const { return !materials.empty(); }
+  bool has_uvs() const { return !uv_triangles.empty(); }
+  bool has_textures() const { return !textures.empty(); }
+  //! The texture index of face f (0 when face_textures is empty).
+  std::size_t face_texture(std::size_t f) const { return face_textures.empty() ? 0 : face_textures[f]; }
 
   //! Gives every vertex a colour (fill) if the mesh has none yet; existing colours are kept.
   void ensure_colors(Rgba8 fill = kDefaultColor);
