@@ -11,7 +11,7 @@ option(SCANPAINT_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(SCANPAINT_BUILD_APP "Build the OpenGL painter (render/ and app/)" ON)
 # Building a subset (e.g. -DSCANPAINT_MODULES="core;io") is for working on one part at a time. The default,
 # "all", is spelt out here rather than in the cache, so that an existing build tree picks up a new module.
-set(SCANPAINT_ALL_MODULES core io volume spatial registration tracking projector paint curves session render app cli)
+set(SCANPAINT_ALL_MODULES core io volume spatial atlas registration tracking projector paint texel curves session render app cli)
 set(SCANPAINT_MODULES all CACHE STRING "Modules to build, in dependency order, or all")
 if(SCANPAINT_MODULES STREQUAL "all")
   set(SCANPAINT_MODULES ${SCANPAINT_ALL_MODULES})
