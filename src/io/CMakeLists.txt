@@ -16,6 +16,7 @@ scanpaint_add_library(io
     ply.cpp
     print_formats.cpp
     stl.cpp
+    texture_files.cpp
     volume_file.cpp
     zip_writer.cpp
   DEPS scanpaint::core

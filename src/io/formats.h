@@ -4,8 +4,11 @@
 //
 // Per-vertex data each format carries:
 //   PLY  positions, normals (nx ny nz), colour (red green blue [alpha], uchar or float), and the lighting
-//        coefficients as uchar vertex properties `specular` and `shininess`; `comment units <u>` for units.
-//   OBJ  positions with optional `v x y z r g b` colour (floats in [0,1]); no alpha, no coefficients.
+//        coefficients as uchar vertex properties `specular` and `shininess`; `comment units <u>` for units;
+//        texture coordinates as a face `texcoord` list (u v per corner; read also per vertex as
+//        texture_u/texture_v, s/t or u/v), images as `comment TextureFile NAME`, face `texnumber`.
+//   OBJ  positions with optional `v x y z r g b` colour (floats in [0,1]); no alpha, no coefficients;
+//        texture coordinates (vt, by corner), materials (mtllib/usemtl) with map_Kd images as textures.
 //   OFF  positions; COFF adds per-vertex colour (r g b [a], ints 0-255 or floats 0-1).
 //   STL  positions only; vertices are welded by exact position, in order of first appearance, on reading.
 //        Written binary, for monochrome printing: every triangle with its own corners and a unit facet
@@ -17,7 +20,8 @@
 //        which have no area, are left out.
 //   VRML 2 (.wrl, written only) an IndexedFaceSet with positions, per-vertex colour (no alpha) and normals.
 //   GLB  POSITION, NORMAL, COLOR_0 (normalized unsigned byte VEC4), and the coefficients as the custom
-//        attribute _SCANPAINT_MATERIAL (normalized unsigned byte VEC2: specular, shininess).
+//        attribute _SCANPAINT_MATERIAL (normalized unsigned byte VEC2: specular, shininess); TEXCOORD_0 and
+//        baseColorTexture images (embedded PNG when written; see glb.cpp for seams and the v direction).
 
 #include <filesystem>
 #include <span>
@@ -29,10 +33,19 @@
 namespace scanpaint {
 
 Mesh read_ply(std::span<const char> bytes, const std::filesystem::path& name, const ReadOptions& options = {});
-void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options = {});
+//! `name`: the file being written, whose stem names the texture images (texture_io::texture_file_name).
+void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options = {},
+               const std::filesystem::path& name = "mesh.ply");
 
 Mesh read_obj(std::span<const char> bytes, const std::filesystem::path& name, const ReadOptions& options = {});
-void write_obj(const Mesh& mesh, ByteSink& sink, const WriteOptions& options = {});
+//! A textured mesh names STEM.mtl (mtllib) and a material per texture (usemtl texture<i>); write_mesh writes
+//! the MTL and the PNG images beside the OBJ (write_obj_materials gives the MTL's text).
+void write_obj(const Mesh& mesh, ByteSink& sink, const WriteOptions& options = {},
+               const std::filesystem::path& name = "mesh.obj");
+//! The MTL file of a textured mesh written as `name`: newmtl texture<i>, Kd 1 1 1, map_Kd of its PNG.
+std::string write_obj_materials(const Mesh& mesh, const std::filesystem::path& name);
+//! The name of the MTL file beside an OBJ written as `name` (STEM.mtl).
+std::string obj_material_file_name(const std::filesystem::path& name);
 
 Mesh read_off(std::span<const char> bytes, const std::filesystem::path& name, const ReadOptions& options = {});
 //! Writes COFF when the mesh has colours, OFF otherwise.

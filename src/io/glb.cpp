@@ -7,7 +7,27 @@
 // ubyte VEC2 at stride 4: specular, shininess) and UNSIGNED_INT indices; the units in asset.extras.
 // Read: every primitive of every mesh, in order, concatenated. Node transforms are not applied: the
 // vertices are the file's own, in file order. Colours are taken as stored (no sRGB conversion), so bytes
-// round-trip exactly. Refused, by name: required extensions other than material, texture and light ones
+// round-trip exactly.
+//
+// Textures: TEXCOORD_0 (float, or normalized unsigned byte/short, VEC2) is read per vertex, and the image of
+// each primitive's material pbrMetallicRoughness.baseColorTexture (a bufferView with image/png or
+// image/jpeg, or a uri relative to ReadOptions::external_files) becomes a texture, one per distinct image,
+// with Mesh::face_textures when primitives use several. glTF puts texture coordinate (0, 0) at the top-left
+// of the image where scanpaint (as OBJ) puts it at the bottom-left: rather than flip v (1 - v, which is not
+// exact in float), the reader flips the image's rows and keeps the texture coordinates as stored, and the
+// writer does the same in reverse, so both round-trip bit for bit. A missing or undecodable image is a
+// warning; the mesh loads with its UVs (a primitive with no image gets a 1x1 white texture when others
+// have one). Primitives that share their attribute accessors share their vertices.
+// Written, for a textured mesh: TEXCOORD_0 (float VEC2), one primitive per run of faces with the same
+// texture (sharing the vertex accessors), each with a material whose baseColorTexture is the texture as an
+// embedded PNG. glTF has one texture coordinate per vertex, so a vertex with several (a seam) is written
+// once per texture coordinate: the copies come after the mesh's vertices, and asset.extras names the
+// original of each (scanpaint_vertex_count, scanpaint_source_vertices: an accessor of unsigned ints), so
+// that scanpaint reads back the mesh's own vertices while other readers see an ordinary split mesh. The
+// painted specular and shininess stay the per-vertex _SCANPAINT_MATERIAL attribute (scanpaint has no
+// texture of them yet); the materials say metallicFactor 0 (a dielectric, as paint is), roughness 1.
+//
+// Refused, by name: required extensions other than material, texture and light ones
 // (Draco, meshopt, quantization), and accessors whose data is not in a bufferView (sparse, extension-only).
 
 #include <algorithm>
@@ -17,6 +37,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <map>
 #include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -25,6 +46,7 @@
 #include "core/errors.h"
 #include "core/memory.h"
 #include "io/formats.h"
+#include "io/texture_files.h"
 
 namespace scanpaint {
 namespace {
@@ -64,6 +86,8 @@ constexpr const char* kMaterialAttribute = "_SCANPAINT_MATERIAL";
 constexpr const char* kUnitsExtra = "scanpaint_units";
 // A shifted mesh (Mesh::global_shift) keeps the shift here, and as its node's translation for other viewers.
 constexpr const char* kShiftExtra = "scanpaint_global_shift";
+constexpr const char* kVertexCountExtra = "scanpaint_vertex_count";
+constexpr const char* kSourceVerticesExtra = "scanpaint_source_vertices";
 
 std::size_t component_bytes(int component_type) {
   switch (component_type) {
@@ -210,6 +234,8 @@ class GlbReader {
       }
     }
     if (!normals_complete_) mesh_.normals.clear();
+    finish_textures();
+    rejoin_seam_copies();
     report(options_.progress, "reading GLB", 1.0);
     return std::move(mesh_);
   }
@@ -461,6 +487,15 @@ class GlbReader {
     if (!primitive.is_object()) fail_json(context + " is not an object");
     const auto attributes = primitive.find("attributes");
     if (attributes == primitive.end() || !attributes->is_object()) fail_json(context + " has no attributes");
+    const int texture = primitive_texture(primitive, context);
+    // Primitives with the very same attributes (one per material of a mesh, as scanpaint writes them) share
+    // their vertices.
+    const std::string key = attributes->dump();
+    if (const auto shared = shared_bases_.find(key); shared != shared_bases_.end()) {
+      read_faces(primitive, shared->second.first, shared->second.second, context);
+      face_textures_.resize(mesh_.triangles.size(), texture);
+      return;
+    }
     const std::optional<Accessor> position = attribute(*attributes, "POSITION", context);
     if (!position) fail_json(context + " has no POSITION attribute");
     require_format(*position, context + " POSITION", {kFloat}, {3});
@@ -478,7 +513,153 @@ class GlbReader {
     read_normals(attribute(*attributes, "NORMAL", context), base, context);
     read_colors(attribute(*attributes, "COLOR_0", context), base, context);
     read_materials(attribute(*attributes, kMaterialAttribute, context), base, context);
+    read_texcoords(attribute(*attributes, "TEXCOORD_0", context), base, context);
     read_faces(primitive, base, count, context);
+    face_textures_.resize(mesh_.triangles.size(), texture);
+    shared_bases_.emplace(key, std::pair<std::size_t, std::size_t>{base, count});
+  }
+
+  void read_texcoords(const std::optional<Accessor>& a, std::size_t base, const std::string& context) {
+    const std::size_t count = mesh_.positions.size() - base;
+    if (!a) {
+      if (!mesh_.uvs.empty()) grow(mesh_.uvs, base + count, Vec2f(Vec2f::Zero()));
+      return;
+    }
+    require_format(*a, context + " TEXCOORD_0", {kFloat, kUnsignedByte, kUnsignedShort}, {2});
+    if (a->component_type != kFloat && !a->normalized) fail_json(context + " TEXCOORD_0 is an integer type but not normalized");
+    require_count(*a, count, context + " TEXCOORD_0");
+    grow(mesh_.uvs, base, Vec2f(Vec2f::Zero()));
+    grow(mesh_.uvs, base + count, Vec2f(Vec2f::Zero()));
+    for (std::size_t i = 0; i < count; ++i) {
+      Vec2f uv;
+      if (a->component_type == kFloat && a->data != nullptr) {
+        std::memcpy(uv.data(), a->element(i), 8);
+      } else {
+        uv = Vec2f(static_cast<float>(a->component(i, 0)), static_cast<float>(a->component(i, 1)));
+      }
+      if (!uv.allFinite()) fail_at(a->element_offset(i), "non-finite TEXCOORD_0 at vertex " + std::to_string(i));
+      mesh_.uvs[base + i] = uv;
+    }
+  }
+
+  // The texture index of the primitive's baseColorTexture image (loaded on first use), or -1 for none.
+  int primitive_texture(const json& primitive, const std::string& context) {
+    if (!primitive.contains("material")) return -1;
+    const std::uint64_t material_index = get_uint(primitive, "material", context);
+    const json& material = array_element("materials", material_index, context);
+    const auto pbr = material.find("pbrMetallicRoughness");
+    if (pbr == material.end() || !pbr->is_object()) return -1;
+    const auto base_color = pbr->find("baseColorTexture");
+    if (base_color == pbr->end()) return -1;
+    if (!base_color->is_object()) fail_json("material " + std::to_string(material_index) + ": baseColorTexture is not an object");
+    const std::string material_context = "material " + std::to_string(material_index) + " baseColorTexture";
+    const std::uint64_t texture_index = get_uint(*base_color, "index", material_context);
+    if (get_uint(*base_color, "texCoord", material_context, 0) != 0)
+      texture_io::warn(options_, name_.string() + ": " + material_context +
+                                     " uses a texture coordinate set other than TEXCOORD_0; TEXCOORD_0 is used");
+    const json& texture = array_element("textures", texture_index, material_context);
+    const std::string texture_context = "texture " + std::to_string(texture_index);
+    if (!texture.contains("source")) {
+      texture_io::warn(options_, name_.string() + ": " + texture_context + " has no source image (an extension's only?)");
+      return -1;
+    }
+    const std::uint64_t image_index = get_uint(texture, "source", texture_context);
+    if (const auto known = image_textures_.find(image_index); known != image_textures_.end()) return known->second;
+    const json& image = array_element("images", image_index, texture_context);
+    const std::string image_context = "image " + std::to_string(image_index);
+    std::string image_name = "image" + std::to_string(image_index);
+    if (const auto n = image.find("name"); n != image.end() && n->is_string()) image_name = n->get<std::string>();
+    std::optional<Texture> loaded;
+    if (image.contains("bufferView")) {
+      const BufferView view = buffer_view(get_uint(image, "bufferView", image_context));
+      try {
+        loaded = texture_io::decode_texture(std::span<const char>(view.data, view.length), image_name,
+                                            name_.string() + " " + image_context + " at byte " +
+                                                std::to_string(view.file_offset));
+      } catch (const IoError& e) {
+        texture_io::warn(options_, std::string("texture left out: ") + e.what());
+      }
+    } else if (const auto uri = image.find("uri"); uri != image.end() && uri->is_string()) {
+      const std::string file = uri->get<std::string>();
+      if (file.starts_with("data:")) {
+        texture_io::warn(options_, name_.string() + ": " + image_context + " is a data URI, which is not read");
+      } else {
+        image_name = file;
+        loaded = texture_io::load_texture(file, options_, name_);
+      }
+    } else {
+      fail_json(image_context + " has neither a bufferView nor a uri");
+    }
+    const int index = static_cast<int>(loaded_textures_.size());
+    if (loaded) {
+      loaded_textures_.push_back(texture_io::flipped_rows(*loaded));
+    } else {
+      loaded_textures_.emplace_back(std::nullopt);
+    }
+    loaded_names_.push_back(image_name);
+    image_textures_.emplace(image_index, index);
+    return index;
+  }
+
+  void finish_textures() {
+    if (mesh_.uvs.empty()) {
+      return;
+    }
+    grow(mesh_.uvs, mesh_.positions.size(), Vec2f(Vec2f::Zero()));
+    if (mesh_.triangles.empty()) {
+      mesh_.uvs.clear();
+      return;
+    }
+    mesh_.uv_triangles = mesh_.triangles;
+    const bool any = std::any_of(loaded_textures_.begin(), loaded_textures_.end(),
+                                 [](const std::optional<Texture>& t) { return t.has_value(); });
+    if (!any) return;
+    if (loaded_textures_.size() >= std::numeric_limits<std::uint16_t>::max())
+      fail_json("more than 65534 textures");
+    int untextured = -1;
+    for (std::size_t t = 0; t < loaded_textures_.size(); ++t)
+      mesh_.textures.push_back(loaded_textures_[t] ? std::move(*loaded_textures_[t])
+                                                   : texture_io::placeholder_texture(loaded_names_[t]));
+    for (int& t : face_textures_) {
+      if (t < 0) {
+        if (untextured < 0) {
+          untextured = static_cast<int>(mesh_.textures.size());
+          mesh_.textures.push_back(texture_io::placeholder_texture(""));
+        }
+        t = untextured;
+      }
+    }
+    if (mesh_.textures.size() > 1) mesh_.face_textures.assign(face_textures_.begin(), face_textures_.end());
+  }
+
+  // scanpaint's own files: the copies of seam vertices (after the first scanpaint_vertex_count vertices)
+  // go back to their originals, keeping their texture coordinates by corner.
+  void rejoin_seam_copies() {
+    const auto asset = doc_.find("asset");
+    if (asset == doc_.end() || !asset->is_object()) return;
+    const auto extras = asset->find("extras");
+    if (extras == asset->end() || !extras->is_object() || !extras->contains(kVertexCountExtra)) return;
+    const std::uint64_t kept = get_uint(*extras, kVertexCountExtra, "asset.extras");
+    const std::size_t total = mesh_.positions.size();
+    if (kept > total) fail_json(std::string("asset.extras.") + kVertexCountExtra + " exceeds the vertex count");
+    if (kept == total) return;
+    const Accessor sources = accessor(get_uint(*extras, kSourceVerticesExtra, "asset.extras"));
+    require_format(sources, std::string("asset.extras.") + kSourceVerticesExtra, {kUnsignedInt}, {1});
+    if (sources.count != total - kept || sources.data == nullptr)
+      fail_json(std::string("asset.extras.") + kSourceVerticesExtra + " has " + std::to_string(sources.count) +
+                " entries for " + std::to_string(total - kept) + " copied vertices");
+    std::vector<std::uint32_t> original(total - kept);
+    for (std::size_t i = 0; i < original.size(); ++i) {
+      original[i] = sources.index_value(i);
+      if (original[i] >= kept) fail_at(sources.element_offset(i), "a seam copy's source vertex is out of range");
+    }
+    for (Triangle& t : mesh_.triangles)
+      for (std::uint32_t& v : t)
+        if (v >= kept) v = original[v - kept];
+    mesh_.positions.resize(kept);
+    if (!mesh_.normals.empty()) mesh_.normals.resize(kept);
+    if (!mesh_.colors.empty()) mesh_.colors.resize(kept);
+    if (!mesh_.materials.empty()) mesh_.materials.resize(kept);
   }
 
   void read_positions(const Accessor& a) {
@@ -677,6 +858,11 @@ class GlbReader {
   bool bin_present_ = false;
   bool normals_complete_ = true;
   Mesh mesh_;
+  std::map<std::string, std::pair<std::size_t, std::size_t>> shared_bases_;  // attributes -> (base, count)
+  std::vector<int> face_textures_;                                           // per face, -1: none
+  std::map<std::uint64_t, int> image_textures_;                              // glTF image -> loaded index
+  std::vector<std::optional<Texture>> loaded_textures_;
+  std::vector<std::string> loaded_names_;
 };
 
 struct ViewLayout {
@@ -695,28 +881,105 @@ Mesh read_glb(std::span<const char> bytes, const std::filesystem::path& name, co
   }
 }
 
+namespace {
+
+// The vertices as glTF sees them: the mesh's own, then one copy per extra texture coordinate of a seam
+// vertex, with the faces renumbered onto them.
+struct GlbVertices {
+  std::vector<std::uint32_t> copies;  // source vertex of each copy
+  std::vector<Vec2f> uvs;             // per glTF vertex
+  std::vector<Triangle> triangles;    // renumbered; empty when the mesh has no UVs
+};
+
+GlbVertices split_seams(const Mesh& mesh) {
+  GlbVertices out;
+  if (!mesh.has_uvs()) return out;
+  const std::size_t n = mesh.vertex_count();
+  out.uvs.assign(n, Vec2f::Zero());
+  std::vector<bool> assigned(n, false);
+  // Copies of vertex v beyond the first, found through a short per-vertex chain (seams have few).
+  std::vector<std::uint32_t> next_copy;  // per copy: the next copy of the same vertex, or UINT32_MAX
+  std::vector<std::uint32_t> first_copy(n, std::numeric_limits<std::uint32_t>::max());
+  const auto same = texture_io::same_uv;
+  out.triangles.resize(mesh.face_count());
+  for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      const std::uint32_t v = mesh.triangles[f][k];
+      const Vec2f uv = mesh.uvs[mesh.uv_triangles[f][k]];
+      std::uint32_t slot = v;
+      if (!assigned[v]) {
+        assigned[v] = true;
+        out.uvs[v] = uv;
+      } else if (!same(out.uvs[v], uv)) {
+        std::uint32_t c = first_copy[v];
+        std::uint32_t last = std::numeric_limits<std::uint32_t>::max();
+        while (c != std::numeric_limits<std::uint32_t>::max() && !same(out.uvs[n + c], uv)) {
+          last = c;
+          c = next_copy[c];
+        }
+        if (c == std::numeric_limits<std::uint32_t>::max()) {
+          c = static_cast<std::uint32_t>(out.copies.size());
+          out.copies.push_back(v);
+          next_copy.push_back(std::numeric_limits<std::uint32_t>::max());
+          out.uvs.push_back(uv);
+          if (last == std::numeric_limits<std::uint32_t>::max()) {
+            first_copy[v] = c;
+          } else {
+            next_copy[last] = c;
+          }
+        }
+        slot = static_cast<std::uint32_t>(n + c);
+      }
+      out.triangles[f][k] = slot;
+    }
+  }
+  if (n + out.copies.size() > std::numeric_limits<std::uint32_t>::max())
+    throw InvalidInput("the mesh's seams need more than 2^32 glTF vertices");
+  return out;
+}
+
+// Writes array[0..n) then array[copies[i]] for each copy.
+template <class T>
+void write_with_copies(ByteSink& sink, const std::vector<T>& array, const std::vector<std::uint32_t>& copies) {
+  sink.write(array.data(), array.size() * sizeof(T));
+  std::vector<T> gathered;
+  gathered.reserve(copies.size());
+  for (std::uint32_t v : copies) gathered.push_back(array[v]);
+  if (!gathered.empty()) sink.write(gathered.data(), gathered.size() * sizeof(T));
+}
+
+}  // namespace
+
 void write_glb(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   mesh.validate();
-  const std::size_t n = mesh.vertex_count();
   const bool write_normals = options.normals && mesh.has_normals();
+  const GlbVertices split = split_seams(mesh);
+  const std::size_t n = mesh.vertex_count() + split.copies.size();
+  const std::vector<Triangle>& triangles = mesh.has_uvs() ? split.triangles : mesh.triangles;
+  const bool textured = mesh.has_uvs() && mesh.has_textures();
+  std::vector<std::vector<char>> pngs;
+  if (textured) {
+    for (const Texture& texture : mesh.textures) pngs.push_back(texture_io::encode_png(texture_io::flipped_rows(texture)));
+  }
 
   json doc;
   json asset_extras;
   asset_extras[kUnitsExtra] = std::string(to_string(mesh.units));
   const bool shifted = mesh.global_shift != Vec3d::Zero();
   if (shifted) asset_extras[kShiftExtra] = {mesh.global_shift.x(), mesh.global_shift.y(), mesh.global_shift.z()};
-  doc["asset"] = {{"version", "2.0"}, {"generator", "scanpaint"}, {"extras", asset_extras}};
   doc["scene"] = 0;
 
   std::size_t bin_length = 0;
-  ViewLayout positions, normals, colors, materials, indices;
+  ViewLayout positions, normals, colors, materials, texcoords, indices, sources;
+  std::vector<ViewLayout> images(pngs.size());
   if (n > 0) {
     json buffer_views = json::array();
     json accessors = json::array();
     json attributes = json::object();
     const auto add_view = [&](ViewLayout& layout, std::size_t length, int target, std::size_t stride) {
       layout = {bin_length, length};
-      json view = {{"buffer", 0}, {"byteOffset", bin_length}, {"byteLength", length}, {"target", target}};
+      json view = {{"buffer", 0}, {"byteOffset", bin_length}, {"byteLength", length}};
+      if (target != 0) view["target"] = target;
       if (stride != 0) view["byteStride"] = stride;
       buffer_views.push_back(std::move(view));
       bin_length += padded4(length);
@@ -748,17 +1011,54 @@ void write_glb(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
       attributes[kMaterialAttribute] =
           add_accessor(add_view(materials, n * 4, kArrayBuffer, 4), kUnsignedByte, n, "VEC2", true);
     }
-    json primitive = {{"attributes", attributes}};
-    if (mesh.face_count() > 0) {
-      primitive["indices"] = add_accessor(add_view(indices, mesh.face_count() * sizeof(Triangle),
-                                                   kElementArrayBuffer, 0),
-                                          kUnsignedInt, mesh.face_count() * 3, "SCALAR", false);
-      primitive["mode"] = kModeTriangles;
+    if (mesh.has_uvs()) {
+      attributes["TEXCOORD_0"] =
+          add_accessor(add_view(texcoords, n * sizeof(Vec2f), kArrayBuffer, 0), kFloat, n, "VEC2", false);
+    }
+    json primitives = json::array();
+    if (!triangles.empty()) {
+      const std::size_t view = add_view(indices, triangles.size() * sizeof(Triangle), kElementArrayBuffer, 0);
+      // One primitive per run of faces with the same texture, so the face order is kept.
+      std::size_t first = 0;
+      while (first < triangles.size()) {
+        std::size_t last = first + 1;
+        const std::size_t texture = textured ? mesh.face_texture(first) : 0;
+        while (textured && last < triangles.size() && mesh.face_texture(last) == texture) ++last;
+        if (!textured) last = triangles.size();
+        json primitive = {{"attributes", attributes}, {"mode", kModeTriangles}};
+        primitive["indices"] = add_accessor(view, kUnsignedInt, (last - first) * 3, "SCALAR", false);
+        accessors.back()["byteOffset"] = first * sizeof(Triangle);
+        if (textured) primitive["material"] = texture;
+        primitives.push_back(std::move(primitive));
+        first = last;
+      }
     } else {
-      primitive["mode"] = kModePoints;  // keeps a point cloud's vertices
+      primitives.push_back({{"attributes", attributes}, {"mode", kModePoints}});  // keeps a point cloud's vertices
+    }
+    if (!split.copies.empty()) {
+      asset_extras[kVertexCountExtra] = mesh.vertex_count();
+      asset_extras[kSourceVerticesExtra] = add_accessor(
+          add_view(sources, split.copies.size() * 4, 0, 0), kUnsignedInt, split.copies.size(), "SCALAR", false);
+    }
+    if (textured) {
+      json gltf_materials = json::array(), gltf_textures = json::array(), gltf_images = json::array();
+      for (std::size_t t = 0; t < pngs.size(); ++t) {
+        gltf_materials.push_back({{"name", "scanpaint texture " + std::to_string(t)},
+                                  {"pbrMetallicRoughness",
+                                   {{"baseColorTexture", {{"index", t}}}, {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}});
+        gltf_textures.push_back({{"source", t}, {"sampler", 0}});
+        json image = {{"bufferView", add_view(images[t], pngs[t].size(), 0, 0)}, {"mimeType", "image/png"}};
+        if (!mesh.textures[t].name.empty()) image["name"] = mesh.textures[t].name;
+        gltf_images.push_back(std::move(image));
+      }
+      doc["materials"] = std::move(gltf_materials);
+      doc["textures"] = std::move(gltf_textures);
+      doc["images"] = std::move(gltf_images);
+      // Linear filtering with mipmaps, repeating: 9729 LINEAR, 9987 LINEAR_MIPMAP_LINEAR, 10497 REPEAT.
+      doc["samplers"] = json::array({{{"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 10497}, {"wrapT", 10497}}});
     }
     json gltf_mesh, node, scene, buffer;
-    gltf_mesh["primitives"] = json::array({primitive});
+    gltf_mesh["primitives"] = std::move(primitives);
     node["mesh"] = 0;
     if (shifted) node["translation"] = {mesh.global_shift.x(), mesh.global_shift.y(), mesh.global_shift.z()};
     scene["nodes"] = json::array({0});
@@ -772,6 +1072,7 @@ void write_glb(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   } else {
     doc["scenes"] = json::array({json::object()});
   }
+  doc["asset"] = {{"version", "2.0"}, {"generator", "scanpaint"}, {"extras", asset_extras}};
 
   std::string json_text = doc.dump();
   json_text.resize(padded4(json_text.size()), ' ');
@@ -795,26 +1096,36 @@ void write_glb(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   append_u32(bin_head, static_cast<std::uint32_t>(bin_length));
   append_u32(bin_head, kChunkBin);
   sink.write(bin_head);
-  // Every view's length is a multiple of 4, so the views follow each other without padding.
-  sink.write(mesh.positions.data(), positions.length);
+  // Every attribute and index view's length is a multiple of 4, so they follow each other without
+  // padding; the PNG views are padded.
+  write_with_copies(sink, mesh.positions, split.copies);
   report(options.progress, "writing GLB", 0.3);
-  if (write_normals) sink.write(mesh.normals.data(), normals.length);
-  if (mesh.has_colors()) sink.write(mesh.colors.data(), colors.length);
+  if (write_normals) write_with_copies(sink, mesh.normals, split.copies);
+  if (mesh.has_colors()) write_with_copies(sink, mesh.colors, split.copies);
   if (mesh.has_materials()) {
     std::vector<std::uint8_t> chunk;
     constexpr std::size_t kChunkVertices = std::size_t{1} << 16;
+    const std::size_t own = mesh.vertex_count();
     for (std::size_t first = 0; first < n; first += kChunkVertices) {
       const std::size_t last = std::min(n, first + kChunkVertices);
       chunk.assign((last - first) * 4, 0);
       for (std::size_t i = first; i < last; ++i) {
-        chunk[(i - first) * 4] = mesh.materials[i].specular;
-        chunk[(i - first) * 4 + 1] = mesh.materials[i].shininess;
+        const Material& m = mesh.materials[i < own ? i : split.copies[i - own]];
+        chunk[(i - first) * 4] = m.specular;
+        chunk[(i - first) * 4 + 1] = m.shininess;
       }
       sink.write(chunk.data(), chunk.size());
     }
   }
+  if (mesh.has_uvs()) sink.write(split.uvs.data(), split.uvs.size() * sizeof(Vec2f));
   report(options.progress, "writing GLB", 0.6);
-  if (mesh.face_count() > 0) sink.write(mesh.triangles.data(), indices.length);
+  if (!triangles.empty()) sink.write(triangles.data(), indices.length);
+  if (!split.copies.empty()) sink.write(split.copies.data(), sources.length);
+  for (std::size_t t = 0; t < pngs.size(); ++t) {
+    sink.write(pngs[t].data(), pngs[t].size());
+    static constexpr char kZeros[4] = {0, 0, 0, 0};
+    if (padded4(pngs[t].size()) != pngs[t].size()) sink.write(kZeros, padded4(pngs[t].size()) - pngs[t].size());
+  }
   report(options.progress, "writing GLB", 1.0);
 }
 

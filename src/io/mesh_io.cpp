@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <memory>
 #include <bit>
 #include <cctype>
 #include <string>
@@ -13,6 +14,7 @@
 #include "core/memory_budget.h"
 #include "io/formats.h"
 #include "io/mapped_file.h"
+#include "io/texture_files.h"
 
 namespace scanpaint {
 
@@ -141,7 +143,10 @@ Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options) {
     }
   }
   const MappedFile file(path);
-  return read_mesh_from_memory(file.bytes(), format, path, options);
+  if (options.external_files) return read_mesh_from_memory(file.bytes(), format, path, options);
+  ReadOptions beside = options;
+  beside.external_files = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+  return read_mesh_from_memory(file.bytes(), format, path, beside);
 }
 
 void write_mesh_to_sink(const Mesh& mesh, MeshFormat format, ByteSink& sink, const WriteOptions& options,
@@ -152,8 +157,8 @@ void write_mesh_to_sink(const Mesh& mesh, MeshFormat format, ByteSink& sink, con
     throw IoError(name, std::string("refusing to write an invalid mesh: ") + e.what());
   }
   switch (format) {
-    case MeshFormat::ply: write_ply(mesh, sink, options); return;
-    case MeshFormat::obj: write_obj(mesh, sink, options); return;
+    case MeshFormat::ply: write_ply(mesh, sink, options, name); return;
+    case MeshFormat::obj: write_obj(mesh, sink, options, name); return;
     case MeshFormat::off: write_off(mesh, sink, options); return;
     case MeshFormat::glb: write_glb(mesh, sink, options); return;
     case MeshFormat::stl: write_stl(mesh, sink, options); return;
@@ -166,6 +171,23 @@ void write_mesh(const Mesh& mesh, const std::filesystem::path& path, const Write
   const MeshFormat format = format_from_extension(path);
   AtomicFile file(path);
   write_mesh_to_sink(mesh, format, file, options, path);
+  // OBJ and PLY name their textures' images (and OBJ its MTL) beside the mesh: all are written to
+  // temporaries first and renamed into place only once every one is complete, the mesh last.
+  std::vector<std::unique_ptr<AtomicFile>> companions;
+  if ((format == MeshFormat::obj || format == MeshFormat::ply) && mesh.has_uvs() && mesh.has_textures()) {
+    const std::filesystem::path folder = path.parent_path();
+    for (std::size_t t = 0; t < mesh.textures.size(); ++t) {
+      const std::vector<char> png = texture_io::encode_png(mesh.textures[t]);
+      companions.push_back(std::make_unique<AtomicFile>(
+          folder / texture_io::texture_file_name(path, t, mesh.textures.size())));
+      companions.back()->write(png.data(), png.size());
+    }
+    if (format == MeshFormat::obj) {
+      companions.push_back(std::make_unique<AtomicFile>(folder / obj_material_file_name(path)));
+      companions.back()->write(write_obj_materials(mesh, path));
+    }
+  }
+  for (const auto& companion : companions) companion->commit();
   file.commit();
 }
 

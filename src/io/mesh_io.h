@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -39,6 +40,15 @@ struct ReadOptions {
   //! Merge vertices at exactly the same position (weld_by_position) after reading: for files that split
   //! every corner, such as Blender's GLB with per-corner colours. Renumbers the vertices.
   bool weld = false;
+  //! Where the files a mesh file names are looked for (OBJ's mtllib and map_Kd images, a PLY's
+  //! `comment TextureFile`), relative names resolved against it. read_mesh uses the mesh file's folder when
+  //! this is unset; read_mesh_from_memory reads no other file when it is unset (the textures are then left
+  //! out with a warning, the UVs kept).
+  std::optional<std::filesystem::path> external_files;
+  //! Receives problems that do not stop reading: a texture or MTL file that is missing or does not decode
+  //! (the mesh still loads with its UVs; see formats.h). Unset: each is written to stderr as
+  //! "scanpaint: warning: ...".
+  std::function<void(const std::string&)> warning;
 };
 
 struct WriteOptions {

@@ -15,6 +15,7 @@
 #include <limits>
 #include <memory>
 #include <optional>
+#include <unordered_map>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -24,6 +25,7 @@
 #include "core/errors.h"
 #include "core/memory_budget.h"
 #include "io/formats.h"
+#include "io/texture_files.h"
 
 namespace scanpaint {
 namespace {
@@ -199,6 +201,8 @@ struct Header {
   Encoding encoding = Encoding::ascii;
   std::vector<Element> elements;
   LengthUnit units = LengthUnit::unknown;
+  //! `comment TextureFile NAME` lines (MeshLab's convention), in order: texture i of the face's texnumber.
+  std::vector<std::string> texture_files;
   std::size_t data_offset = 0;
   std::uint64_t end_header_line = 0;
 };
@@ -241,7 +245,14 @@ Header parse_header(std::span<const char> bytes, const std::filesystem::path& na
     if (keyword == "comment" || keyword == "obj_info") {
       // Free text; only "comment units <u>" carries meaning, and an unknown unit leaves the units unknown
       // rather than refusing a file over a comment.
-      if (keyword == "comment" && words.size() == 3 && words[1] == "units") {
+      if (keyword == "comment" && words.size() >= 3 && words[1] == "TextureFile") {
+        // The name is the rest of the line: it may hold spaces.
+        const std::size_t at = line.find("TextureFile") + std::string_view("TextureFile").size();
+        std::string_view file = line.substr(at);
+        while (!file.empty() && (file.front() == ' ' || file.front() == '\t')) file.remove_prefix(1);
+        while (!file.empty() && (file.back() == ' ' || file.back() == '\t')) file.remove_suffix(1);
+        header.texture_files.emplace_back(file);
+      } else if (keyword == "comment" && words.size() == 3 && words[1] == "units") {
         try {
           header.units = parse_length_unit(words[2]);
         } catch (const InvalidInput&) {
@@ -315,7 +326,7 @@ Header parse_header(std::span<const char> bytes, const std::filesystem::path& na
 // What the mesh takes from each element.
 
 enum class Role : std::uint8_t {
-  none, x, y, z, nx, ny, nz, red, green, blue, alpha, specular, shininess, count
+  none, x, y, z, nx, ny, nz, red, green, blue, alpha, specular, shininess, tu, tv, count
 };
 
 Role role_from_name(std::string_view name) {
@@ -331,6 +342,8 @@ Role role_from_name(std::string_view name) {
   if (name == "alpha" || name == "diffuse_alpha") return Role::alpha;
   if (name == "specular") return Role::specular;
   if (name == "shininess") return Role::shininess;
+  if (name == "texture_u" || name == "s" || name == "u") return Role::tu;
+  if (name == "texture_v" || name == "t" || name == "v") return Role::tv;
   return Role::none;
 }
 
@@ -344,6 +357,8 @@ struct VertexPlan {
   std::vector<Role> roles;  // per property
   Field fields[static_cast<int>(Role::count)];
   bool normals = false, colors = false, materials = false;
+  //! Per-vertex texture coordinates (texture_u/texture_v, s/t or u/v).
+  bool uvs = false;
   //! A coordinate is a double: the values are kept in double until the global shift is known.
   bool double_positions = false;
   bool fixed = false;
@@ -364,6 +379,18 @@ struct IndexListPlan {
   std::size_t triangle_stride = 0;
   std::size_t count_offset = 0;
   std::size_t indices_offset = 0;
+  //! A face's `texcoord` list (u v per corner, MeshLab's convention) and `texnumber`, or -1.
+  int texcoord = -1;
+  int texnumber = -1;
+};
+
+// What faces carry beside their vertices: per-corner texture coordinates of the triangles (after the fan
+// triangulation) and each triangle's texture number, filled only when the face element has them.
+struct FaceAttributes {
+  std::vector<Vec2f> corner_uvs;
+  std::vector<bool> corner_uv_present;  // per triangle
+  std::vector<std::int64_t> texnumbers;  // per triangle
+  std::vector<std::int64_t> texnumber_records;  // per triangle: the face record, for messages
 };
 
 VertexPlan plan_vertices(const Element& element, const std::filesystem::path& name) {
@@ -392,6 +419,7 @@ VertexPlan plan_vertices(const Element& element, const std::filesystem::path& na
   plan.normals = all_present({Role::nx, Role::ny, Role::nz});
   plan.colors = all_present({Role::red, Role::green, Role::blue});
   plan.materials = plan.field(Role::specular).present || plan.field(Role::shininess).present;
+  plan.uvs = all_present({Role::tu, Role::tv});
   plan.double_positions = plan.field(Role::x).type == Scalar::f64 || plan.field(Role::y).type == Scalar::f64 ||
                           plan.field(Role::z).type == Scalar::f64;
   // A partial normal or colour set is not usable: treat those properties as unknown.
@@ -400,6 +428,7 @@ VertexPlan plan_vertices(const Element& element, const std::filesystem::path& na
     if (!plan.normals && (role == Role::nx || role == Role::ny || role == Role::nz)) plan.roles[i] = Role::none;
     if (!plan.colors && (role == Role::red || role == Role::green || role == Role::blue || role == Role::alpha))
       plan.roles[i] = Role::none;
+    if (!plan.uvs && (role == Role::tu || role == Role::tv)) plan.roles[i] = Role::none;
   }
 
   plan.fixed = element.fixed_size();
@@ -444,7 +473,11 @@ IndexListPlan plan_index_list(const Element& element, const std::filesystem::pat
                   at_line(element.header_line));
   plan.count_type = list.count_type;
   plan.index_type = list.type;
-  plan.fixed_others = true;
+  plan.texcoord = element.find("texcoord");
+  if (plan.texcoord >= 0 && !element.properties[static_cast<std::size_t>(plan.texcoord)].is_list) plan.texcoord = -1;
+  plan.texnumber = element.find("texnumber");
+  if (plan.texnumber >= 0 && element.properties[static_cast<std::size_t>(plan.texnumber)].is_list) plan.texnumber = -1;
+  plan.fixed_others = plan.texnumber < 0;
   std::size_t offset = 0;
   for (std::size_t i = 0; i < element.properties.size(); ++i) {
     const Property& p = element.properties[i];
@@ -734,6 +767,8 @@ void walk_vertices(Reader& reader, const Element& element, const VertexPlan& pla
         case Role::alpha: mesh.colors[i].a = color_byte(value, property.type); break;
         case Role::specular: mesh.materials[i].specular = color_byte(value, property.type); break;
         case Role::shininess: mesh.materials[i].shininess = clamp_to_byte(value); break;
+        case Role::tu: mesh.uvs[i].x() = static_cast<float>(value); break;
+        case Role::tv: mesh.uvs[i].y() = static_cast<float>(value); break;
         case Role::none:
         case Role::count: break;
       }
@@ -750,11 +785,70 @@ std::uint32_t read_index(Reader& reader, Scalar type, std::uint32_t vertex_count
   return static_cast<std::uint32_t>(index);
 }
 
+// Faces with a texcoord list or texnumber (the sequential walker only: such records have no fixed size).
+// A texcoord list holds u v for each of the face's corners, or nothing (the face has no UVs).
+template <class Reader>
+void walk_textured_faces(Reader& reader, const Element& element, const IndexListPlan& plan, Mesh& mesh,
+                         const ProgressReporter& progress, FaceAttributes& attributes) {
+  const auto vertex_count = static_cast<std::uint32_t>(mesh.positions.size());
+  std::vector<std::uint32_t> corners;
+  std::vector<float> texcoords;
+  for (std::uint64_t i = 0; i < element.count; ++i) {
+    reader.context().set(&element, i);
+    if ((i & 0xffff) == 0) progress.at(reader.offset());
+    corners.clear();
+    texcoords.clear();
+    std::int64_t texnumber = 0;
+    for (std::size_t k = 0; k < element.properties.size(); ++k) {
+      const Property& property = element.properties[k];
+      const int index = static_cast<int>(k);
+      if (index == plan.property) {
+        const std::uint64_t count = reader.list_count(property.count_type, property.type);
+        if (count < 3)
+          reader.fail_located("a face with " + std::to_string(count) + " vertex indices (at least 3 are needed)");
+        for (std::uint64_t j = 0; j < count; ++j) corners.push_back(read_index(reader, property.type, vertex_count));
+      } else if (index == plan.texcoord) {
+        const std::uint64_t count = reader.list_count(property.count_type, property.type);
+        for (std::uint64_t j = 0; j < count; ++j) {
+          const double value = reader.real(property.type);
+          const auto f = static_cast<float>(value);
+          if (!std::isfinite(f)) reader.fail("texture coordinate " + describe_float(value) + " is not a finite float");
+          texcoords.push_back(f);
+        }
+      } else if (index == plan.texnumber) {
+        texnumber = reader.integer(property.type);
+      } else if (property.is_list) {
+        reader.skip(property.type, reader.list_count(property.count_type, property.type));
+      } else {
+        reader.skip(property.type);
+      }
+    }
+    const bool with_uvs = !texcoords.empty();
+    if (with_uvs && texcoords.size() != 2 * corners.size())
+      reader.fail_located("a texcoord list of " + std::to_string(texcoords.size()) + " values for a face of " +
+                          std::to_string(corners.size()) + " vertices (expected u v per vertex)");
+    for (std::size_t j = 2; j < corners.size(); ++j) {
+      mesh.triangles.push_back({corners[0], corners[j - 1], corners[j]});
+      attributes.corner_uv_present.push_back(with_uvs);
+      for (std::size_t c : {std::size_t{0}, j - 1, j})
+        attributes.corner_uvs.emplace_back(with_uvs ? texcoords[2 * c] : 0.0f, with_uvs ? texcoords[2 * c + 1] : 0.0f);
+      if (plan.texnumber >= 0) {
+        attributes.texnumbers.push_back(texnumber);
+        attributes.texnumber_records.push_back(static_cast<std::int64_t>(i));
+      }
+    }
+  }
+}
+
 // Polygons are fan-triangulated around their first vertex. A face with fewer than three indices is an
 // error, as in OBJ: dropping it silently would hide a corrupt file or a miscounted header.
 template <class Reader>
 void walk_faces(Reader& reader, const Element& element, const IndexListPlan& plan, Mesh& mesh,
-                const ProgressReporter& progress) {
+                const ProgressReporter& progress, FaceAttributes* attributes = nullptr) {
+  if (attributes != nullptr && (plan.texcoord >= 0 || plan.texnumber >= 0)) {
+    walk_textured_faces(reader, element, plan, mesh, progress, *attributes);
+    return;
+  }
   const auto vertex_count = static_cast<std::uint32_t>(mesh.positions.size());
   for (std::uint64_t i = 0; i < element.count; ++i) {
     reader.context().set(&element, i);
@@ -898,6 +992,10 @@ bool decode_vertex_records(const char* base, const VertexPlan& plan, std::size_t
         if (plan.field(Role::alpha).present) c.a = channel(Role::alpha);
       }
     }
+    if (plan.uvs) {
+      mesh.uvs[i] = Vec2f(static_cast<float>(value_of(record, plan.field(Role::tu))),
+                          static_cast<float>(value_of(record, plan.field(Role::tv))));
+    }
     if (plan.materials) {
       Material& m = mesh.materials[i];
       const Field& specular = plan.field(Role::specular);
@@ -979,7 +1077,7 @@ void read_binary_vertices(BinaryReader<Swap>& reader, const Element& element, co
 
 template <bool Swap>
 void read_binary_faces(BinaryReader<Swap>& reader, const Element& element, const IndexListPlan& plan, Mesh& mesh,
-                       const ProgressReporter& progress) {
+                       const ProgressReporter& progress, FaceAttributes& attributes) {
   const std::size_t start = reader.offset();
   const std::size_t triangles_before = mesh.triangles.size();
   const std::size_t count = static_cast<std::size_t>(element.count);
@@ -1001,7 +1099,7 @@ void read_binary_faces(BinaryReader<Swap>& reader, const Element& element, const
     }
     mesh.triangles.resize(triangles_before);
   }
-  walk_faces(reader, element, plan, mesh, progress);
+  walk_faces(reader, element, plan, mesh, progress, &attributes);
 }
 
 template <bool Swap>
@@ -1067,13 +1165,13 @@ void check_no_trailing_data(std::span<const char> bytes, std::size_t offset, std
 
 template <class Reader>
 void read_elements_sequential(Reader& reader, const Header& header, const ElementPlans& plans, Mesh& mesh,
-                              Vec3d* exact, const ProgressReporter& progress) {
+                              Vec3d* exact, const ProgressReporter& progress, FaceAttributes& attributes) {
   for (std::size_t e = 0; e < header.elements.size(); ++e) {
     const Element& element = header.elements[e];
     if (element.name == "vertex")
       walk_vertices(reader, element, *plans.vertices, mesh, exact, progress);
     else if (element.name == "face")
-      walk_faces(reader, element, *plans.index_lists[e], mesh, progress);
+      walk_faces(reader, element, *plans.index_lists[e], mesh, progress, &attributes);
     else if (element.name == "tristrips")
       walk_tristrips(reader, element, *plans.index_lists[e], mesh, progress);
     else
@@ -1083,7 +1181,8 @@ void read_elements_sequential(Reader& reader, const Header& header, const Elemen
 
 template <bool Swap>
 void read_binary(std::span<const char> bytes, const Header& header, const ElementPlans& plans, Mesh& mesh,
-                 Vec3d* exact, const std::filesystem::path& name, const ProgressReporter& progress) {
+                 Vec3d* exact, const std::filesystem::path& name, const ProgressReporter& progress,
+                 FaceAttributes& attributes) {
   BinaryReader<Swap> reader(bytes, header.data_offset, name);
   for (std::size_t e = 0; e < header.elements.size(); ++e) {
     const Element& element = header.elements[e];
@@ -1091,7 +1190,7 @@ void read_binary(std::span<const char> bytes, const Header& header, const Elemen
     if (element.name == "vertex")
       read_binary_vertices(reader, element, *plans.vertices, mesh, exact, progress);
     else if (element.name == "face")
-      read_binary_faces(reader, element, *plans.index_lists[e], mesh, progress);
+      read_binary_faces(reader, element, *plans.index_lists[e], mesh, progress, attributes);
     else if (element.name == "tristrips")
       walk_tristrips(reader, element, *plans.index_lists[e], mesh, progress);
     else
@@ -1171,6 +1270,64 @@ void write_records(std::size_t count, std::size_t max_record_bytes, ByteSink& si
   }
 }
 
+// Texture coordinates by corner from the face texcoord lists (one UV per distinct vertex and UV pair, so a
+// vertex has several only where the file gives it several: a seam), else from the per-vertex texture_u/v;
+// the TextureFile images, and texnumber as face_textures.
+void finish_ply_textures(Mesh& mesh, const Header& header, const FaceAttributes& attributes,
+                         const std::filesystem::path& name, const ReadOptions& options) {
+  const bool face_uvs = !attributes.corner_uvs.empty() &&
+                        attributes.corner_uvs.size() == 3 * mesh.triangles.size() &&
+                        std::find(attributes.corner_uv_present.begin(), attributes.corner_uv_present.end(), true) !=
+                            attributes.corner_uv_present.end();
+  if (face_uvs) {
+    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> by_vertex;  // vertex -> its uv indices
+    mesh.uvs.clear();
+    mesh.uv_triangles.resize(mesh.triangles.size());
+    for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+      for (std::size_t k = 0; k < 3; ++k) {
+        const Vec2f uv = attributes.corner_uvs[3 * f + k];
+        std::vector<std::uint32_t>& known = by_vertex[mesh.triangles[f][k]];
+        std::uint32_t index = std::numeric_limits<std::uint32_t>::max();
+        for (std::uint32_t candidate : known)
+          if (texture_io::same_uv(mesh.uvs[candidate], uv)) index = candidate;
+        if (index == std::numeric_limits<std::uint32_t>::max()) {
+          index = static_cast<std::uint32_t>(mesh.uvs.size());
+          mesh.uvs.push_back(uv);
+          known.push_back(index);
+        }
+        mesh.uv_triangles[f][k] = index;
+      }
+    }
+  } else if (!mesh.uvs.empty()) {
+    if (mesh.triangles.empty()) {
+      mesh.uvs.clear();  // texture coordinates no face uses
+    } else {
+      mesh.uv_triangles = mesh.triangles;
+    }
+  }
+  if (!mesh.has_uvs() || header.texture_files.empty()) return;
+  std::vector<std::optional<Texture>> loaded;
+  bool any = false;
+  for (const std::string& file : header.texture_files) {
+    loaded.push_back(texture_io::load_texture(file, options, name));
+    any |= loaded.back().has_value();
+  }
+  if (!any) return;
+  for (std::size_t t = 0; t < loaded.size(); ++t)
+    mesh.textures.push_back(loaded[t] ? std::move(*loaded[t]) : texture_io::placeholder_texture(header.texture_files[t]));
+  if (mesh.textures.size() > 1 && attributes.texnumbers.size() == mesh.triangles.size()) {
+    mesh.face_textures.resize(mesh.triangles.size());
+    for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+      const std::int64_t number = attributes.texnumbers[f];
+      if (number < 0 || static_cast<std::uint64_t>(number) >= mesh.textures.size())
+        throw IoError(name, "face " + std::to_string(attributes.texnumber_records[f]) + " has texnumber " +
+                                std::to_string(number) + " but the header names " +
+                                std::to_string(mesh.textures.size()) + " TextureFile images");
+      mesh.face_textures[f] = static_cast<std::uint16_t>(number);
+    }
+  }
+}
+
 }  // namespace
 
 Mesh read_ply(std::span<const char> bytes, const std::filesystem::path& name, const ReadOptions& options) {
@@ -1222,6 +1379,7 @@ Mesh read_ply(std::span<const char> bytes, const std::filesystem::path& name, co
     mesh.colors.resize(vertex_count, kDefaultColor);
   }
   if (plans.vertices->materials) mesh.materials.resize(vertex_count, kDefaultMaterial);
+  if (plans.vertices->uvs) mesh.uvs.resize(vertex_count, Vec2f::Zero());
   for (const Element& element : header.elements)
     if (element.name == "face") reserve_with_huge_pages(mesh.triangles, static_cast<std::size_t>(element.count));
 
@@ -1229,18 +1387,19 @@ Mesh read_ply(std::span<const char> bytes, const std::filesystem::path& name, co
   std::vector<Vec3d> exact(plans.vertices->double_positions ? vertex_count : 0, Vec3d::Zero());
   Vec3d* const exact_data = exact.empty() ? nullptr : exact.data();
   const ProgressReporter progress(options.progress, bytes.size());
+  FaceAttributes attributes;
   switch (header.encoding) {
     case Encoding::ascii: {
       AsciiReader reader(bytes, header.data_offset, header.end_header_line + 1, name);
-      read_elements_sequential(reader, header, plans, mesh, exact_data, progress);
+      read_elements_sequential(reader, header, plans, mesh, exact_data, progress, attributes);
       check_no_trailing_data(bytes, reader.offset(), reader.line(), name);
       break;
     }
     case Encoding::binary_little_endian:
-      read_binary<!kHostLittleEndian>(bytes, header, plans, mesh, exact_data, name, progress);
+      read_binary<!kHostLittleEndian>(bytes, header, plans, mesh, exact_data, name, progress, attributes);
       break;
     case Encoding::binary_big_endian:
-      read_binary<kHostLittleEndian>(bytes, header, plans, mesh, exact_data, name, progress);
+      read_binary<kHostLittleEndian>(bytes, header, plans, mesh, exact_data, name, progress, attributes);
       break;
   }
   if (const Vec3d shift = choose_global_shift(exact); shift != Vec3d::Zero()) {
@@ -1248,11 +1407,12 @@ Mesh read_ply(std::span<const char> bytes, const std::filesystem::path& name, co
     mesh.global_shift = shift;
     mesh.source_positions = std::move(exact);
   }
+  finish_ply_textures(mesh, header, attributes, name, options);
   progress.at(bytes.size());
   return mesh;
 }
 
-void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
+void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options, const std::filesystem::path& name) {
   const std::size_t n = mesh.positions.size();
   if (n > kMaxVertices) throw InvalidInput("mesh has " + std::to_string(n) + " vertices, more than 2^32 - 1");
   const auto check_size = [n](std::size_t size, const char* what) {
@@ -1281,6 +1441,13 @@ void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   header += options.ascii ? "ascii" : "binary_little_endian";
   header += " 1.0\ncomment written by scanpaint\n";
   if (mesh.units != LengthUnit::unknown) header += "comment units " + std::string(to_string(mesh.units)) + "\n";
+  // Texture coordinates by corner as MeshLab writes them: a face texcoord list (u v per corner), the images
+  // as `comment TextureFile` (written beside the PLY by write_mesh) and texnumber when there are several.
+  const bool uvs = mesh.has_uvs();
+  const bool texnumber = uvs && mesh.textures.size() > 1;
+  if (uvs)
+    for (std::size_t t = 0; t < mesh.textures.size(); ++t)
+      header += "comment TextureFile " + texture_io::texture_file_name(name, t, mesh.textures.size()) + "\n";
   header += "element vertex " + std::to_string(n) + "\n";
   header += doubles ? "property double x\nproperty double y\nproperty double z\n"
                     : "property float x\nproperty float y\nproperty float z\n";
@@ -1290,6 +1457,8 @@ void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   header += "element face " + std::to_string(mesh.triangles.size()) + "\n";
   header += uint_indices ? "property list uchar uint vertex_indices\n" : "property list uchar int vertex_indices\n";
   if (labels) header += "property uint " + options.face_label_name + "\n";
+  if (uvs) header += "property list uchar float texcoord\n";
+  if (texnumber) header += "property int texnumber\n";
   header += "end_header\n";
   sink.write(header);
 
@@ -1355,7 +1524,8 @@ void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
         },
         invalid_vertex);
     write_records(
-        mesh.triangles.size(), 2 + 3 * 11 + (labels ? 11 : 0) + 1, sink, options.progress, vertex_share, 1.0,
+        mesh.triangles.size(), 2 + 3 * 11 + (labels ? 11 : 0) + (uvs ? 2 + 6 * 16 : 0) + (texnumber ? 7 : 0) + 1, sink,
+        options.progress, vertex_share, 1.0,
         [&](std::size_t first, std::size_t last, char* out) -> std::pair<std::size_t, std::size_t> {
           char* p = out;
           for (std::size_t f = first; f < last; ++f) {
@@ -1369,6 +1539,20 @@ void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
             if (labels) {
               *p++ = ' ';
               p = put_uint(p, options.face_labels[f]);
+            }
+            if (uvs) {
+              *p++ = ' ';
+              *p++ = '6';
+              for (std::uint32_t c : mesh.uv_triangles[f]) {
+                for (int k = 0; k < 2; ++k) {
+                  *p++ = ' ';
+                  p = put_float(p, mesh.uvs[c][k]);
+                }
+              }
+            }
+            if (texnumber) {
+              *p++ = ' ';
+              p = put_uint(p, mesh.face_texture(f));
             }
             *p++ = '\n';
           }
@@ -1412,7 +1596,8 @@ void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
         return {static_cast<std::size_t>(p - out), kNone};
       },
       invalid_vertex);
-  const std::size_t face_bytes = labels ? 17 : 13;
+  const std::size_t label_bytes = labels ? 17 : 13;
+  const std::size_t face_bytes = label_bytes + (uvs ? 25 : 0) + (texnumber ? 4 : 0);
   write_records(
       mesh.triangles.size(), face_bytes, sink, options.progress, vertex_share, 1.0,
       [&](std::size_t first, std::size_t last, char* out) -> std::pair<std::size_t, std::size_t> {
@@ -1423,6 +1608,13 @@ void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
           *p = 3;
           for (int k = 0; k < 3; ++k) store_le(p + 1 + 4 * k, t[static_cast<std::size_t>(k)]);
           if (labels) store_le(p + 13, options.face_labels[f]);
+          if (uvs) {
+            p[label_bytes] = 6;
+            for (int k = 0; k < 3; ++k)
+              for (int c = 0; c < 2; ++c)
+                store_le(p + label_bytes + 1 + 8 * k + 4 * c, mesh.uvs[mesh.uv_triangles[f][static_cast<std::size_t>(k)]][c]);
+          }
+          if (texnumber) store_le(p + label_bytes + 25, static_cast<std::int32_t>(mesh.face_texture(f)));
           p += face_bytes;
         }
         return {static_cast<std::size_t>(p - out), kNone};

@@ -8,6 +8,7 @@ scanpaint_add_test(io
     ply_test.cpp
     print_formats_test.cpp
     stl_test.cpp
+    texture_io_test.cpp
     volume_file_test.cpp
   DEPS scanpaint::io)
 # A second glTF implementation, to check that our GLB output is readable and that we read its output.
