@@ -5,6 +5,7 @@ scanpaint_add_library(core
     memory.cpp
     memory_budget.cpp
     mesh.cpp
+    remesh.cpp
     sampling.cpp
     subdivide.cpp
     topology.cpp

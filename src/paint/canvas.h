@@ -25,6 +25,7 @@
 
 #include "core/mesh.h"
 #include "core/progress.h"
+#include "core/remesh.h"
 #include "paint/brush.h"
 #include "paint/sweep.h"
 #include "paint/undo.h"
@@ -176,17 +177,6 @@ class Canvas {
     std::uint32_t face;
     Triangle triangle;  // at the start of the stroke
   };
-  struct EdgeEntry {
-    float length_squared;
-    std::uint32_t a, b;
-    bool operator<(const EdgeEntry& o) const {
-      // Longest first; ties by index so the order never depends on the heap's history.
-      if (length_squared != o.length_squared) return length_squared < o.length_squared;
-      if (a != o.a) return a > o.a;
-      return b > o.b;
-    }
-  };
-
   void rebuild_index();
   void ensure_voxel_hash();
   void ensure_surface_query();
@@ -214,11 +204,9 @@ class Canvas {
   void note_edges_of(std::span<const std::uint32_t> vertices);
   void grow_scratch();
   void remember_geometry(std::uint32_t v);
-  void remember_face(std::uint32_t f);
-  void push_edge(std::uint32_t a, std::uint32_t b, float limit_squared);
-  std::uint32_t split_edge(std::uint32_t a, std::uint32_t b, bool interpolate_normal);
-  template <class Eligible>
-  std::size_t split_long_edges(float limit, std::size_t cap, bool interpolate_normal, Eligible&& eligible);
+  void remember_face(std::uint32_t f, const Triangle& before);
+  //! Brings undo, the voxel hash, edit_faces_, scratch and stats up to split_record_ (after a split pass).
+  void absorb_splits();
   bool refine_under_brush();
   void weigh_displacement();
   void displace();
@@ -287,8 +275,9 @@ class Canvas {
   // Per-sample geometry scratch.
   std::vector<std::uint32_t> moved_;       // vertices displaced this sample
   std::vector<std::uint32_t> edit_faces_;  // faces rewritten or appended this sample
-  std::vector<EdgeEntry> edge_heap_;
-  std::vector<std::uint32_t> edge_faces_;
+  EdgeSplitRecord split_record_;
+  EdgeSplitScratch split_scratch_;
+  std::vector<std::uint32_t> region_vertices_;  // refinement's seeds
   std::vector<std::uint32_t> normal_vertices_;
   std::vector<std::uint32_t> ray_faces_;
   UndoHistory history_;
