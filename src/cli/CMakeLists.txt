@@ -19,6 +19,7 @@ function(scanpaint_cli_commands module)
   endif()
 endfunction()
 scanpaint_cli_commands(volume cmd_mesh_from_volume.cpp)
+scanpaint_cli_commands(atlas cmd_atlas.cpp)
 scanpaint_cli_commands(registration cmd_register.cpp)
 scanpaint_cli_commands(projector cmd_calibrate_projector.cpp)
 # `projector-view` renders (render/projector_view.h) with a registration.

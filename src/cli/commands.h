@@ -12,6 +12,10 @@ void add_convert_command(CLI::App& app);
 //! `mesh-from-volume IN --iso V -o OUT`: the isosurface of a CT or MRI volume.
 void add_mesh_from_volume_command(CLI::App& app);
 #endif
+#ifdef SCANPAINT_HAVE_ATLAS
+//! `atlas IN OUT --texel-size S`: an automatic UV atlas and the colour baked into its texture.
+void add_atlas_command(CLI::App& app);
+#endif
 #ifdef SCANPAINT_HAVE_RENDER
 void add_render_command(CLI::App& app);
 #endif

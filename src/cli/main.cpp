@@ -16,6 +16,9 @@ int main(int argc, char** argv) {
 #ifdef SCANPAINT_HAVE_VOLUME
   scanpaint::cli::add_mesh_from_volume_command(app);
 #endif
+#ifdef SCANPAINT_HAVE_ATLAS
+  scanpaint::cli::add_atlas_command(app);
+#endif
 #ifdef SCANPAINT_HAVE_RENDER
   scanpaint::cli::add_render_command(app);
 #endif
