@@ -1,6 +1,12 @@
 # Helpers that give every scanpaint target the same language level, warnings and sanitizer flags,
 # set per target rather than through global CMAKE_CXX_FLAGS.
 
+# The include rules: at the end of the top-level CMakeLists.txt, when every target and every link exists (some
+# are added late, e.g. render's projector), each target's include path becomes its own tree of the modules it
+# may include (cmake/ScanpaintIncludeRules.cmake).
+include(${CMAKE_CURRENT_LIST_DIR}/ScanpaintIncludeRules.cmake)
+cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL scanpaint_enforce_include_rules)
+
 # The standard, Eigen and (for tests) GoogleTest headers that most files include, precompiled once per target
 # when SCANPAINT_PCH is on: parsing them was about half of every compile.
 set(SCANPAINT_PCH_HEADERS
@@ -60,7 +66,12 @@ function(scanpaint_add_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(scanpaint_${name} STATIC ${ARG_SOURCES})
   add_library(scanpaint::${name} ALIAS scanpaint_${name})
-  target_include_directories(scanpaint_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  # No include directory here: scanpaint_enforce_include_rules() gives each target its own tree of the modules
+  # it may include (cmake/ScanpaintIncludeRules.cmake).
+  # Its module is the folder under src/ it is defined in (two libraries of one folder share its headers).
+  file(RELATIVE_PATH module_dir ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+  string(REGEX MATCH "^[^/]+" module "${module_dir}")
+  set_target_properties(scanpaint_${name} PROPERTIES SCANPAINT_MODULE ${module})
   target_link_libraries(scanpaint_${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
   scanpaint_target_defaults(scanpaint_${name})
   scanpaint_precompile_headers(scanpaint_${name})

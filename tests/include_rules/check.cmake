@@ -1,0 +1,27 @@
+# Compiles one file with a target's include path (-fsyntax-only) and checks the outcome:
+#   cmake -D CXX=... -D INCLUDES="a|b|..." -D SOURCE=file.cpp -D EXPECT=pass|fail [-D MISSING=header] -P check.cmake
+# EXPECT=fail passes only when the compiler fails for the reason given: MISSING, the forbidden header, not found.
+string(REPLACE "|" ";" include_dirs "${INCLUDES}")
+set(flags -std=c++20 -fsyntax-only)
+foreach(dir IN LISTS include_dirs)
+  list(APPEND flags -I${dir})
+endforeach()
+execute_process(COMMAND ${CXX} ${flags} ${SOURCE} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+get_filename_component(name ${SOURCE} NAME)
+if(EXPECT STREQUAL "pass")
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "${name} should compile with this include path, and did not:\n${err}")
+  endif()
+  message(STATUS "${name}: compiles, as it must")
+else()
+  if(rc EQUAL 0)
+    message(FATAL_ERROR "${name} compiled: the include of ${MISSING} should have failed (include rules not enforced)")
+  endif()
+  # GCC: "paint/canvas.h: No such file or directory"; clang: "'paint/canvas.h' file not found".
+  string(FIND "${err}" "${MISSING}: No such file" gcc_at)
+  string(FIND "${err}" "'${MISSING}' file not found" clang_at)
+  if(gcc_at EQUAL -1 AND clang_at EQUAL -1)
+    message(FATAL_ERROR "${name} failed to compile, but not because ${MISSING} was not found:\n${err}")
+  endif()
+  message(STATUS "${name}: ${MISSING} not found, as it must be")
+endif()
