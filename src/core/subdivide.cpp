@@ -4,7 +4,9 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <limits>
 #include <string>
+#include <unordered_map>
 
 #include "core/errors.h"
 
@@ -13,6 +15,43 @@ namespace {
 
 std::uint8_t mean_byte(std::uint8_t a, std::uint8_t b) {
   return static_cast<std::uint8_t>((static_cast<unsigned>(a) + b + 1u) / 2u);
+}
+
+// Texture coordinates follow the faces: the new corner on edge (a, b) of a face gets the mean of that
+// face's UVs at a and b, one new UV per distinct UV pair, so faces that share the edge with the same UVs
+// share the new one and the two sides of a seam each get their own. New UVs come after the existing ones,
+// in face order; the four children of a face keep its texture.
+void subdivide_texture_coordinates(const Mesh& mesh, Mesh& out) {
+  out.textures = mesh.textures;
+  if (!mesh.face_textures.empty()) {
+    out.face_textures.resize(4 * mesh.face_textures.size());
+    for (std::size_t f = 0; f < mesh.face_textures.size(); ++f)
+      std::fill_n(out.face_textures.begin() + static_cast<std::ptrdiff_t>(4 * f), 4, mesh.face_textures[f]);
+  }
+  if (!mesh.has_uvs()) return;
+  out.uvs = mesh.uvs;
+  out.uv_triangles.resize(4 * mesh.uv_triangles.size());
+  std::unordered_map<std::uint64_t, std::uint32_t> midpoint;
+  midpoint.reserve(mesh.uv_triangles.size() * 2);
+  const auto mid = [&](std::uint32_t a, std::uint32_t b) -> std::uint32_t {
+    if (a == b) return a;
+    const std::uint64_t key = (std::uint64_t{std::min(a, b)} << 32) | std::max(a, b);
+    const auto [it, inserted] = midpoint.try_emplace(key, static_cast<std::uint32_t>(out.uvs.size()));
+    if (inserted) {
+      if (out.uvs.size() == std::numeric_limits<std::uint32_t>::max())
+        throw ResourceLimit("subdivision would give more than 2^32 - 1 texture coordinates");
+      out.uvs.push_back(0.5f * (mesh.uvs[a] + mesh.uvs[b]));
+    }
+    return it->second;
+  };
+  for (std::size_t f = 0; f < mesh.uv_triangles.size(); ++f) {
+    const auto [a, b, c] = mesh.uv_triangles[f];
+    const std::uint32_t ab = mid(a, b), bc = mid(b, c), ca = mid(c, a);
+    out.uv_triangles[4 * f + 0] = {a, ab, ca};
+    out.uv_triangles[4 * f + 1] = {ab, b, bc};
+    out.uv_triangles[4 * f + 2] = {ca, bc, c};
+    out.uv_triangles[4 * f + 3] = {ab, bc, ca};
+  }
 }
 
 }  // namespace
@@ -88,6 +127,7 @@ Mesh subdivide_midpoint(const Mesh& mesh, const Topology& topology) {
                         out.triangles[4 * f + 3] = {ab, bc, ca};
                       }
                     });
+  subdivide_texture_coordinates(mesh, out);
   if (mesh.has_normals()) compute_vertex_normals(out);
   return out;
 }

@@ -9,7 +9,9 @@
 namespace scanpaint {
 
 //! One level. Colours and lighting coefficients of a new vertex are the mean of its edge's two endpoints
-//! (rounded); normals, when present, are recomputed for the whole result.
+//! (rounded); normals, when present, are recomputed for the whole result. Texture coordinates are
+//! subdivided by corner (a new UV per side of a seam, the mean of the face's two corner UVs) and the
+//! children of a face keep its texture.
 Mesh subdivide_midpoint(const Mesh& mesh, const Topology& topology);
 //! `levels` levels (0 returns a copy). Throws ResourceLimit if the result would exceed 2^32 - 1 vertices or
 //! faces.

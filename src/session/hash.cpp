@@ -60,6 +60,17 @@ std::uint64_t mesh_hash(const Mesh& mesh) noexcept {
   h = hash_array(mesh.normals, h);
   h = hash_array(mesh.colors, h);
   h = hash_array(mesh.materials, h);
+  // Only for textured meshes, so that the hashes of meshes without texture coordinates stay as they were
+  // (journals written before texture coordinates existed still match their projects).
+  if (mesh.has_uvs() || !mesh.face_textures.empty() || mesh.has_textures()) {
+    h = hash_array(mesh.uvs, h);
+    h = hash_array(mesh.uv_triangles, h);
+    h = hash_array(mesh.face_textures, h);
+    for (const Texture& t : mesh.textures) {
+      h = hash_array(std::vector<char>(t.name.begin(), t.name.end()), h);
+      h = hash_array(t.texels, h ^ (static_cast<std::uint64_t>(t.width) << 32 | static_cast<std::uint32_t>(t.height)));
+    }
+  }
   return mix(h ^ static_cast<std::uint64_t>(mesh.units));
 }
 

@@ -253,6 +253,10 @@ void apply_arrays(ByteReader& in, Mesh& mesh) {
   take(mesh.normals, next.normals, mesh_arrays::normals);
   take(mesh.colors, next.colors, mesh_arrays::colors);
   take(mesh.materials, next.materials, mesh_arrays::materials);
+  take(mesh.uvs, next.uvs, mesh_arrays::texcoords);
+  take(mesh.uv_triangles, next.uv_triangles, mesh_arrays::texcoords);
+  take(mesh.face_textures, next.face_textures, mesh_arrays::texcoords);
+  take(mesh.textures, next.textures, mesh_arrays::textures);
   std::string why;
   try {
     next.validate();
@@ -869,7 +873,9 @@ void JournalWriter::append_resize(const Mesh& mesh, const paint::ChangeSet& chan
   // anything else (an array appeared or went away, a change set that does not list them) is journaled as
   // the whole mesh.
   const std::uint8_t arrays = present_arrays(mesh) & kDeltaArrays;
-  bool complete = (present_arrays(mesh) == arrays_) && mesh.vertex_count() < std::numeric_limits<std::uint32_t>::max();
+  // Resize records carry no texture coordinates yet: a textured mesh's topology change is journaled whole.
+  bool complete = (present_arrays(mesh) == arrays_) && mesh.vertex_count() < std::numeric_limits<std::uint32_t>::max() &&
+                  !(arrays_ & mesh_arrays::texcoords);
   if (complete) {
     std::size_t appended_vertices = 0, appended_faces = 0;
     for (const std::uint32_t v : changes.vertices) {

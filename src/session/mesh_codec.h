@@ -3,8 +3,12 @@
 // (snapshots after a topology change or when an attribute array appears). Internal to session/.
 //
 //   u64 vertex_count, u64 face_count, u8 arrays (bit 0 positions, 1 triangles, 2 normals, 3 colours,
-//   4 materials), u8 units, then each included array in that order: positions 12 B, triangles 12 B,
-//   normals 12 B, colours 4 B (RGBA), materials 2 B (specular, shininess) per entry.
+//   4 materials, 5 texture coordinates, 6 textures), u8 units, then each included array in that order:
+//   positions 12 B, triangles 12 B, normals 12 B, colours 4 B (RGBA), materials 2 B (specular, shininess)
+//   per entry; texture coordinates: u64 uv count, the UVs (8 B each), uv_triangles (12 B per face), u8 1
+//   when face_textures follow (2 B per face) else 0; textures: u32 count, then per texture u32 name bytes,
+//   the name, u32 width, u32 height, the texels (4 B RGBA each, row 0 at the top).
+//   Data written before bits 5 and 6 existed decodes as it did.
 
 #include <cstdint>
 #include <optional>
@@ -20,7 +24,10 @@ inline constexpr std::uint8_t triangles = 1u << 1;
 inline constexpr std::uint8_t normals = 1u << 2;
 inline constexpr std::uint8_t colors = 1u << 3;
 inline constexpr std::uint8_t materials = 1u << 4;
-inline constexpr std::uint8_t all = 0x1F;
+//! Mesh::uvs, uv_triangles and face_textures, as one array (present when any is).
+inline constexpr std::uint8_t texcoords = 1u << 5;
+inline constexpr std::uint8_t textures = 1u << 6;
+inline constexpr std::uint8_t all = 0x7F;
 }  // namespace mesh_arrays
 
 //! The arrays the mesh has (positions and triangles always).

@@ -436,7 +436,9 @@ Project new_project(const std::filesystem::path& mesh_path) {
   p.mesh_source = std::filesystem::absolute(mesh_path);
   p.mesh_source_bytes = file.bytes().size();
   p.mesh_source_hash = hash64(file.bytes().data(), file.bytes().size());
-  p.mesh = read_mesh_from_memory(file.bytes(), format, mesh_path);
+  ReadOptions options;  // the images and MTL files a textured mesh names are beside it
+  options.external_files = mesh_path.parent_path().empty() ? std::filesystem::path(".") : mesh_path.parent_path();
+  p.mesh = read_mesh_from_memory(file.bytes(), format, mesh_path, options);
   check_mesh_fits(p.mesh.vertex_count(), p.mesh.face_count(), mesh_path.string());
   return p;
 }

@@ -6,6 +6,7 @@
 
 #include "core/errors.h"
 #include "support/test_meshes.h"
+#include "support/textured_meshes.h"
 
 namespace scanpaint {
 namespace {
@@ -75,6 +76,48 @@ TEST(Subdivide, AreaIsPreservedOnFlatMesh) {
 }
 
 TEST(Subdivide, NegativeLevelsRejected) { EXPECT_THROW(subdivide_midpoint(test::tetrahedron(), -1), InvalidInput); }
+
+}  // namespace
+}  // namespace scanpaint
+
+namespace scanpaint {
+namespace {
+
+// Each child corner's UV is the parent face's UVs interpolated at the child corner's barycentric
+// coordinates (corners, then edge midpoints), as its position is; seams get a UV per side.
+TEST(SubdivideTextured, UvsFollowEachFaceAndSeamsKeepBothSides) {
+  const Mesh cube = test::textured_cube();
+  const Mesh out = subdivide_midpoint(cube, 1);
+  ASSERT_NO_THROW(out.validate());
+  ASSERT_EQ(out.vertex_count(), 8u + 18u);
+  ASSERT_EQ(out.uv_triangles.size(), 4 * cube.face_count());
+  // Six separate squares of the atlas share no UV: each brings its 4 edges and its diagonal.
+  EXPECT_EQ(out.uvs.size(), cube.uvs.size() + 6 * 5);
+  const Vec3f bary[6] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {0.5f, 0.5f, 0}, {0, 0.5f, 0.5f}, {0.5f, 0, 0.5f}};
+  // Child corners as (corner index into bary): a=0 b=1 c=2 ab=3 bc=4 ca=5.
+  const int children[4][3] = {{0, 3, 5}, {3, 1, 4}, {5, 4, 2}, {3, 4, 5}};
+  for (std::size_t f = 0; f < cube.face_count(); ++f) {
+    for (int child = 0; child < 4; ++child) {
+      const std::size_t g = 4 * f + static_cast<std::size_t>(child);
+      EXPECT_EQ(out.face_texture(g), cube.face_texture(f));
+      for (std::size_t k = 0; k < 3; ++k) {
+        const Vec3f& w = bary[children[child][k]];
+        Vec2f uv = Vec2f::Zero();
+        Vec3f p = Vec3f::Zero();
+        for (std::size_t j = 0; j < 3; ++j) {
+          uv += w[static_cast<int>(j)] * test::corner_uv(cube, f, j);
+          p += w[static_cast<int>(j)] * cube.positions[cube.triangles[f][j]];
+        }
+        EXPECT_LT((test::corner_uv(out, g, k) - uv).norm(), 1e-6f) << "face " << f << " child " << child;
+        EXPECT_LT((out.positions[out.triangles[g][k]] - p).norm(), 1e-6f);
+      }
+    }
+  }
+  // The vertex on edge (0, 1) is shared by two faces of different squares: one vertex, two UVs.
+  const Mesh twice = subdivide_midpoint(cube, 2);
+  ASSERT_NO_THROW(twice.validate());
+  EXPECT_EQ(twice.textures.size(), 2u);
+}
 
 }  // namespace
 }  // namespace scanpaint

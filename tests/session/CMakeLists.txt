@@ -9,6 +9,7 @@ scanpaint_add_test(session
     paint_soak_test.cpp
     project_test.cpp
     session_test.cpp
+    textured_session_test.cpp
   DEPS scanpaint::session scanpaint::io
   OPTIMIZED)  # the paint soak's harness (fuzz/paint_soak.h) does its work in this runner's own code
 target_include_directories(test_session PRIVATE ${PROJECT_SOURCE_DIR})  # fuzz/checksums.h, fuzz/session_mesh.h

@@ -51,6 +51,14 @@ inline ::testing::AssertionResult identical(const Mesh& a, const Mesh& b) {
   if (!same_bytes(a.colors, b.colors)) return ::testing::AssertionFailure() << "colours differ";
   if (!same_bytes(a.materials, b.materials)) return ::testing::AssertionFailure() << "materials differ";
   if (a.units != b.units) return ::testing::AssertionFailure() << "units differ";
+  if (!same_bytes(a.uvs, b.uvs)) return ::testing::AssertionFailure() << "texture coordinates differ";
+  if (!same_bytes(a.uv_triangles, b.uv_triangles)) return ::testing::AssertionFailure() << "uv_triangles differ";
+  if (!same_bytes(a.face_textures, b.face_textures)) return ::testing::AssertionFailure() << "face textures differ";
+  if (a.textures.size() != b.textures.size()) return ::testing::AssertionFailure() << "texture counts differ";
+  for (std::size_t t = 0; t < a.textures.size(); ++t)
+    if (a.textures[t].name != b.textures[t].name || a.textures[t].width != b.textures[t].width ||
+        a.textures[t].height != b.textures[t].height || !same_bytes(a.textures[t].texels, b.textures[t].texels))
+      return ::testing::AssertionFailure() << "texture " << t << " differs";
   return ::testing::AssertionSuccess();
 }
 
