@@ -49,14 +49,14 @@ void DemoSession::fail(const std::string& why) {
 }
 
 void DemoSession::start_scan() {
-  if (!painter_.has_mesh()) return fail("no mesh is open");
-  start_colors_ = painter_.mesh().colors;
-  start_materials_ = painter_.mesh().materials;
-  start_positions_ = painter_.mesh().positions;
-  painter_.wizard()->reset();
+  if (!painter_.document().has_mesh()) return fail("no mesh is open");
+  start_colors_ = painter_.document().mesh().colors;
+  start_materials_ = painter_.document().mesh().materials;
+  start_positions_ = painter_.document().mesh().positions;
+  painter_.document().wizard()->reset();
   // The stylus on station 1 and the object's sensor on station 2: registration samples and paint are taken
   // relative to the object, so that it can be moved after the registration.
-  if (!painter_.set_tracker_stations(1, 2)) return fail("cannot use stations 1 and 2");
+  if (!painter_.stylus().set_tracker_stations(1, 2)) return fail("cannot use stations 1 and 2");
   TrackerSettings settings;
   settings.kind = TrackerKind::virtual_fastrak;
   settings.seed = options_.seed;
@@ -66,13 +66,13 @@ void DemoSession::start_scan() {
   // The two stations share the device's rate: one stylus sample per point.
   settings.script.scan_point_s = 2.0 / settings.rate_hz;
   try {
-    tracker_.start(settings, &painter_.mesh());
+    tracker_.start(settings, &painter_.document().mesh());
   } catch (const std::exception& e) {
     return fail(std::string("cannot start the virtual Fastrak: ") + e.what());
   }
   script_end_seen_.reset();
-  painter_.tracker_units = tracker_.units();
-  painter_.tracker_painting = false;
+  painter_.document().tracker_units = tracker_.units();
+  painter_.stylus().tracker_painting = false;
   phase_ = Phase::scanning;
   phase_started_ = std::chrono::steady_clock::now();
   status_ = "collecting samples with the virtual stylus";
@@ -80,15 +80,15 @@ void DemoSession::start_scan() {
 }
 
 void DemoSession::register_samples() {
-  RegistrationWizard& wizard = *painter_.wizard();
+  RegistrationWizard& wizard = *painter_.document().wizard();
   report_.registration_samples = wizard.samples().size();
   const double inches_per_unit = tracker_.virtual_inches_per_mesh_unit().value_or(1.0);
-  if (!painter_.wizard_auto(1.0 / inches_per_unit)) return fail("automatic registration failed");
+  if (!painter_.document().wizard_auto(1.0 / inches_per_unit)) return fail("automatic registration failed");
   report_.registration = wizard.record();
   // Compare with the placement the virtual Fastrak hid.
   const Similarity truth = tracker_.virtual_world()->mesh_from_tracker();
   const Similarity estimate = wizard.mesh_from_tracker();
-  const Aabb box = bounds(painter_.mesh());
+  const Aabb box = bounds(painter_.document().mesh());
   double worst = 0;
   for (int i = 0; i < 8; ++i) {
     const Vec3d corner((i & 1 ? box.max : box.min).x(), (i & 2 ? box.max : box.min).y(),
@@ -105,7 +105,7 @@ void DemoSession::register_samples() {
 }
 
 std::vector<DemoSession::Stroke> DemoSession::plan_strokes() const {
-  const Mesh& mesh = painter_.mesh();
+  const Mesh& mesh = painter_.document().mesh();
   const Aabb box = bounds(mesh);
   const float diagonal = box.diagonal();
   const float r = diagonal / 45;
@@ -227,12 +227,12 @@ void DemoSession::start_strokes() {
   move.shift_in = Eigen::Vector3d(2.0, -1.5, 1.0);
   settings.world.scripted_move = move;
   try {
-    tracker_.start(settings, &painter_.mesh());
+    tracker_.start(settings, &painter_.document().mesh());
   } catch (const std::exception& e) {
     return fail(std::string("cannot restart the virtual Fastrak: ") + e.what());
   }
   script_end_seen_.reset();
-  painter_.tracker_painting = true;
+  painter_.stylus().tracker_painting = true;
   stroke_index_ = -1;
   was_pressed_ = false;
   phase_ = Phase::painting;
@@ -248,7 +248,7 @@ void DemoSession::feed(std::span<const tracking::PoseSample> samples) {
         stroke_index_ + 1 < static_cast<int>(strokes_.size())) {
       ++stroke_index_;
       const auto k = static_cast<std::size_t>(stroke_index_);
-      painter_.set_brush(strokes_[k].brush);
+      painter_.brushes().set_brush(strokes_[k].brush);
       report_.strokes.push_back(strokes_[k].name);
       status_ = "painting with the " + strokes_[k].name;
       if (k >= move_before_) status_ += " on the moved object";
@@ -259,7 +259,7 @@ void DemoSession::feed(std::span<const tracking::PoseSample> samples) {
       status_ = "moving the object (a turn and a shift): its sensor on station 2 keeps the registration";
     }
     if (s.station == 1) was_pressed_ = s.pressed;
-    painter_.tracker_samples(std::span<const tracking::PoseSample>(&s, 1));
+    painter_.stylus().tracker_samples(std::span<const tracking::PoseSample>(&s, 1));
     last_fed_received_ = std::max(last_fed_received_, s.received);
   }
 }
@@ -277,7 +277,7 @@ void DemoSession::record_truth() {
   if (!world || stroke_starts_s_.size() != strokes_.size() + 1) return;
   // The placement the registration found (the object had not moved during the scan).
   const Similarity before_move = world->mesh_from_tracker();
-  const Aabb box = bounds(painter_.mesh());
+  const Aabb box = bounds(painter_.document().mesh());
   const Eigen::Vector3d centre = (0.5 * (box.min + box.max)).cast<double>();
   const Similarity start = world->tracker_from_mesh(0.0), end = world->tracker_from_mesh(world->script_duration_s());
   report_.object_turn_deg = start.rotation.angularDistance(end.rotation) * 180.0 / std::numbers::pi;
@@ -311,26 +311,26 @@ void DemoSession::record_truth() {
 void DemoSession::mouse_stroke_step() {
   // A mouse stroke across the middle of the view from the side (+x), like a user without a tracker.
   constexpr int kSteps = 30;
-  const int w = painter_.viewport_width(), h = painter_.viewport_height();
+  const int w = painter_.view().width, h = painter_.view().height;
   if (mouse_step_ == 0) {
-    painter_.camera().azimuth_deg = 90;
-    painter_.camera().elevation_deg = 10;
-    painter_.end_stroke();
+    painter_.view().camera.azimuth_deg = 90;
+    painter_.view().camera.elevation_deg = 10;
+    painter_.document().end_stroke();
     paint::Brush b =
-        solid_brush(paint::BrushShapeKind::sphere, bounds(painter_.mesh()).diagonal() / 40, {20, 20, 20, 255});
-    painter_.set_brush(b);
+        solid_brush(paint::BrushShapeKind::sphere, bounds(painter_.document().mesh()).diagonal() / 40, {20, 20, 20, 255});
+    painter_.brushes().set_brush(b);
     report_.strokes.push_back("mouse sphere");
   }
   const float x = w * (0.35f + 0.3f * static_cast<float>(mouse_step_) / kSteps);
   const float y = h * 0.5f;
   if (mouse_step_ == 0) {
-    painter_.mouse_move(x, y);
-    painter_.mouse_button(MouseButton::left, true, x, y, 0);
+    painter_.tools().mouse_move(x, y);
+    painter_.tools().mouse_button(MouseButton::left, true, x, y, 0);
   } else {
-    painter_.mouse_move(x, y);
+    painter_.tools().mouse_move(x, y);
   }
   if (++mouse_step_ > kSteps) {
-    painter_.mouse_button(MouseButton::left, false, x, y, 0);
+    painter_.tools().mouse_button(MouseButton::left, false, x, y, 0);
     phase_ = Phase::finished;
     status_ = "done: the stylus and the mouse are yours";
     painter_.messages().info("demo: " + status_);
@@ -366,7 +366,7 @@ bool DemoSession::step() {
       if (tracker_.status() == tracking::SourceStatus::failed) return fail(tracker_.status_line()), false;
       if (fed_whole_script() && !was_pressed_) {
         record_truth();
-        painter_.end_stroke();
+        painter_.document().end_stroke();
         phase_ = Phase::mouse;
       } else if (phase_s > 180) {
         fail("the strokes did not finish in 3 minutes");
@@ -380,8 +380,8 @@ bool DemoSession::step() {
       return false;
   }
   if (phase_ == Phase::finished || phase_ == Phase::failed) {
-    report_.samples_painted = painter_.total_samples_painted();
-    const Mesh& mesh = painter_.mesh();
+    report_.samples_painted = painter_.document().total_samples_painted();
+    const Mesh& mesh = painter_.document().mesh();
     report_.vertices_painted = 0;
     report_.vertices_added = mesh.vertex_count() - std::min(mesh.vertex_count(), start_positions_.size());
     report_.vertices_moved = 0;
@@ -453,14 +453,14 @@ DemoReport run_headless_demo(const DemoOptions& options, std::ostream& out) {
     out << "no headless OpenGL (" << headless.unavailable << "): painting without renders\n";
   }
   Painter painter(*renderer);
-  painter.set_viewport(options.width, options.height);
+  painter.view().set_viewport(options.width, options.height);
   // A fresh project each run, in the output directory (made once the mesh has been read).
   const std::filesystem::path project = demo_project_path(options);
-  if (!painter.create_project(options.mesh, project))
+  if (!painter.document().create_project(options.mesh, project))
     throw IoError(options.mesh, painter.messages().last_error()->text);
   TrackerSession tracker;
   DemoSession demo(painter, tracker, options);
-  out << "demo: " << options.mesh.string() << ", " << painter.mesh().vertex_count() << " vertices\n";
+  out << "demo: " << options.mesh.string() << ", " << painter.document().mesh().vertex_count() << " vertices\n";
   std::string last_status;
   while (demo.step()) {
     if (demo.status() != last_status) {
@@ -479,10 +479,10 @@ DemoReport run_headless_demo(const DemoOptions& options, std::ostream& out) {
   const std::string stem = options.mesh.stem().string() + "-painted";
   for (const char* ext : {".ply", ".glb"}) {
     const auto path = options.output_dir / (stem + ext);
-    if (!painter.export_mesh(path)) throw IoError(path, painter.messages().last_error()->text);
+    if (!painter.document().export_mesh(path)) throw IoError(path, painter.messages().last_error()->text);
     report.files.push_back(path);
   }
-  if (!painter.save()) throw IoError(project, painter.messages().last_error()->text);
+  if (!painter.document().save()) throw IoError(project, painter.messages().last_error()->text);
   report.files.push_back(project);
   if (context) {
     render::SnapshotOptions snapshot;
@@ -494,7 +494,7 @@ DemoReport run_headless_demo(const DemoOptions& options, std::ostream& out) {
       char name[32];
       std::snprintf(name, sizeof name, "-az%03d.png", 90 * i);
       const auto path = options.output_dir / (stem + name);
-      render::write_png(render::render_snapshot(*renderer, painter.mesh(), snapshot), path);
+      render::write_png(render::render_snapshot(*renderer, painter.document().mesh(), snapshot), path);
       report.files.push_back(path);
     }
   }

@@ -97,7 +97,7 @@ bool Gui::draw_source_controls(Painter& painter, BrushSettings& s, float diagona
     case SourceKind::volume_texture: {
       ImGui::TextWrapped("volume: %s", s.volume ? s.volume_options.path.filename().string().c_str() : "(none loaded)");
       if (s.volume) ImGui::Text("%d x %d x %d voxels", s.volume->nx, s.volume->ny, s.volume->nz);
-      if (ImGui::Button("load volume file...")) open_dialog(DialogPurpose::volume_load, painter.path().parent_path());
+      if (ImGui::Button("load volume file...")) open_dialog(DialogPurpose::volume_load, painter.document().path().parent_path());
       changed |= size_slider("voxel size", &s.volume_options.scale, diagonal * 0.1f);
       changed |= vec3_input("voxel (0,0,0) at", s.volume_options.offset);
       changed |= wrap_combo("outside", s.volume_options.wrap);
@@ -108,11 +108,14 @@ bool Gui::draw_source_controls(Painter& painter, BrushSettings& s, float diagona
       ImGui::TextWrapped("image: %s", s.image ? s.image_options.path.filename().string().c_str() : "(none loaded)");
       if (s.image) ImGui::Text("%d x %d pixels", s.image->width, s.image->height);
       if (ImGui::Button("load image (PNG, JPEG)..."))
-        open_dialog(DialogPurpose::image_load, painter.path().parent_path());
+        open_dialog(DialogPurpose::image_load, painter.document().path().parent_path());
       changed |= vec3_input("plane centre", plane.origin);
       const Eigen::Matrix3f r = plane.rotation.normalized().toRotationMatrix();
       Vec3f normal = r.col(2), up = r.col(1);
-      const bool turned = vec3_input("plane normal", normal) | vec3_input("image up", up);
+      // Both inputs are drawn every frame, so neither call may be skipped by short-circuiting.
+      const bool normal_changed = vec3_input("plane normal", normal);
+      const bool up_changed = vec3_input("image up", up);
+      const bool turned = normal_changed || up_changed;
       if (turned) {
         try {
           plane.rotation = plane_rotation(normal, up);
@@ -124,12 +127,12 @@ bool Gui::draw_source_controls(Painter& painter, BrushSettings& s, float diagona
       changed |= size_slider("width", &plane.width, diagonal);
       changed |= size_slider("height", &plane.height, diagonal);
       changed |= wrap_combo("outside", s.image_options.wrap);
-      bool tool = painter.tool() == Tool::plane;
-      if (ImGui::Checkbox("plane tool", &tool)) painter.set_tool(tool ? Tool::plane : Tool::paint);
+      bool tool = painter.tools().tool() == Tool::plane;
+      if (ImGui::Checkbox("plane tool", &tool)) painter.tools().set_tool(tool ? Tool::plane : Tool::paint);
       ImGui::TextDisabled("drag: move, Shift: turn, Ctrl or wheel: scale;\nP or Alt+click: place it under the cursor");
       if (ImGui::Button("place at the view centre"))
-        painter.place_plane_at(0.5f * static_cast<float>(painter.viewport_width()),
-                               0.5f * static_cast<float>(painter.viewport_height()));
+        painter.tools().place_plane_at(0.5f * static_cast<float>(painter.view().width),
+                               0.5f * static_cast<float>(painter.view().height));
       break;
     }
   }
@@ -150,14 +153,10 @@ void Gui::open_dialog(DialogPurpose purpose, const std::filesystem::path& start,
 }
 
 void Gui::open_mesh_dialog(const Painter& painter) {
-  open_dialog(DialogPurpose::open_mesh, painter.path().parent_path());
+  open_dialog(DialogPurpose::open_mesh, painter.document().path().parent_path());
 }
 
 void Gui::draw(Painter& painter, TrackerSession& tracker) {
-  if (painter.open_dialog_requested) {
-    painter.open_dialog_requested = false;
-    open_mesh_dialog(painter);
-  }
   sync_tracker_settings(painter);
   draw_menu(painter);
   draw_brush_panel(painter);
@@ -166,16 +165,16 @@ void Gui::draw(Painter& painter, TrackerSession& tracker) {
   draw_stats(painter, tracker);
   draw_messages(painter);
   draw_file_dialog(painter);
-  if (auto mesh = volume_dialog_.draw(painter.messages())) painter.pending_open = *mesh;
+  if (auto mesh = volume_dialog_.draw(painter.messages())) painter.commands().push(OpenFileCommand{*mesh});
   draw_recovery(painter);
 }
 
 void Gui::sync_tracker_settings(const Painter& painter) {
   // A newly opened project brings its tracker settings to the panel (only its stations when it has no
   // source yet: the panel keeps the device it shows).
-  if (painter.document_generation() == tracker_settings_generation_) return;
-  tracker_settings_generation_ = painter.document_generation();
-  const session::TrackerSettings* project = painter.project_tracker();
+  if (painter.document().generation() == tracker_settings_generation_) return;
+  tracker_settings_generation_ = painter.document().generation();
+  const session::TrackerSettings* project = painter.document().project_tracker();
   if (!project) return;
   if (project->source != "none") {
     tracker_settings = from_project_settings(*project);
@@ -187,7 +186,7 @@ void Gui::sync_tracker_settings(const Painter& painter) {
 
 void Gui::choose_tracker_stations(Painter& painter, int stylus, std::optional<int> reference) {
   // The painter keeps the choice in the project too.
-  if (!painter.set_tracker_stations(stylus, reference)) return;  // it said why
+  if (!painter.stylus().set_tracker_stations(stylus, reference)) return;  // it said why
   tracker_settings.stylus_station = stylus;
   tracker_settings.reference_station = reference;
   painter.messages().info("tracker: stylus on station " + std::to_string(stylus) +
@@ -197,8 +196,8 @@ void Gui::choose_tracker_stations(Painter& painter, int stylus, std::optional<in
 
 void Gui::draw_station_choice(Painter& painter, const TrackerSession& tracker) {
   // The painter's stations are the truth (a project sets them on opening); the panel shows them.
-  const int stylus = painter.live_path().config().stylus_station;
-  const std::optional<int> reference = painter.live_path().config().reference_station;
+  const int stylus = painter.stylus().live_path().config().stylus_station;
+  const std::optional<int> reference = painter.stylus().live_path().config().reference_station;
   constexpr int kStations = 4;  // a Fastrak's; other sources map their sensors onto the same two roles
   ImGui::Text("stylus station   ");
   for (int i = 1; i <= kStations; ++i) {
@@ -224,14 +223,14 @@ void Gui::draw_station_choice(Painter& painter, const TrackerSession& tracker) {
   }
   if (reference) {
     ImGui::TextDisabled("the object may be moved after registering");
-    if (painter.live_path().paused()) ImGui::TextColored(kWarningColor, "%s", painter.live_path().pause_message().c_str());
+    if (painter.stylus().live_path().paused()) ImGui::TextColored(kWarningColor, "%s", painter.stylus().live_path().pause_message().c_str());
   }
   if (tracker.running()) ImGui::TextDisabled("a running source reads new stations once restarted");
 }
 
 void Gui::draw_recovery(Painter& painter) {
-  const auto& offer = painter.recovery_offer();
-  if (!offer || painter.recovery_choice) return;
+  const auto& offer = painter.document().recovery_offer();
+  if (!offer || painter.commands().pending<RecoverCommand>()) return;
   if (!ImGui::IsPopupOpen("Recover unsaved painting?")) ImGui::OpenPopup("Recover unsaved painting?");
   if (!ImGui::BeginPopupModal("Recover unsaved painting?", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) return;
   ImGui::Text("%s", offer->project.string().c_str());
@@ -243,11 +242,11 @@ void Gui::draw_recovery(Painter& painter) {
   ImGui::PopTextWrapPos();
   const std::string replay = "Replay " + std::to_string(offer->journal.change_records) + " changes";
   if (ImGui::IsWindowAppearing()) ImGui::SetKeyboardFocusHere();
-  if (ImGui::Button(replay.c_str())) painter.recovery_choice = session::Recovery::replay;
+  if (ImGui::Button(replay.c_str())) painter.commands().push(RecoverCommand{session::Recovery::replay});
   ImGui::SetItemDefaultFocus();
   ImGui::SameLine();
-  if (ImGui::Button("Set aside")) painter.recovery_choice = session::Recovery::discard;
-  if (painter.recovery_choice) ImGui::CloseCurrentPopup();
+  if (ImGui::Button("Set aside")) painter.commands().push(RecoverCommand{session::Recovery::discard});
+  if (painter.commands().pending<RecoverCommand>()) ImGui::CloseCurrentPopup();
   ImGui::EndPopup();
 }
 
@@ -255,27 +254,27 @@ void Gui::draw_menu(Painter& painter) {
   if (!ImGui::BeginMainMenuBar()) return;
   if (ImGui::BeginMenu("File")) {
     if (ImGui::MenuItem("Open mesh or project...", "Ctrl+O")) open_mesh_dialog(painter);
-    if (ImGui::MenuItem("Save project", "Ctrl+S", false, painter.has_mesh())) painter.save();
-    if (ImGui::MenuItem("Export mesh (PLY, GLB)...", nullptr, false, painter.has_mesh()))
-      open_dialog(DialogPurpose::export_mesh, painter.path().parent_path(),
-                  painter.default_export_path().filename().string());
-    if (ImGui::MenuItem("Export for printing (3MF, VRML colour; STL)...", nullptr, false, painter.has_mesh()))
-      open_dialog(DialogPurpose::export_mesh, painter.path().parent_path(),
-                  painter.default_export_path().replace_extension(".3mf").filename().string());
+    if (ImGui::MenuItem("Save project", "Ctrl+S", false, painter.document().has_mesh())) painter.document().save();
+    if (ImGui::MenuItem("Export mesh (PLY, GLB)...", nullptr, false, painter.document().has_mesh()))
+      open_dialog(DialogPurpose::export_mesh, painter.document().path().parent_path(),
+                  painter.document().default_export_path().filename().string());
+    if (ImGui::MenuItem("Export for printing (3MF, VRML colour; STL)...", nullptr, false, painter.document().has_mesh()))
+      open_dialog(DialogPurpose::export_mesh, painter.document().path().parent_path(),
+                  painter.document().default_export_path().replace_extension(".3mf").filename().string());
     ImGui::Separator();
-    if (ImGui::MenuItem("Quit")) quit_requested = true;
+    if (ImGui::MenuItem("Quit")) painter.commands().push(QuitCommand{});
     ImGui::EndMenu();
   }
   if (ImGui::BeginMenu("Edit")) {
-    if (ImGui::MenuItem("Undo", "Ctrl+Z", false, painter.can_undo())) painter.undo();
-    if (ImGui::MenuItem("Redo", "Ctrl+Shift+Z", false, painter.can_redo())) painter.redo();
+    if (ImGui::MenuItem("Undo", "Ctrl+Z", false, painter.document().can_undo())) painter.document().undo();
+    if (ImGui::MenuItem("Redo", "Ctrl+Shift+Z", false, painter.document().can_redo())) painter.document().redo();
     ImGui::EndMenu();
   }
   if (ImGui::BeginMenu("View")) {
-    ImGui::MenuItem("Wireframe", "W", &painter.wireframe);
-    ImGui::MenuItem("Sensor samples", nullptr, &painter.show_samples);
-    ImGui::MenuItem("Brush volume", nullptr, &painter.show_brush);
-    if (ImGui::MenuItem("Frame the mesh", "F")) painter.frame_mesh();
+    ImGui::MenuItem("Wireframe", "W", &painter.view().wireframe);
+    ImGui::MenuItem("Sensor samples", nullptr, &painter.view().show_samples);
+    ImGui::MenuItem("Brush volume", nullptr, &painter.view().show_brush);
+    if (ImGui::MenuItem("Frame the mesh", "F")) painter.tools().frame_mesh();
     if (ImGui::BeginMenu("Up axis")) {
       for (const render::UpAxis axis : render::kAllUpAxes) {
         std::string label(render::up_axis_name(axis));
@@ -289,8 +288,8 @@ void Gui::draw_menu(Painter& painter) {
     }
     ImGui::EndMenu();
   }
-  ImGui::TextDisabled("%s%s", painter.has_mesh() ? painter.path().filename().string().c_str() : "no mesh",
-                      painter.modified() ? " (unsaved changes, journaled)" : "");
+  ImGui::TextDisabled("%s%s", painter.document().has_mesh() ? painter.document().path().filename().string().c_str() : "no mesh",
+                      painter.document().modified() ? " (unsaved changes, journaled)" : "");
   ImGui::EndMainMenuBar();
 }
 
@@ -358,13 +357,13 @@ void Gui::draw_brush_panel(Painter& painter) {
     ImGui::End();
     return;
   }
-  if (!painter.has_mesh()) {
+  if (!painter.document().has_mesh()) {
     ImGui::TextDisabled("Open a mesh to paint (File > Open, or drop a file here).");
     ImGui::End();
     return;
   }
-  const float diagonal = bounds(painter.mesh()).diagonal();
-  BrushSettings s = painter.brush_settings();
+  const float diagonal = bounds(painter.document().mesh()).diagonal();
+  BrushSettings s = painter.brushes().brush_settings();
   paint::Brush& b = s.brush;
   bool changed = false;
 
@@ -387,9 +386,9 @@ void Gui::draw_brush_panel(Painter& painter) {
   ImGui::TextDisabled("[ and ] change the size");
 
   changed |= draw_source_controls(painter, s, diagonal);
-  bool dropper = painter.tool() == Tool::eyedropper;
+  bool dropper = painter.tools().tool() == Tool::eyedropper;
   if (ImGui::Checkbox("eyedropper (or Alt + click)", &dropper))
-    painter.set_tool(dropper ? Tool::eyedropper : Tool::paint);
+    painter.tools().set_tool(dropper ? Tool::eyedropper : Tool::paint);
 
   int filter = static_cast<int>(b.filter.kind);
   changed |= ImGui::Combo("filter", &filter, "over\0blend\0distance\0");
@@ -435,9 +434,9 @@ void Gui::draw_brush_panel(Painter& painter) {
     s.displace = d;
   }
   changed |= draw_pressure_controls(s);
-  if (changed) painter.set_brush_settings(s);
-  if (!painter.brush_settings_error().empty())
-    ImGui::TextColored(kErrorColor, "%s", painter.brush_settings_error().c_str());
+  if (changed) painter.brushes().set_brush_settings(s);
+  if (!painter.brushes().brush_settings_error().empty())
+    ImGui::TextColored(kErrorColor, "%s", painter.brushes().brush_settings_error().c_str());
 
   ImGui::Separator();
   if (presets_diagonal_ != diagonal) {
@@ -452,18 +451,18 @@ void Gui::draw_brush_panel(Painter& painter) {
   ImGui::Text("presets");
   for (std::size_t i = 0; i < presets_.size(); ++i) {
     if (i % 2) ImGui::SameLine();
-    if (ImGui::Button(presets_[i].name.c_str(), ImVec2(140, 0))) painter.set_brush(presets_[i].brush);
+    if (ImGui::Button(presets_[i].name.c_str(), ImVec2(140, 0))) painter.brushes().set_brush(presets_[i].brush);
   }
-  if (ImGui::Button("load BRUSH.json")) open_dialog(DialogPurpose::brush_load, painter.path().parent_path());
+  if (ImGui::Button("load BRUSH.json")) open_dialog(DialogPurpose::brush_load, painter.document().path().parent_path());
   ImGui::SameLine();
   if (ImGui::Button("save BRUSH.json"))
-    open_dialog(DialogPurpose::brush_save, painter.path().parent_path(), "BRUSH.json");
+    open_dialog(DialogPurpose::brush_save, painter.document().path().parent_path(), "BRUSH.json");
 
   ImGui::Separator();
-  ImGui::SliderFloat("display scale", &painter.camera().display_scale, 0.05f, 4.0f, "%.2f",
+  ImGui::SliderFloat("display scale", &painter.view().camera.display_scale, 0.05f, 4.0f, "%.2f",
                      ImGuiSliderFlags_Logarithmic);
   ImGui::Text("mean edge on screen: %.2f px", painter.mean_edge_pixels());
-  ImGui::Checkbox("wireframe", &painter.wireframe);
+  ImGui::Checkbox("wireframe", &painter.view().wireframe);
   ImGui::End();
 }
 
@@ -501,7 +500,7 @@ void Gui::draw_tracker_panel(Painter& painter, TrackerSession& tracker) {
     case TrackerKind::replay:
       ImGui::InputText("POSES.csv", &s.replay_path);
       ImGui::SameLine();
-      if (ImGui::SmallButton("...")) open_dialog(DialogPurpose::replay, painter.path().parent_path());
+      if (ImGui::SmallButton("...")) open_dialog(DialogPurpose::replay, painter.document().path().parent_path());
       ImGui::InputDouble("speed", &s.replay_speed);
       ImGui::Checkbox("loop", &s.replay_loop);
       break;
@@ -516,14 +515,14 @@ void Gui::draw_tracker_panel(Painter& painter, TrackerSession& tracker) {
     if (ImGui::Button("start")) {
       try {
         // The source reads the stations the painter uses.
-        s.stylus_station = painter.live_path().config().stylus_station;
-        s.reference_station = painter.live_path().config().reference_station;
-        tracker.start(s, painter.has_mesh() ? &painter.mesh() : nullptr);
-        painter.tracker_units = tracker.units();
-        if (const session::TrackerSettings* project = painter.project_tracker()) {
+        s.stylus_station = painter.stylus().live_path().config().stylus_station;
+        s.reference_station = painter.stylus().live_path().config().reference_station;
+        tracker.start(s, painter.document().has_mesh() ? &painter.document().mesh() : nullptr);
+        painter.document().tracker_units = tracker.units();
+        if (const session::TrackerSettings* project = painter.document().project_tracker()) {
           session::TrackerSettings kept = to_project_settings(s, *project);
           kept.units = tracker.units();
-          painter.set_project_tracker(kept);
+          painter.document().set_project_tracker(kept);
         }
         painter.messages().info("tracker: " + tracker.status_line());
       } catch (const std::exception& e) {
@@ -537,7 +536,7 @@ void Gui::draw_tracker_panel(Painter& painter, TrackerSession& tracker) {
   if (!tracker.last_error().empty()) ImGui::TextColored(kErrorColor, "%s", tracker.last_error().c_str());
   ImGui::Text("rate %.0f Hz   age %.1f ms   latency %.1f ms", tracker.rate_hz(), tracker.sample_age_ms(),
               tracker.latency_ms());
-  ImGui::Checkbox("paint with the stylus button", &painter.tracker_painting);
+  ImGui::Checkbox("paint with the stylus button", &painter.stylus().tracker_painting);
   ImGui::InputText("record to", &record_path_);
   if (!tracker.recording()) {
     if (ImGui::Button("record") && tracker.running()) {
@@ -586,7 +585,7 @@ void Gui::draw_registration_panel(Painter& painter, TrackerSession& tracker) {
     ImGui::End();
     return;
   }
-  RegistrationWizard* wizard = painter.wizard();
+  RegistrationWizard* wizard = painter.document().wizard();
   if (!wizard) {
     ImGui::TextDisabled("Open a mesh first.");
     ImGui::End();
@@ -604,27 +603,27 @@ void Gui::draw_registration_panel(Painter& painter, TrackerSession& tracker) {
 
   ImGui::Separator();
   ImGui::TextDisabled("2. pairs");
-  bool picking = painter.tool() == Tool::pick_pair;
-  if (ImGui::Checkbox("click the mesh to pick", &picking)) painter.set_tool(picking ? Tool::pick_pair : Tool::paint);
+  bool picking = painter.tools().tool() == Tool::pick_pair;
+  if (ImGui::Checkbox("click the mesh to pick", &picking)) painter.tools().set_tool(picking ? Tool::pick_pair : Tool::paint);
   ImGui::Text("%zu pairs%s%s", wizard->pairs().size(), wizard->pending_mesh_point() ? ", mesh point waiting" : "",
               wizard->pending_tracker_point() ? ", stylus point waiting" : "");
   if (ImGui::SmallButton("remove last pair")) wizard->remove_last_pair();
 
   ImGui::Separator();
   ImGui::TextDisabled("3-5. align");
-  if (ImGui::Button("rough (scale, centroids)")) painter.wizard_rough();
+  if (ImGui::Button("rough (scale, centroids)")) painter.document().wizard_rough();
   ImGui::SameLine();
-  if (ImGui::Button("Horn")) painter.wizard_horn();
-  bool moving = painter.tool() == Tool::move_samples;
+  if (ImGui::Button("Horn")) painter.document().wizard_horn();
+  bool moving = painter.tools().tool() == Tool::move_samples;
   if (ImGui::Checkbox("drag samples (Shift: turn)", &moving))
-    painter.set_tool(moving ? Tool::move_samples : Tool::paint);
-  if (ImGui::Button("ICP")) painter.wizard_icp();
+    painter.tools().set_tool(moving ? Tool::move_samples : Tool::paint);
+  if (ImGui::Button("ICP")) painter.document().wizard_icp();
   ImGui::SameLine();
   if (ImGui::Button("Auto (no pairs)")) {
     std::optional<double> scale;
     if (object_size_in_ > 0) scale = 1.0 / object_size_in_;
     if (!scale && tracker.virtual_inches_per_mesh_unit()) scale = 1.0 / *tracker.virtual_inches_per_mesh_unit();
-    painter.wizard_auto(scale);
+    painter.document().wizard_auto(scale);
   }
   ImGui::InputFloat("in per mesh unit", &object_size_in_);
   ImGui::TextDisabled("for Auto when the mesh's units are unknown");
@@ -633,17 +632,17 @@ void Gui::draw_registration_panel(Painter& painter, TrackerSession& tracker) {
     ImGui::TextColored(kWarningColor, "%s", notice->headline.c_str());
     ImGui::TextWrapped("%s", notice->message.c_str());
     ImGui::TextWrapped("%s", notice->guidance.c_str());
-    if (ImGui::Button((notice->accept_label + "###accept_ambiguous").c_str())) painter.wizard_accept_ambiguous();
+    if (ImGui::Button((notice->accept_label + "###accept_ambiguous").c_str())) painter.document().wizard_accept_ambiguous();
   }
   if (const auto& r = wizard->record()) {
     ImGui::Text("%s: rms %.4g %s, inliers %.0f%%, %d iterations%s", r->method.c_str(), r->rms,
-                std::string(to_string(painter.tracker_units)).c_str(), 100 * r->inlier_fraction, r->iterations,
+                std::string(to_string(painter.document().tracker_units)).c_str(), 100 * r->inlier_fraction, r->iterations,
                 r->converged ? "" : " (not converged)");
   }
   ImGui::InputText("REG.json", &registration_path_);
-  if (ImGui::Button("save")) painter.wizard_save(registration_path_);
+  if (ImGui::Button("save")) painter.document().wizard_save(registration_path_);
   ImGui::SameLine();
-  if (ImGui::Button("load")) painter.wizard_load(registration_path_);
+  if (ImGui::Button("load")) painter.document().wizard_load(registration_path_);
   ImGui::End();
 }
 
@@ -662,9 +661,9 @@ void Gui::draw_stats(const Painter& painter, const TrackerSession& tracker) {
                 f.upload.ranges, f.upload.full ? " (whole mesh)" : "");
     ImGui::Text("%zu vertices changed by %zu samples", f.upload.vertices_touched, f.samples_painted);
     ImGui::Text("tracker %.0f Hz, sample age %.1f ms", tracker.rate_hz(), tracker.sample_age_ms());
-    if (painter.has_mesh())
-      ImGui::Text("%zu triangles, edge %.2f px", painter.mesh().face_count(), painter.mean_edge_pixels());
-    ImGui::Text("tool: %s", to_string(painter.tool()));
+    if (painter.document().has_mesh())
+      ImGui::Text("%zu triangles, edge %.2f px", painter.document().mesh().face_count(), painter.mean_edge_pixels());
+    ImGui::Text("tool: %s", to_string(painter.tools().tool()));
   }
   ImGui::End();
 }
@@ -744,7 +743,7 @@ void Gui::draw_file_dialog(Painter& painter) {
   ImGui::InputText("file", &dialog_name_);
   if (opening_mesh) {
     ImGui::Checkbox("weld vertices at equal positions (renumbers them; for GLB that splits corners)",
-                    &painter.weld_on_open);
+                    &painter.document().weld_on_open);
   }
   const bool accept = ImGui::Button("OK");
   ImGui::SameLine();
@@ -758,16 +757,16 @@ void Gui::draw_file_dialog(Painter& painter) {
       switch (dialog_purpose_) {
         case DialogPurpose::open_mesh:
           // A CT or MRI volume becomes a mesh first, in its dialog.
-          if (!open_if_volume(painter, chosen)) painter.pending_open = chosen;
+          if (!open_if_volume(painter, chosen)) painter.commands().push(OpenFileCommand{chosen});
           break;
         case DialogPurpose::export_mesh:
-          painter.export_mesh(chosen);
+          painter.document().export_mesh(chosen);
           break;
         case DialogPurpose::open_registration:
-          painter.wizard_load(chosen);
+          painter.document().wizard_load(chosen);
           break;
         case DialogPurpose::save_registration:
-          painter.wizard_save(chosen);
+          painter.document().wizard_save(chosen);
           break;
         case DialogPurpose::replay:
           tracker_settings.replay_path = chosen.string();
@@ -776,17 +775,17 @@ void Gui::draw_file_dialog(Painter& painter) {
           record_path_ = chosen.string();
           break;
         case DialogPurpose::brush_load:
-          if (!painter.has_mesh()) throw InvalidInput("open a mesh before loading a brush sized for it");
-          painter.set_brush(paint::read_brush_file(chosen, bounds(painter.mesh()).diagonal()));
+          if (!painter.document().has_mesh()) throw InvalidInput("open a mesh before loading a brush sized for it");
+          painter.brushes().set_brush(paint::read_brush_file(chosen, bounds(painter.document().mesh()).diagonal()));
           break;
         case DialogPurpose::volume_load:
-          painter.load_texture(SourceKind::volume_texture, chosen);
+          painter.brushes().load_texture(SourceKind::volume_texture, chosen);
           break;
         case DialogPurpose::image_load:
-          painter.load_texture(SourceKind::image_texture, chosen);
+          painter.brushes().load_texture(SourceKind::image_texture, chosen);
           break;
         case DialogPurpose::brush_save: {
-          const std::string json = paint::brush_to_json(painter.brush());
+          const std::string json = paint::brush_to_json(painter.brushes().brush());
           write_file_atomically(chosen, json);
           painter.messages().info("saved brush " + chosen.string());
           break;

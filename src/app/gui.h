@@ -1,7 +1,9 @@
 #pragma once
 // The Dear ImGui panels: menu, brush, tracker, registration wizard, stats overlay, messages and a file
-// dialog. Each control calls a Painter or TrackerSession action; nothing here decides anything the tests
-// would need to see. Needs a current ImGui context between NewFrame() and Render().
+// dialog. Each control calls an action of one of the painter's pieces (document, brushes, tools, stylus) or
+// of the TrackerSession, or queues a command for the window (Painter::commands: open a file, recover,
+// quit); nothing here decides anything the tests would need to see. Needs a current ImGui context between
+// NewFrame() and Render().
 
 #include <filesystem>
 #include <optional>
@@ -35,10 +37,8 @@ class Gui {
   //! For a path to open (chosen, dropped or given on the command line): a CT or MRI volume (a volume file, a
   //! DICOM folder or one of its .dcm slices) starts the volume dialog, which makes the mesh, and returns
   //! true (also when the volume cannot be read: the error goes to the painter's messages); anything else is
-  //! left to Painter::open (false).
+  //! left to Document::open (false).
   bool open_if_volume(Painter& painter, const std::filesystem::path& path);
-  //! Set when the user chose File → Quit.
-  bool quit_requested = false;
   TrackerSettings tracker_settings;
 
  private:

@@ -197,33 +197,33 @@ bool play_command(Painter& painter, const ScriptCommand& c) {
   using Kind = ScriptCommand::Kind;
   switch (c.kind) {
     case Kind::move:
-      painter.mouse_move(c.x, c.y);
+      painter.tools().mouse_move(c.x, c.y);
       return true;
     case Kind::press:
-      painter.mouse_button(c.button, true, c.x, c.y, c.modifiers);
+      painter.tools().mouse_button(c.button, true, c.x, c.y, c.modifiers);
       return true;
     case Kind::release:
-      painter.mouse_button(c.button, false, c.x, c.y, c.modifiers);
+      painter.tools().mouse_button(c.button, false, c.x, c.y, c.modifiers);
       return true;
     case Kind::key:
-      painter.key(c.key, c.modifiers);
+      painter.tools().key(c.key, c.modifiers);
       return true;
     case Kind::scroll:
-      painter.scroll(c.steps);
+      painter.tools().scroll(c.steps);
       return true;
     case Kind::save:
-      return painter.export_mesh(c.path);
+      return painter.document().export_mesh(c.path);
     case Kind::stats:
       return painter.write_frame_stats(c.path);
     case Kind::registration:
-      return c.path.empty() ? painter.set_registration(Similarity{}) : painter.wizard_load(c.path);
+      return c.path.empty() ? painter.document().set_registration(Similarity{}) : painter.document().wizard_load(c.path);
     case Kind::tracker: {
-      if (!painter.wizard() || !painter.wizard()->has_alignment()) {
+      if (!painter.document().wizard() || !painter.document().wizard()->has_alignment()) {
         painter.messages().error("tracker: no registration (script 'registration identity' or 'registration PATH')");
         return false;
       }
       if (const auto sample = painter.tracker_sample_at(c.x, c.y, c.pressed))
-        painter.tracker_samples(std::span<const tracking::PoseSample>(&*sample, 1));
+        painter.stylus().tracker_samples(std::span<const tracking::PoseSample>(&*sample, 1));
       return true;
     }
     case Kind::wait:

@@ -19,7 +19,7 @@
 //
 // The tracker, with no tracker: each sample is made from the surface point under a pixel (the mouse's ray,
 // Painter::tracker_sample_at), mapped into the tracker frame through the registration's inverse, and fed to
-// Painter::tracker_samples, the path a live tracker's samples take (tip offset already applied, as a source
+// StylusInput::tracker_samples, the path a live tracker's samples take (tip offset already applied, as a source
 // delivers them). Paint needs a registration first; without one a tracker command is an error.
 //   registration identity        the tracker frame is the mesh frame (journaled; the wizard is done)
 //   registration PATH            loads REG.json (a file named identity: ./identity)

@@ -27,7 +27,7 @@ const char* to_string(TrackerKind kind);
 
 struct TrackerSettings {
   TrackerKind kind = TrackerKind::virtual_fastrak;
-  //! The two roles the painter gives stations (Painter::set_tracker_stations): the stylus, and a sensor fixed
+  //! The two roles the painter gives stations (StylusInput::set_tracker_stations): the stylus, and a sensor fixed
   //! to the object (none: the stylus as the tracker reports it). A Fastrak reads both stations; the virtual
   //! Fastrak has its stylus on station 1 and, with reference station 2, its object sensor on 2; OpenTrack
   //! sends one pose, as the stylus station.

@@ -8,7 +8,10 @@
 #include <chrono>
 #include <cstdlib>
 #include <deque>
+#include <memory>
 #include <thread>
+#include <type_traits>
+#include <variant>
 
 #include "app/input_script.h"
 #include "core/errors.h"
@@ -95,7 +98,7 @@ void on_mouse_button(GLFWwindow* window, int button, int action, int mods) {
   const MouseButton b = button == GLFW_MOUSE_BUTTON_RIGHT    ? MouseButton::right
                         : button == GLFW_MOUSE_BUTTON_MIDDLE ? MouseButton::middle
                                                              : MouseButton::left;
-  s.painter->mouse_button(b, action == GLFW_PRESS, static_cast<float>(x) * k, static_cast<float>(y) * k,
+  s.painter->tools().mouse_button(b, action == GLFW_PRESS, static_cast<float>(x) * k, static_cast<float>(y) * k,
                           modifiers_from_glfw(mods));
 }
 
@@ -103,31 +106,32 @@ void on_cursor(GLFWwindow* window, double x, double y) {
   WindowState& s = state_of(window);
   if (s.scripted) return;
   const float k = s.scale_x();
-  s.painter->mouse_move(static_cast<float>(x) * k, static_cast<float>(y) * k);
+  s.painter->tools().mouse_move(static_cast<float>(x) * k, static_cast<float>(y) * k);
 }
 
 void on_scroll(GLFWwindow* window, double, double dy) {
   WindowState& s = state_of(window);
-  if (!s.scripted && !s.ui_wants_mouse()) s.painter->scroll(static_cast<float>(dy));
+  if (!s.scripted && !s.ui_wants_mouse()) s.painter->tools().scroll(static_cast<float>(dy));
 }
 
 void on_key(GLFWwindow* window, int key, int, int action, int mods) {
   WindowState& s = state_of(window);
   if (s.scripted || action == GLFW_RELEASE || s.ui_wants_keyboard()) return;
   const Key k = key_from_glfw(key);
-  if (k != Key::other) s.painter->key(k, modifiers_from_glfw(mods));
+  if (k != Key::other) s.painter->tools().key(k, modifiers_from_glfw(mods));
 }
 
 void on_drop(GLFWwindow* window, int count, const char** paths) {
   WindowState& s = state_of(window);
   if (count <= 0) return;
   if (count > 1) s.painter->messages().warning(std::string("several files dropped: opening ") + paths[0]);
-  s.painter->pending_open = std::filesystem::path(paths[0]);  // opened between frames, with progress shown
+  // Opened between frames, with progress shown.
+  s.painter->commands().push(OpenFileCommand{std::filesystem::path(paths[0])});
 }
 
 void on_close(GLFWwindow* window) {
   WindowState& s = state_of(window);
-  if (s.painter->modified()) {
+  if (s.painter->document().modified()) {
     glfwSetWindowShouldClose(window, GLFW_FALSE);
     s.confirm_close = true;
   }
@@ -138,10 +142,10 @@ bool draw_close_confirmation(WindowState& s) {
   bool close = false;
   if (s.confirm_close) ImGui::OpenPopup("Unsaved paint");
   if (ImGui::BeginPopupModal("Unsaved paint", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
-    ImGui::Text("Save the project %s?", s.painter->path().string().c_str());
-    if (ImGui::Button("Save and quit")) close = s.painter->save();
+    ImGui::Text("Save the project %s?", s.painter->document().path().string().c_str());
+    if (ImGui::Button("Save and quit")) close = s.painter->document().save();
     ImGui::SameLine();
-    if (ImGui::Button("Discard changes")) close = s.painter->discard_changes();
+    if (ImGui::Button("Discard changes")) close = s.painter->document().discard_changes();
     ImGui::SameLine();
     if (ImGui::Button("Cancel") || close) {
       s.confirm_close = false;
@@ -199,13 +203,206 @@ class WindowProgress final : public Progress {
   mutable std::chrono::steady_clock::time_point last_draw_{};
 };
 
-struct GlfwSession {
+// GLFW started for the window's lifetime.
+class GlfwSession {
+ public:
   GlfwSession() {
     glfwSetErrorCallback(on_glfw_error);
     if (!glfwInit()) throw render::GlError("cannot start GLFW: " + g_glfw_error);
   }
   ~GlfwSession() { glfwTerminate(); }
+  GlfwSession(const GlfwSession&) = delete;
+  GlfwSession& operator=(const GlfwSession&) = delete;
 };
+
+// The window with a current OpenGL 3.3 core context.
+class GlfwWindow {
+ public:
+  explicit GlfwWindow(const WindowOptions& options) {
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+    glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+    glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+    window_ = glfwCreateWindow(options.width, options.height, options.title.c_str(), nullptr, nullptr);
+    if (!window_) throw render::GlError("cannot open a window with OpenGL 3.3 core: " + g_glfw_error);
+    glfwMakeContextCurrent(window_);
+    glfwSwapInterval(options.vsync ? 1 : 0);
+  }
+  ~GlfwWindow() { glfwDestroyWindow(window_); }
+  GlfwWindow(const GlfwWindow&) = delete;
+  GlfwWindow& operator=(const GlfwWindow&) = delete;
+  GLFWwindow* get() const { return window_; }
+
+ private:
+  GLFWwindow* window_ = nullptr;
+};
+
+// Our input callbacks on the window, reaching `state`, for as long as this lives. Made before the ImGui
+// backend, which installs its own and calls these after them (and puts these back when it shuts down).
+class WindowCallbacks {
+ public:
+  WindowCallbacks(GLFWwindow* window, WindowState& state) : window_(window) {
+    glfwSetWindowUserPointer(window_, &state);
+    glfwSetMouseButtonCallback(window_, on_mouse_button);
+    glfwSetCursorPosCallback(window_, on_cursor);
+    glfwSetScrollCallback(window_, on_scroll);
+    glfwSetKeyCallback(window_, on_key);
+    glfwSetDropCallback(window_, on_drop);
+    glfwSetWindowCloseCallback(window_, on_close);
+  }
+  ~WindowCallbacks() {
+    glfwSetMouseButtonCallback(window_, nullptr);
+    glfwSetCursorPosCallback(window_, nullptr);
+    glfwSetScrollCallback(window_, nullptr);
+    glfwSetKeyCallback(window_, nullptr);
+    glfwSetDropCallback(window_, nullptr);
+    glfwSetWindowCloseCallback(window_, nullptr);
+    glfwSetWindowUserPointer(window_, nullptr);
+  }
+  WindowCallbacks(const WindowCallbacks&) = delete;
+  WindowCallbacks& operator=(const WindowCallbacks&) = delete;
+
+ private:
+  GLFWwindow* window_;
+};
+
+// The Dear ImGui context and its GLFW and OpenGL 3 backends.
+class ImGuiFrontend {
+ public:
+  explicit ImGuiFrontend(GLFWwindow* window) {
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini in the user's working directory
+    ImGui::StyleColorsDark();
+    if (!ImGui_ImplGlfw_InitForOpenGL(window, true)) {
+      ImGui::DestroyContext();
+      throw render::GlError("cannot start Dear ImGui's GLFW backend");
+    }
+    if (!ImGui_ImplOpenGL3_Init("#version 330 core")) {
+      ImGui_ImplGlfw_Shutdown();
+      ImGui::DestroyContext();
+      throw render::GlError("cannot start Dear ImGui's OpenGL 3 backend");
+    }
+  }
+  ~ImGuiFrontend() {
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+  }
+  ImGuiFrontend(const ImGuiFrontend&) = delete;
+  ImGuiFrontend& operator=(const ImGuiFrontend&) = delete;
+  static void new_frame() {
+    ImGui_ImplOpenGL3_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+  }
+  static void render() {
+    ImGui::Render();
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+  }
+};
+
+// What the input script asks of one frame besides the painter's events.
+struct ScriptFrame {
+  std::optional<std::filesystem::path> screenshot, screenshot_ui;
+  bool quit = false;
+  bool failed = false;
+};
+
+// The input script, one command per frame (a `wait N` holds it N frames), fed to the painter as the
+// callbacks would, without asking the panels.
+class ScriptPlayer {
+ public:
+  explicit ScriptPlayer(const std::optional<std::filesystem::path>& path) {
+    if (!path) return;
+    const auto commands = read_input_script(*path);
+    script_.assign(commands.begin(), commands.end());
+  }
+  ScriptFrame next(Painter& painter) {
+    ScriptFrame frame;
+    if (wait_frames_ > 0) {
+      --wait_frames_;
+      return frame;
+    }
+    if (script_.empty()) return frame;
+    const ScriptCommand c = script_.front();
+    script_.pop_front();
+    using Kind = ScriptCommand::Kind;
+    switch (c.kind) {
+      case Kind::wait:
+        wait_frames_ = c.frames;
+        break;
+      case Kind::screenshot:
+        frame.screenshot = c.path;
+        break;
+      case Kind::screenshot_ui:
+        frame.screenshot_ui = c.path;
+        break;
+      case Kind::quit:
+        frame.quit = true;
+        break;
+      default:
+        frame.failed = !play_command(painter, c);
+        break;
+    }
+    return frame;
+  }
+
+ private:
+  std::deque<ScriptCommand> script_;
+  int wait_frames_ = 0;
+};
+
+template <typename... F>
+struct Overloaded : F... {
+  using F::operator()...;
+};
+template <typename... F>
+Overloaded(F...) -> Overloaded<F...>;
+
+// Handles the commands queued since the last frame, in order. False when one of them closes the window.
+// With a script, a file that does not open fails the run.
+bool run_commands(Painter& painter, Gui& gui, WindowProgress& progress, const WindowOptions& options,
+                  int& exit_code) {
+  bool keep_running = true;
+  const bool scripted = options.input_script.has_value();
+  for (const Command& command : painter.commands().drain()) {
+    std::visit(Overloaded{
+                   [&](const OpenFileCommand& c) {
+                     // A volume goes to the volume dialog, which makes its mesh and opens that (with the UI on).
+                     if (options.show_ui && gui.open_if_volume(painter, c.path)) return;
+                     progress.start();
+                     if (!painter.document().open(c.path, &progress) && scripted) exit_code = 1;
+                   },
+                   [&](const CreateProjectCommand& c) {
+                     progress.start();
+                     if (!painter.document().create_project(c.mesh, c.project, &progress) && scripted) exit_code = 1;
+                   },
+                   [&](const ShowOpenDialogCommand&) {
+                     if (options.show_ui) gui.open_mesh_dialog(painter);
+                   },
+                   [&](const RecoverCommand& c) {
+                     progress.start();
+                     painter.document().recover(c.choice, &progress);
+                   },
+                   [&](const QuitCommand&) { keep_running = false; },
+               },
+               command);
+    if (!keep_running) break;
+  }
+  return keep_running;
+}
+
+bool write_screenshot(render::GlRenderer& renderer, const std::optional<std::filesystem::path>& path) {
+  if (!path) return true;
+  try {
+    render::write_png(renderer.read_pixels(), *path);
+    return true;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "scanpaint: screenshot: %s\n", e.what());
+    return false;
+  }
+}
 
 }  // namespace
 
@@ -220,161 +417,79 @@ bool display_available() {
 }
 
 int run_window(const WindowOptions& options) {
-  std::deque<ScriptCommand> script;
-  if (options.input_script) {
-    const auto commands = read_input_script(*options.input_script);
-    script.assign(commands.begin(), commands.end());
-  }
+  ScriptPlayer script(options.input_script);  // read first: a bad script opens no window
+  // Made in this order and undone in the reverse: GLFW, the window and its context, what draws in it, the
+  // callbacks, then Dear ImGui; an exception on the way undoes what was made.
   GlfwSession glfw;
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
-  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
-  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
-  GLFWwindow* window = glfwCreateWindow(options.width, options.height, options.title.c_str(), nullptr, nullptr);
-  if (!window) throw render::GlError("cannot open a window with OpenGL 3.3 core: " + g_glfw_error);
-  glfwMakeContextCurrent(window);
-  glfwSwapInterval(options.vsync ? 1 : 0);
+  GlfwWindow window(options);
+  render::GlRenderer renderer({.offscreen = false});
+  Painter painter(renderer);
+  painter.stylus().set_cursor_prediction(options.cursor_prediction);
+  painter.document().weld_on_open = options.weld;
+  TrackerSession tracker;
+  Gui gui;
+  WindowState state{window.get(), &painter, &gui, options.show_ui};
+  state.scripted = options.input_script.has_value();
+  WindowCallbacks callbacks(window.get(), state);
+  ImGuiFrontend imgui(window.get());
+  WindowProgress progress(window.get(), renderer);
 
-  int exit_code = 0;
-  {
-    render::GlRenderer renderer({.offscreen = false});
-    Painter painter(renderer);
-    painter.set_cursor_prediction(options.cursor_prediction);
-    TrackerSession tracker;
-    Gui gui;
-    WindowState state{window, &painter, &gui, options.show_ui};
-    state.scripted = options.input_script.has_value();
-    glfwSetWindowUserPointer(window, &state);
-    // Ours first: the ImGui backend installs its own and calls these after them.
-    glfwSetMouseButtonCallback(window, on_mouse_button);
-    glfwSetCursorPosCallback(window, on_cursor);
-    glfwSetScrollCallback(window, on_scroll);
-    glfwSetKeyCallback(window, on_key);
-    glfwSetDropCallback(window, on_drop);
-    glfwSetWindowCloseCallback(window, on_close);
-
-    IMGUI_CHECKVERSION();
-    ImGui::CreateContext();
-    ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini in the user's working directory
-    ImGui::StyleColorsDark();
-    ImGui_ImplGlfw_InitForOpenGL(window, true);
-    ImGui_ImplOpenGL3_Init("#version 330 core");
-
-    WindowProgress progress(window, renderer);
-    painter.weld_on_open = options.weld;
-    if (options.mesh && !options.fresh_project) painter.pending_open = *options.mesh;
-    bool create_fresh = options.mesh && options.fresh_project;
-    auto last = std::chrono::steady_clock::now();
-    int wait_frames = 0;
-    bool running = true;
-    while (running && !glfwWindowShouldClose(window)) {
-      glfwPollEvents();
-      int fb_w = 0, fb_h = 0;
-      glfwGetFramebufferSize(window, &fb_w, &fb_h);
-      if (fb_w <= 0 || fb_h <= 0) {  // minimized
-        glfwWaitEventsTimeout(0.1);
-        continue;
-      }
-      painter.set_viewport(fb_w, fb_h);
-      if (create_fresh) {
-        create_fresh = false;
-        progress.start();
-        if (!painter.create_project(*options.mesh, *options.fresh_project, &progress) && options.input_script)
-          exit_code = 1;
-      }
-      if (painter.pending_open) {
-        const std::filesystem::path path = *painter.pending_open;
-        painter.pending_open.reset();
-        // A dropped volume goes to the volume dialog, which makes its mesh and opens that (with the UI on).
-        if (!options.show_ui || !gui.open_if_volume(painter, path)) {
-          progress.start();
-          if (!painter.open(path, &progress) && options.input_script) exit_code = 1;
-        }
-      }
-      if (painter.recovery_choice) {  // the recovery dialog decided
-        const session::Recovery choice = *painter.recovery_choice;
-        painter.recovery_choice.reset();
-        progress.start();
-        painter.recover(choice, &progress);
-      }
-      // The per-frame hook (the demo) takes the tracker's samples itself.
-      bool closing = false;
-      if (options.per_frame) {
-        closing = !options.per_frame(painter, tracker);  // this frame is still drawn
-      } else {
-        painter.tracker_samples(tracker.poll());
-      }
-      painter.set_tracker_stats(
-          {tracker.status_line(), tracker.rate_hz(), tracker.sample_age_ms(), tracker.latency_ms()});
-
-      // One scripted event per frame, fed to the painter as the callbacks would (without asking the panels).
-      std::optional<std::filesystem::path> screenshot, screenshot_ui;
-      if (wait_frames > 0) {
-        --wait_frames;
-      } else if (!script.empty()) {
-        const ScriptCommand c = script.front();
-        script.pop_front();
-        using Kind = ScriptCommand::Kind;
-        switch (c.kind) {
-          case Kind::wait:
-            wait_frames = c.frames;
-            break;
-          case Kind::screenshot:
-            screenshot = c.path;
-            break;
-          case Kind::screenshot_ui:
-            screenshot_ui = c.path;
-            break;
-          case Kind::quit:
-            running = false;
-            break;
-          default:
-            if (!play_command(painter, c)) exit_code = 1;
-            break;
-        }
-      }
-
-      const auto now = std::chrono::steady_clock::now();
-      const double frame_ms = std::chrono::duration<double, std::milli>(now - last).count();
-      last = now;
-      painter.draw_frame(frame_ms);
-      if (closing && options.screenshot_on_exit) screenshot = *options.screenshot_on_exit;
-      try {
-        if (screenshot) render::write_png(renderer.read_pixels(), *screenshot);
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "scanpaint: screenshot: %s\n", e.what());
-        exit_code = 1;
-      }
-
-      ImGui_ImplOpenGL3_NewFrame();
-      ImGui_ImplGlfw_NewFrame();
-      ImGui::NewFrame();
-      if (options.show_ui) gui.draw(painter, tracker);
-      if (draw_close_confirmation(state) || gui.quit_requested) running = false;
-      ImGui::Render();
-      ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
-      try {
-        if (screenshot_ui) render::write_png(renderer.read_pixels(), *screenshot_ui);
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "scanpaint: screenshot: %s\n", e.what());
-        exit_code = 1;
-      }
-      glfwSwapBuffers(window);
-      if (closing) running = false;
+  if (options.mesh) {
+    if (options.fresh_project) {
+      painter.commands().push(CreateProjectCommand{*options.mesh, *options.fresh_project});
+    } else {
+      painter.commands().push(OpenFileCommand{*options.mesh});
     }
-    // The window showed them; a terminal (and a script's caller) hears of them too.
-    for (const Message& m : painter.messages().messages()) {
-      if (m.level != MessageLevel::error) continue;
-      std::fprintf(stderr, "scanpaint: %s\n", m.text.c_str());
-      if (options.input_script) exit_code = 1;
-    }
-    tracker.stop();
-    ImGui_ImplOpenGL3_Shutdown();
-    ImGui_ImplGlfw_Shutdown();
-    ImGui::DestroyContext();
-    glfwSetWindowUserPointer(window, nullptr);
   }
-  glfwDestroyWindow(window);
+  int exit_code = 0;
+  auto last = std::chrono::steady_clock::now();
+  bool running = true;
+  while (running && !glfwWindowShouldClose(window.get())) {
+    glfwPollEvents();
+    int fb_w = 0, fb_h = 0;
+    glfwGetFramebufferSize(window.get(), &fb_w, &fb_h);
+    if (fb_w <= 0 || fb_h <= 0) {  // minimized
+      glfwWaitEventsTimeout(0.1);
+      continue;
+    }
+    painter.view().set_viewport(fb_w, fb_h);
+    if (!run_commands(painter, gui, progress, options, exit_code)) break;
+    // The per-frame hook (the demo) takes the tracker's samples itself.
+    bool closing = false;
+    if (options.per_frame) {
+      closing = !options.per_frame(painter, tracker);  // this frame is still drawn
+    } else {
+      painter.stylus().tracker_samples(tracker.poll());
+    }
+    painter.stylus().set_tracker_stats(
+        {tracker.status_line(), tracker.rate_hz(), tracker.sample_age_ms(), tracker.latency_ms()});
+
+    ScriptFrame scripted = script.next(painter);
+    if (scripted.failed) exit_code = 1;
+    if (scripted.quit) running = false;
+
+    const auto now = std::chrono::steady_clock::now();
+    const double frame_ms = std::chrono::duration<double, std::milli>(now - last).count();
+    last = now;
+    painter.draw_frame(frame_ms);
+    if (closing && options.screenshot_on_exit) scripted.screenshot = *options.screenshot_on_exit;
+    if (!write_screenshot(renderer, scripted.screenshot)) exit_code = 1;
+
+    ImGuiFrontend::new_frame();
+    if (options.show_ui) gui.draw(painter, tracker);
+    if (draw_close_confirmation(state)) running = false;
+    ImGuiFrontend::render();
+    if (!write_screenshot(renderer, scripted.screenshot_ui)) exit_code = 1;
+    glfwSwapBuffers(window.get());
+    if (closing) running = false;
+  }
+  // The window showed them; a terminal (and a script's caller) hears of them too.
+  for (const Message& m : painter.messages().messages()) {
+    if (m.level != MessageLevel::error) continue;
+    std::fprintf(stderr, "scanpaint: %s\n", m.text.c_str());
+    if (options.input_script) exit_code = 1;
+  }
+  tracker.stop();
   return exit_code;
 }
 

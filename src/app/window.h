@@ -1,7 +1,9 @@
 #pragma once
 // The painter window: GLFW (OpenGL 3.3 core), the renderer, Dear ImGui through the GLFW and OpenGL 3
 // backends that Debian's libimgui-dev compiles into its library, and the main loop. Everything it does is
-// handed to Painter, TrackerSession and Gui.
+// handed to the Painter's pieces, TrackerSession and Gui; each frame it drains the Painter's command queue
+// (open a file with progress drawn, the file dialog, recovery, quit). GLFW, the window, the callbacks and
+// Dear ImGui are each held by an object that undoes them, in reverse order, however run_window ends.
 
 #include <filesystem>
 #include <functional>
@@ -17,17 +19,17 @@ namespace scanpaint::app {
 struct WindowOptions {
   int width = 1280;
   int height = 800;
-  //! A mesh or project to open (Painter::open: a mesh opens as its project).
+  //! A mesh or project to open (Document::open: a mesh opens as its project).
   std::optional<std::filesystem::path> mesh;
   //! With `mesh`: make a fresh project here from it instead (replacing one there), as the demo does.
   std::optional<std::filesystem::path> fresh_project;
   //! Events to replay (input_script.h), one per frame, after the mesh is shown.
   std::optional<std::filesystem::path> input_script;
-  //! Weld the mesh's vertices at equal positions when it opens as a new project (Painter::weld_on_open).
+  //! Weld the mesh's vertices at equal positions when it opens as a new project (Document::weld_on_open).
   bool weld = false;
   //! Draw the panels (off: only the 3D view).
   bool show_ui = true;
-  //! Draw the stylus cursor extrapolated to the display time (Painter::set_cursor_prediction); unset: off.
+  //! Draw the stylus cursor extrapolated to the display time (StylusInput::set_cursor_prediction); unset: off.
   std::optional<tracking::PredictionConfig> cursor_prediction;
   //! Wait for the display's refresh between frames.
   bool vsync = true;

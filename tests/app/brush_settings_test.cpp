@@ -142,36 +142,36 @@ TEST(BrushSettings, PlaneRotationFromNormalAndUp) {
 class PainterBrushTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    painter_.session_options.journal.sync = false;
-    painter_.set_viewport(kSize, kSize);
-    ASSERT_TRUE(painter_.set_mesh(facing_grid(), dir_ / "grid.ply"));
-    painter_.camera().elevation_deg = 0;
-    painter_.camera().azimuth_deg = 0;
+    painter_.document().session_options.journal.sync = false;
+    painter_.view().set_viewport(kSize, kSize);
+    ASSERT_TRUE(painter_.document().set_mesh(facing_grid(), dir_ / "grid.ply"));
+    painter_.view().camera.elevation_deg = 0;
+    painter_.view().camera.azimuth_deg = 0;
     painter_.draw_frame();
   }
 
   void drag(float x0, float y0, float x1, float y1, int steps, int modifiers = 0) {
-    painter_.mouse_move(x0, y0);
-    painter_.mouse_button(MouseButton::left, true, x0, y0, modifiers);
+    painter_.tools().mouse_move(x0, y0);
+    painter_.tools().mouse_button(MouseButton::left, true, x0, y0, modifiers);
     for (int i = 1; i <= steps; ++i) {
       const float s = static_cast<float>(i) / static_cast<float>(steps);
-      painter_.mouse_move(x0 + s * (x1 - x0), y0 + s * (y1 - y0));
+      painter_.tools().mouse_move(x0 + s * (x1 - x0), y0 + s * (y1 - y0));
     }
-    painter_.mouse_button(MouseButton::left, false, x1, y1, modifiers);
+    painter_.tools().mouse_button(MouseButton::left, false, x1, y1, modifiers);
   }
 
   // Loads a test image and makes the settings an image texture with an axis-aligned plane.
   void use_image_texture() {
-    BrushSettings s = painter_.brush_settings();
+    BrushSettings s = painter_.brushes().brush_settings();
     s.image_options.plane = paint::TexturePlane{};
     s.image_options.plane.width = 0.8f;
-    ASSERT_TRUE(painter_.set_brush_settings(s));
-    ASSERT_TRUE(painter_.load_texture(SourceKind::image_texture, write_test_png(dir_ / "square.png", 4, 4, kGold)));
-    ASSERT_TRUE(painter_.image_plane());
+    ASSERT_TRUE(painter_.brushes().set_brush_settings(s));
+    ASSERT_TRUE(painter_.brushes().load_texture(SourceKind::image_texture, write_test_png(dir_ / "square.png", 4, 4, kGold)));
+    ASSERT_TRUE(painter_.brushes().image_plane());
   }
 
   const paint::TexturePlane& brush_plane() const {
-    const auto* texture = dynamic_cast<const paint::ImageTexture*>(painter_.brush().source.get());
+    const auto* texture = dynamic_cast<const paint::ImageTexture*>(painter_.brushes().brush().source.get());
     EXPECT_NE(texture, nullptr);
     return texture->options().plane;
   }
@@ -183,15 +183,15 @@ class PainterBrushTest : public ::testing::Test {
 };
 
 TEST_F(PainterBrushTest, CheckerStrokeShowsBothColoursWhereTheTextureSays) {
-  BrushSettings s = painter_.brush_settings();
+  BrushSettings s = painter_.brushes().brush_settings();
   s.source = SourceKind::solid_texture;
   s.solid = checker(0.1f);
   s.brush.shape.radius = 0.3f;
-  ASSERT_TRUE(painter_.set_brush_settings(s));
-  EXPECT_FALSE(painter_.brush_color());
+  ASSERT_TRUE(painter_.brushes().set_brush_settings(s));
+  EXPECT_FALSE(painter_.brushes().brush_color());
   drag(120, 150, 180, 150, 6);
   std::size_t ink = 0, gold = 0;
-  const Mesh& mesh = painter_.mesh();
+  const Mesh& mesh = painter_.document().mesh();
   for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
     if (mesh.colors[v] == kWhite) continue;
     // Vertices on cell boundaries may round either way; the rest follow the closed form.
@@ -206,20 +206,20 @@ TEST_F(PainterBrushTest, CheckerStrokeShowsBothColoursWhereTheTextureSays) {
   EXPECT_GT(ink, 20u);
   EXPECT_GT(gold, 20u);
   // Ctrl+Z takes the whole textured stroke back.
-  painter_.key(Key::z, modifier::kControl);
-  for (const Rgba8& c : painter_.mesh().colors) ASSERT_EQ(c, kWhite);
+  painter_.tools().key(Key::z, modifier::kControl);
+  for (const Rgba8& c : painter_.document().mesh().colors) ASSERT_EQ(c, kWhite);
 }
 
 TEST_F(PainterBrushTest, DraftSettingsWithoutAFileKeepTheBrushAndSayWhy) {
-  const paint::Brush before = painter_.brush();
-  BrushSettings s = painter_.brush_settings();
+  const paint::Brush before = painter_.brushes().brush();
+  BrushSettings s = painter_.brushes().brush_settings();
   s.source = SourceKind::volume_texture;
-  EXPECT_FALSE(painter_.set_brush_settings(s));
-  EXPECT_EQ(painter_.brush_settings().source, SourceKind::volume_texture) << "the panel keeps showing the choice";
-  EXPECT_NE(painter_.brush_settings_error().find("no volume file"), std::string::npos);
-  EXPECT_EQ(painter_.brush().source, before.source);
+  EXPECT_FALSE(painter_.brushes().set_brush_settings(s));
+  EXPECT_EQ(painter_.brushes().brush_settings().source, SourceKind::volume_texture) << "the panel keeps showing the choice";
+  EXPECT_NE(painter_.brushes().brush_settings_error().find("no volume file"), std::string::npos);
+  EXPECT_EQ(painter_.brushes().brush().source, before.source);
   ASSERT_NE(painter_.messages().last_error(), nullptr);
-  EXPECT_FALSE(painter_.load_texture(SourceKind::volume_texture, dir_ / "missing.vol"));
+  EXPECT_FALSE(painter_.brushes().load_texture(SourceKind::volume_texture, dir_ / "missing.vol"));
   EXPECT_NE(painter_.messages().last_error()->text.find("missing.vol"), std::string::npos);
 
   // A one-voxel tiled volume paints its colour everywhere it reaches.
@@ -227,17 +227,17 @@ TEST_F(PainterBrushTest, DraftSettingsWithoutAFileKeepTheBrushAndSayWhy) {
   volume.nx = volume.ny = volume.nz = 1;
   volume.voxels = {kInk};
   write_volume_file(volume, dir_ / "ink.vol");
-  ASSERT_TRUE(painter_.load_texture(SourceKind::volume_texture, dir_ / "ink.vol"));
-  s = painter_.brush_settings();
+  ASSERT_TRUE(painter_.brushes().load_texture(SourceKind::volume_texture, dir_ / "ink.vol"));
+  s = painter_.brushes().brush_settings();
   s.volume_options.wrap = paint::TextureWrap::tile;
   s.volume_options.scale = 0.05f;
   s.brush.shape.radius = 0.1f;
-  ASSERT_TRUE(painter_.set_brush_settings(s));
-  EXPECT_TRUE(painter_.brush_settings_error().empty());
-  ASSERT_NE(dynamic_cast<const paint::VolumeTexture*>(painter_.brush().source.get()), nullptr);
+  ASSERT_TRUE(painter_.brushes().set_brush_settings(s));
+  EXPECT_TRUE(painter_.brushes().brush_settings_error().empty());
+  ASSERT_NE(dynamic_cast<const paint::VolumeTexture*>(painter_.brushes().brush().source.get()), nullptr);
   drag(140, 150, 160, 150, 3);
   std::size_t ink = 0;
-  for (const Rgba8& c : painter_.mesh().colors) {
+  for (const Rgba8& c : painter_.document().mesh().colors) {
     EXPECT_TRUE(c == kWhite || c == kInk);
     ink += c == kInk;
   }
@@ -246,51 +246,51 @@ TEST_F(PainterBrushTest, DraftSettingsWithoutAFileKeepTheBrushAndSayWhy) {
 
 TEST_F(PainterBrushTest, PlaneToolMovesTurnsAndScalesThePlaneInClosedForm) {
   use_image_texture();
-  painter_.set_tool(Tool::plane);
-  const float ppu = painter_.camera().pixels_per_unit_at_target(kSize);
-  const Eigen::Matrix4f view = painter_.camera().view();
+  painter_.tools().set_tool(Tool::plane);
+  const float ppu = painter_.view().camera.pixels_per_unit_at_target(kSize);
+  const Eigen::Matrix4f view = painter_.view().camera.view();
   const Vec3f right = view.block<1, 3>(0, 0).transpose(), up = view.block<1, 3>(1, 0).transpose();
 
   // Drag 40 px right and 30 px down: the origin moves 40 / ppu along right and 30 / ppu down the view's up.
-  const std::vector<Rgba8> colors = painter_.mesh().colors;
+  const std::vector<Rgba8> colors = painter_.document().mesh().colors;
   drag(100, 100, 140, 130, 5);
-  EXPECT_EQ(painter_.mesh().colors, colors) << "the plane tool does not paint";
+  EXPECT_EQ(painter_.document().mesh().colors, colors) << "the plane tool does not paint";
   const Vec3f expected = (40 * right - 30 * up) / ppu;
-  EXPECT_TRUE(painter_.image_plane()->origin.isApprox(expected, 1e-4f))
-      << painter_.image_plane()->origin.transpose() << " vs " << expected.transpose();
+  EXPECT_TRUE(painter_.brushes().image_plane()->origin.isApprox(expected, 1e-4f))
+      << painter_.brushes().image_plane()->origin.transpose() << " vs " << expected.transpose();
   EXPECT_TRUE(brush_plane().origin.isApprox(expected, 1e-4f)) << "the brush takes the plane on release";
 
   // Shift+drag 60 px right turns it by 30 degrees about the view's up (+y here): the normal z goes to
   // (sin 30°, 0, cos 30°).
   drag(100, 100, 160, 100, 4, modifier::kShift);
-  const Vec3f normal = painter_.image_plane()->rotation.normalized() * Vec3f::UnitZ();
+  const Vec3f normal = painter_.brushes().image_plane()->rotation.normalized() * Vec3f::UnitZ();
   const float a = 30.0f * std::numbers::pi_v<float> / 180.0f;
   EXPECT_TRUE(normal.isApprox(Vec3f(std::sin(a), 0, std::cos(a)), 1e-4f)) << normal.transpose();
-  EXPECT_TRUE(painter_.image_plane()->origin.isApprox(expected, 1e-4f)) << "turning keeps the centre";
+  EXPECT_TRUE(painter_.brushes().image_plane()->origin.isApprox(expected, 1e-4f)) << "turning keeps the centre";
 
   // The wheel scales by 1.1 per step, Ctrl+drag by e per 100 px upwards.
-  const float w0 = painter_.image_plane()->width, h0 = painter_.image_plane()->height;
-  const float camera_distance = painter_.camera().distance;
-  painter_.scroll(2);
-  EXPECT_NEAR(painter_.image_plane()->width, w0 * 1.21f, 1e-5f);
-  EXPECT_NEAR(painter_.image_plane()->height, h0 * 1.21f, 1e-5f);
-  EXPECT_EQ(painter_.camera().distance, camera_distance) << "the wheel does not zoom with the plane tool";
+  const float w0 = painter_.brushes().image_plane()->width, h0 = painter_.brushes().image_plane()->height;
+  const float camera_distance = painter_.view().camera.distance;
+  painter_.tools().scroll(2);
+  EXPECT_NEAR(painter_.brushes().image_plane()->width, w0 * 1.21f, 1e-5f);
+  EXPECT_NEAR(painter_.brushes().image_plane()->height, h0 * 1.21f, 1e-5f);
+  EXPECT_EQ(painter_.view().camera.distance, camera_distance) << "the wheel does not zoom with the plane tool";
   drag(100, 200, 100, 100, 5, modifier::kControl);
-  EXPECT_NEAR(painter_.image_plane()->width, w0 * 1.21f * std::numbers::e_v<float>, 1e-3f);
-  EXPECT_NEAR(brush_plane().width, painter_.image_plane()->width, 1e-6f);
+  EXPECT_NEAR(painter_.brushes().image_plane()->width, w0 * 1.21f * std::numbers::e_v<float>, 1e-3f);
+  EXPECT_NEAR(brush_plane().width, painter_.brushes().image_plane()->width, 1e-6f);
 }
 
 TEST_F(PainterBrushTest, PlaceThePlaneUnderTheCursorFacingTheCamera) {
-  EXPECT_FALSE(painter_.place_plane_at(150, 150)) << "no image texture yet";
+  EXPECT_FALSE(painter_.tools().place_plane_at(150, 150)) << "no image texture yet";
   use_image_texture();
-  painter_.camera().azimuth_deg = 30;
-  painter_.camera().elevation_deg = 20;
+  painter_.view().camera.azimuth_deg = 30;
+  painter_.view().camera.elevation_deg = 20;
   // Where the ray through the pixel meets z = 0, solved directly.
-  const render::Ray ray = painter_.camera().pick_ray(160, 140, kSize, kSize);
+  const render::Ray ray = painter_.view().camera.pick_ray(160, 140, kSize, kSize);
   const Vec3f hit = ray.origin - ray.origin.z() / ray.direction.z() * ray.direction;
-  painter_.mouse_move(160, 140);
-  painter_.key(Key::p, 0);
-  const paint::TexturePlane plane = *painter_.image_plane();
+  painter_.tools().mouse_move(160, 140);
+  painter_.tools().key(Key::p, 0);
+  const paint::TexturePlane plane = *painter_.brushes().image_plane();
   EXPECT_TRUE(plane.origin.isApprox(hit, 1e-4f)) << plane.origin.transpose() << " vs " << hit.transpose();
   // Facing the eye: the normal is the direction from the target to the eye (azimuth turns it towards +x,
   // elevation raises it).
@@ -302,25 +302,25 @@ TEST_F(PainterBrushTest, PlaceThePlaneUnderTheCursorFacingTheCamera) {
   EXPECT_GT(r.col(1).y(), 0.0f);
   EXPECT_TRUE(brush_plane().origin.isApprox(hit, 1e-4f));
   // Off the mesh: a warning, the plane stays.
-  painter_.camera().azimuth_deg = 0;
-  painter_.camera().elevation_deg = 0;
-  EXPECT_FALSE(painter_.place_plane_at(2, 2));
-  EXPECT_TRUE(painter_.image_plane()->origin.isApprox(hit, 1e-4f));
+  painter_.view().camera.azimuth_deg = 0;
+  painter_.view().camera.elevation_deg = 0;
+  EXPECT_FALSE(painter_.tools().place_plane_at(2, 2));
+  EXPECT_TRUE(painter_.brushes().image_plane()->origin.isApprox(hit, 1e-4f));
   // Alt+click with the plane tool places it too.
-  painter_.set_tool(Tool::plane);
-  painter_.mouse_button(MouseButton::left, true, 150, 150, modifier::kAlt);
-  painter_.mouse_button(MouseButton::left, false, 150, 150, modifier::kAlt);
-  EXPECT_LT(painter_.image_plane()->origin.norm(), 0.02f);
+  painter_.tools().set_tool(Tool::plane);
+  painter_.tools().mouse_button(MouseButton::left, true, 150, 150, modifier::kAlt);
+  painter_.tools().mouse_button(MouseButton::left, false, 150, 150, modifier::kAlt);
+  EXPECT_LT(painter_.brushes().image_plane()->origin.norm(), 0.02f);
 }
 
 TEST_F(PainterBrushTest, ThePlaneIsDrawnWhileAnImageTextureIsSelected) {
   painter_.draw_frame();
   const std::size_t plain = renderer_.last_overlay().lines.size();
   use_image_texture();
-  BrushSettings s = painter_.brush_settings();
+  BrushSettings s = painter_.brushes().brush_settings();
   s.image_options.plane.origin = Vec3f(0.1f, -0.2f, 0.05f);
   s.image_options.plane.rotation = Eigen::Quaternionf(Eigen::AngleAxisf(0.5f, Vec3f::UnitZ()));
-  ASSERT_TRUE(painter_.set_brush_settings(s));
+  ASSERT_TRUE(painter_.brushes().set_brush_settings(s));
   painter_.draw_frame();
   const auto& lines = renderer_.last_overlay().lines;
   EXPECT_GT(lines.size(), plain + 8);
@@ -336,55 +336,55 @@ TEST_F(PainterBrushTest, ThePlaneIsDrawnWhileAnImageTextureIsSelected) {
     }
   // A solid colour again: no plane.
   s.source = SourceKind::solid_color;
-  ASSERT_TRUE(painter_.set_brush_settings(s));
+  ASSERT_TRUE(painter_.brushes().set_brush_settings(s));
   painter_.draw_frame();
   EXPECT_EQ(renderer_.last_overlay().lines.size(), plain);
 }
 
 TEST_F(PainterBrushTest, EveryBuiltinPresetValidatesAndPaints) {
-  const float diagonal = bounds(painter_.mesh()).diagonal();
+  const float diagonal = bounds(painter_.document().mesh()).diagonal();
   const std::vector<BrushPreset> presets = builtin_presets(diagonal);
   for (const char* name : {"checkerboard", "marble", "displace (pull)"})
     EXPECT_TRUE(std::any_of(presets.begin(), presets.end(), [&](const BrushPreset& p) { return p.name == name; }))
         << name;
   for (const BrushPreset& preset : presets) {
     SCOPED_TRACE(preset.name);
-    const Mesh start = painter_.mesh();
+    const Mesh start = painter_.document().mesh();
     EXPECT_NO_THROW(paint::validate_brush(preset.brush));
-    ASSERT_TRUE(painter_.set_brush(preset.brush));
-    const auto pose = painter_.mouse_pose(150, 150);
+    ASSERT_TRUE(painter_.brushes().set_brush(preset.brush));
+    const auto pose = painter_.tools().mouse_pose(150, 150);
     ASSERT_TRUE(pose);
     // Two samples of one stroke, so that the displacement moves something whatever the falloff.
-    ASSERT_TRUE(painter_.paint_pose(*pose));
-    ASSERT_TRUE(painter_.paint_pose(*pose));
-    painter_.end_stroke();
-    const Mesh& m = painter_.mesh();
+    ASSERT_TRUE(painter_.document().paint(*pose));
+    ASSERT_TRUE(painter_.document().paint(*pose));
+    painter_.document().end_stroke();
+    const Mesh& m = painter_.document().mesh();
     const bool changed = m.colors != start.colors || m.positions != start.positions || m.triangles != start.triangles ||
                          (start.has_materials() ? m.materials != start.materials : m.has_materials());
     EXPECT_TRUE(changed);
-    ASSERT_TRUE(painter_.undo());
-    EXPECT_EQ(painter_.mesh().colors, start.colors);
-    EXPECT_EQ(painter_.mesh().positions, start.positions);
-    EXPECT_EQ(painter_.mesh().triangles, start.triangles);
+    ASSERT_TRUE(painter_.document().undo());
+    EXPECT_EQ(painter_.document().mesh().colors, start.colors);
+    EXPECT_EQ(painter_.document().mesh().positions, start.positions);
+    EXPECT_EQ(painter_.document().mesh().triangles, start.triangles);
   }
   EXPECT_THROW(builtin_presets(0), InvalidInput);
 }
 
 TEST_F(PainterBrushTest, DisplacementStrokeIsUndoneBitForBitWithFullUploads) {
-  BrushSettings s = painter_.brush_settings();
+  BrushSettings s = painter_.brushes().brush_settings();
   s.source = SourceKind::solid_color;
   s.brush.shape.radius = 0.15f;
   s.brush.filter.kind = paint::FilterKind::distance;
   s.brush.filter.falloff = paint::Falloff::smooth;
   s.displace = paint::Displacement{0.01f, 1, 0.02f};  // shorter than the grid's edges: they split
   set_displacement(s, true);
-  ASSERT_TRUE(painter_.set_brush_settings(s));
+  ASSERT_TRUE(painter_.brushes().set_brush_settings(s));
   painter_.draw_frame();
-  const Mesh before = painter_.mesh();
+  const Mesh before = painter_.document().mesh();
   const std::uint64_t full_before = renderer_.counters().full_uploads;
 
   drag(130, 150, 170, 150, 8);
-  const Mesh after = painter_.mesh();
+  const Mesh after = painter_.document().mesh();
   EXPECT_GT(after.vertex_count(), before.vertex_count());
   EXPECT_GT(after.face_count(), before.face_count());
   // Pulled towards the camera (+z), never away; original vertices keep their x and y.
@@ -398,21 +398,21 @@ TEST_F(PainterBrushTest, DisplacementStrokeIsUndoneBitForBitWithFullUploads) {
   EXPECT_EQ(renderer_.counters().full_uploads, full_before + 1) << "new vertices: the whole mesh goes up";
   EXPECT_EQ(renderer_.uploaded_vertex_count(), after.vertex_count());
 
-  painter_.key(Key::z, modifier::kControl);
-  EXPECT_EQ(painter_.mesh().positions, before.positions);
-  EXPECT_EQ(painter_.mesh().triangles, before.triangles);
-  EXPECT_EQ(painter_.mesh().colors, before.colors);
-  EXPECT_EQ(painter_.mesh().face_count(), before.face_count());
+  painter_.tools().key(Key::z, modifier::kControl);
+  EXPECT_EQ(painter_.document().mesh().positions, before.positions);
+  EXPECT_EQ(painter_.document().mesh().triangles, before.triangles);
+  EXPECT_EQ(painter_.document().mesh().colors, before.colors);
+  EXPECT_EQ(painter_.document().mesh().face_count(), before.face_count());
   painter_.draw_frame();
   EXPECT_EQ(renderer_.counters().full_uploads, full_before + 2);
   EXPECT_EQ(renderer_.uploaded_vertex_count(), before.vertex_count());
   EXPECT_EQ(renderer_.uploaded_face_count(), before.face_count());
 
   // Redo brings the displaced mesh back exactly; mouse picking follows the new surface.
-  painter_.key(Key::z, modifier::kControl | modifier::kShift);
-  EXPECT_EQ(painter_.mesh().positions, after.positions);
-  EXPECT_EQ(painter_.mesh().triangles, after.triangles);
-  const auto pose = painter_.mouse_pose(150, 150);
+  painter_.tools().key(Key::z, modifier::kControl | modifier::kShift);
+  EXPECT_EQ(painter_.document().mesh().positions, after.positions);
+  EXPECT_EQ(painter_.document().mesh().triangles, after.triangles);
+  const auto pose = painter_.tools().mouse_pose(150, 150);
   ASSERT_TRUE(pose);
   EXPECT_GT(pose->tip.z(), 0.005f);
 }

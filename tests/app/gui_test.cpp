@@ -38,7 +38,7 @@ class GuiTest : public test_support::ImGuiContextTest {
 TEST_F(GuiTest, PanelsDrawWithAndWithoutAMesh) {
   frame();
   ASSERT_NE(ImGui::FindWindowByName("Brush"), nullptr);
-  ASSERT_TRUE(painter_.set_mesh(test::icosphere(2), dir_ / "ball.ply"));
+  ASSERT_TRUE(painter_.document().set_mesh(test::icosphere(2), dir_ / "ball.ply"));
   frame();
   frame();
   for (const char* name : {"Brush", "Tracker", "Registration", "stats", "Messages"})
@@ -47,24 +47,24 @@ TEST_F(GuiTest, PanelsDrawWithAndWithoutAMesh) {
 }
 
 TEST_F(GuiTest, BrushPanelShowsEveryColourSourceWithoutChangingTheBrush) {
-  ASSERT_TRUE(painter_.set_mesh(test::icosphere(2), dir_ / "ball.ply"));
+  ASSERT_TRUE(painter_.document().set_mesh(test::icosphere(2), dir_ / "ball.ply"));
   render::write_png(render::RgbaImage(4, 4, Rgba8{10, 200, 30, 255}), dir_ / "leaf.png");
-  ASSERT_TRUE(painter_.load_texture(SourceKind::image_texture, dir_ / "leaf.png"));
+  ASSERT_TRUE(painter_.brushes().load_texture(SourceKind::image_texture, dir_ / "leaf.png"));
   for (const SourceKind kind :
        {SourceKind::solid_color, SourceKind::solid_texture, SourceKind::image_texture, SourceKind::volume_texture}) {
     SCOPED_TRACE(to_string(kind));
-    BrushSettings s = painter_.brush_settings();
+    BrushSettings s = painter_.brushes().brush_settings();
     s.source = kind;
     set_displacement(s, kind == SourceKind::solid_color);
     set_pressure(s, kind == SourceKind::solid_texture);  // the pressure controls and curves drawn too
     // The volume has no file yet: a draft the panel shows with its error.
-    EXPECT_EQ(painter_.set_brush_settings(s), kind != SourceKind::volume_texture);
-    const auto source = painter_.brush().source;
+    EXPECT_EQ(painter_.brushes().set_brush_settings(s), kind != SourceKind::volume_texture);
+    const auto source = painter_.brushes().brush().source;
     const std::size_t depth = painter_.messages().messages().size();
     frame();
     frame();
-    EXPECT_EQ(painter_.brush().source, source) << "drawing the panel alone sets no brush";
-    EXPECT_EQ(painter_.brush_settings().source, kind);
+    EXPECT_EQ(painter_.brushes().brush().source, source) << "drawing the panel alone sets no brush";
+    EXPECT_EQ(painter_.brushes().brush_settings().source, kind);
     EXPECT_EQ(painter_.messages().messages().size(), depth);
   }
 }
@@ -92,7 +92,7 @@ TEST_F(GuiTest, AVolumeToOpenGoesToTheVolumeDialog) {
 TEST_F(GuiTest, ErrorsShowAsABanner) {
   frame();
   EXPECT_EQ(ImGui::FindWindowByName("error"), nullptr);
-  painter_.open("/nonexistent/mesh.ply");
+  painter_.document().open("/nonexistent/mesh.ply");
   frame();
   ImGuiWindow* banner = ImGui::FindWindowByName("error");
   ASSERT_NE(banner, nullptr);
@@ -100,11 +100,14 @@ TEST_F(GuiTest, ErrorsShowAsABanner) {
 }
 
 TEST_F(GuiTest, ControlOOpensTheFileDialog) {
-  ASSERT_TRUE(painter_.set_mesh(test::icosphere(1), dir_ / "ball.ply"));
-  painter_.key(Key::o, modifier::kControl);
-  EXPECT_TRUE(painter_.open_dialog_requested);
+  ASSERT_TRUE(painter_.document().set_mesh(test::icosphere(1), dir_ / "ball.ply"));
+  painter_.tools().key(Key::o, modifier::kControl);
+  // Ctrl+O asks the window for its dialog; the window drains the queue and opens it, as here.
+  ASSERT_EQ(painter_.commands().queued(), std::vector<Command>{ShowOpenDialogCommand{}});
+  for (const Command& c : painter_.commands().drain())
+    if (std::holds_alternative<ShowOpenDialogCommand>(c)) gui_.open_mesh_dialog(painter_);
+  EXPECT_TRUE(painter_.commands().empty());
   frame();
-  EXPECT_FALSE(painter_.open_dialog_requested);
   frame();
   ImGuiWindow* dialog = ImGui::FindWindowByName("Choose a file");
   ASSERT_NE(dialog, nullptr);
@@ -114,25 +117,25 @@ TEST_F(GuiTest, ControlOOpensTheFileDialog) {
 TEST_F(GuiTest, UnsavedChangesFoundOnOpeningAskForADecision) {
   {
     Painter crashed(renderer_);
-    ASSERT_TRUE(crashed.set_mesh(test::icosphere(2), dir_ / "ball.ply"));
-    ASSERT_TRUE(crashed.paint_pose(paint::BrushPose::pointing({0, 0, 1.02f}, {0, 0, -1})));
+    ASSERT_TRUE(crashed.document().set_mesh(test::icosphere(2), dir_ / "ball.ply"));
+    ASSERT_TRUE(crashed.document().paint(paint::BrushPose::pointing({0, 0, 1.02f}, {0, 0, -1})));
   }  // gone without saving
-  ASSERT_TRUE(painter_.open(dir_ / "ball.scanpaint"));
-  ASSERT_TRUE(painter_.recovery_offer());
+  ASSERT_TRUE(painter_.document().open(dir_ / "ball.scanpaint"));
+  ASSERT_TRUE(painter_.document().recovery_offer());
   frame();
   frame();
   ImGuiWindow* dialog = ImGui::FindWindowByName("Recover unsaved painting?");
   ASSERT_NE(dialog, nullptr);
   EXPECT_TRUE(dialog->Active);
-  EXPECT_FALSE(painter_.recovery_choice) << "nothing is decided until a button is pressed";
+  EXPECT_FALSE(painter_.commands().pending<RecoverCommand>()) << "nothing is decided until a button is pressed";
 }
 
 // Auto on a cylinder (every turn about its axis fits) refuses to guess; the Registration panel names the
 // ambiguity, says to add pairs, and its Accept button, showing the confidence, applies the guess.
 TEST_F(GuiTest, AnAmbiguousAutoAlignmentIsExplainedAndCanBeAcceptedFromThePanel) {
-  painter_.session_options.journal.sync = false;
+  painter_.document().session_options.journal.sync = false;
   const Mesh mesh = test::closed_cylinder();
-  ASSERT_TRUE(painter_.set_mesh(mesh, dir_ / "can.ply"));
+  ASSERT_TRUE(painter_.document().set_mesh(mesh, dir_ / "can.ply"));
   Similarity tracker_from_mesh;
   tracker_from_mesh.scale = 2.5;
   tracker_from_mesh.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Vec3d(1, 2, 3).normalized()));
@@ -140,43 +143,43 @@ TEST_F(GuiTest, AnAmbiguousAutoAlignmentIsExplainedAndCanBeAcceptedFromThePanel)
   std::mt19937 rng(8);
   std::uniform_int_distribution<std::size_t> pick(0, mesh.vertex_count() - 1);
   for (int i = 0; i < 600; ++i)
-    painter_.wizard()->add_sample(tracker_from_mesh.apply(mesh.positions[pick(rng)].cast<double>()));
-  EXPECT_FALSE(painter_.wizard_auto(1.0 / tracker_from_mesh.scale)) << "refused, as an error message";
-  ASSERT_TRUE(painter_.wizard()->has_pending_ambiguous());
-  EXPECT_FALSE(painter_.wizard()->has_alignment());
+    painter_.document().wizard()->add_sample(tracker_from_mesh.apply(mesh.positions[pick(rng)].cast<double>()));
+  EXPECT_FALSE(painter_.document().wizard_auto(1.0 / tracker_from_mesh.scale)) << "refused, as an error message";
+  ASSERT_TRUE(painter_.document().wizard()->has_pending_ambiguous());
+  EXPECT_FALSE(painter_.document().wizard()->has_alignment());
 
   // What the panel shows (ImGui keeps no text to read back: the panel draws exactly this notice).
-  const std::optional<AmbiguityNotice> notice = ambiguity_notice(*painter_.wizard());
+  const std::optional<AmbiguityNotice> notice = ambiguity_notice(*painter_.document().wizard());
   ASSERT_TRUE(notice);
   EXPECT_EQ(notice->headline, "Ambiguous: nothing was applied.");
   EXPECT_NE(notice->message.find("clearly different orientations fit about equally well"), std::string::npos)
       << notice->message;
   EXPECT_EQ(notice->guidance.rfind("Add pairs", 0), 0u) << notice->guidance;
   char shown[48];
-  std::snprintf(shown, sizeof shown, "Accept anyway (confidence %.2f)", *painter_.wizard()->pending_ambiguous_confidence());
+  std::snprintf(shown, sizeof shown, "Accept anyway (confidence %.2f)", *painter_.document().wizard()->pending_ambiguous_confidence());
   EXPECT_EQ(notice->accept_label, shown);
-  EXPECT_LT(*painter_.wizard()->pending_ambiguous_confidence(), 0.5);
+  EXPECT_LT(*painter_.document().wizard()->pending_ambiguous_confidence(), 0.5);
   frame();
   ImGui::SetWindowSize("Registration", ImVec2(420, 740));  // the button within the window, not clipped
   frame();
-  EXPECT_FALSE(painter_.wizard()->has_alignment()) << "drawing the panel accepts nothing";
+  EXPECT_FALSE(painter_.document().wizard()->has_alignment()) << "drawing the panel accepts nothing";
 
   // Press the button (ImGui's remote activation of the item, processed in the next frame).
   ImGuiWindow* panel = ImGui::FindWindowByName("Registration");
   ASSERT_NE(panel, nullptr);
   ImGui::ActivateItem(ImHashStr("###accept_ambiguous", 0, panel->ID));
   frame();
-  ASSERT_TRUE(painter_.wizard()->has_alignment());
-  ASSERT_TRUE(painter_.wizard()->record());
-  EXPECT_TRUE(painter_.wizard()->record()->ambiguous);
-  EXPECT_LT(painter_.wizard()->record()->confidence.value_or(1.0), 0.5);
-  EXPECT_LT(painter_.wizard()->record()->rms, 1e-3) << "one of the poses that fit";
-  ASSERT_TRUE(painter_.session()->project().registration);
-  EXPECT_TRUE(painter_.session()->project().registration->ambiguous) << "the project keeps it, marked";
-  EXPECT_FALSE(ambiguity_notice(*painter_.wizard())) << "nothing is pending any more";
+  ASSERT_TRUE(painter_.document().wizard()->has_alignment());
+  ASSERT_TRUE(painter_.document().wizard()->record());
+  EXPECT_TRUE(painter_.document().wizard()->record()->ambiguous);
+  EXPECT_LT(painter_.document().wizard()->record()->confidence.value_or(1.0), 0.5);
+  EXPECT_LT(painter_.document().wizard()->record()->rms, 1e-3) << "one of the poses that fit";
+  ASSERT_TRUE(painter_.document().session()->project().registration);
+  EXPECT_TRUE(painter_.document().session()->project().registration->ambiguous) << "the project keeps it, marked";
+  EXPECT_FALSE(ambiguity_notice(*painter_.document().wizard())) << "nothing is pending any more";
   // Accepting again has nothing to accept: an error message, not a throw.
   const std::size_t errors = painter_.messages().error_count();
-  EXPECT_FALSE(painter_.wizard_accept_ambiguous());
+  EXPECT_FALSE(painter_.document().wizard_accept_ambiguous());
   EXPECT_EQ(painter_.messages().error_count(), errors + 1);
 }
 
@@ -184,8 +187,8 @@ TEST_F(GuiTest, AnAmbiguousAutoAlignmentIsExplainedAndCanBeAcceptedFromThePanel)
 // project's tracker settings, the other role's station cannot be pressed, and reopening the saved project
 // brings the choice back to the painter and to a fresh panel.
 TEST_F(GuiTest, TheTrackerPanelPicksTheStationsAndTheProjectKeepsThem) {
-  painter_.session_options.journal.sync = false;
-  ASSERT_TRUE(painter_.set_mesh(test::icosphere(2), dir_ / "ball.ply"));
+  painter_.document().session_options.journal.sync = false;
+  ASSERT_TRUE(painter_.document().set_mesh(test::icosphere(2), dir_ / "ball.ply"));
   frame();
   ImGui::SetWindowPos("Tracker", ImVec2(10, 30));
   ImGui::SetWindowSize("Tracker", ImVec2(420, 600));  // every button within the window
@@ -198,7 +201,7 @@ TEST_F(GuiTest, TheTrackerPanelPicksTheStationsAndTheProjectKeepsThem) {
     frame();
   };
   const auto stations = [](const Painter& p) {
-    return std::pair(p.live_path().config().stylus_station, p.live_path().config().reference_station);
+    return std::pair(p.stylus().live_path().config().stylus_station, p.stylus().live_path().config().reference_station);
   };
   using Stations = std::pair<int, std::optional<int>>;
   EXPECT_EQ(stations(painter_), Stations(1, std::nullopt));
@@ -207,10 +210,10 @@ TEST_F(GuiTest, TheTrackerPanelPicksTheStationsAndTheProjectKeepsThem) {
 
   press("###reference_2");
   EXPECT_EQ(stations(painter_), Stations(1, 2));
-  ASSERT_NE(painter_.project_tracker(), nullptr);
-  EXPECT_EQ(painter_.project_tracker()->reference_station, std::optional<int>(2));
+  ASSERT_NE(painter_.document().project_tracker(), nullptr);
+  EXPECT_EQ(painter_.document().project_tracker()->reference_station, std::optional<int>(2));
   EXPECT_EQ(gui_.tracker_settings.reference_station, std::optional<int>(2));
-  EXPECT_TRUE(painter_.modified()) << "journaled as a settings change";
+  EXPECT_TRUE(painter_.document().modified()) << "journaled as a settings change";
 
   // Station 2 is the object's now: the stylus cannot take it (no change, no error).
   const std::size_t errors = painter_.messages().error_count();
@@ -219,13 +222,13 @@ TEST_F(GuiTest, TheTrackerPanelPicksTheStationsAndTheProjectKeepsThem) {
   EXPECT_EQ(painter_.messages().error_count(), errors);
   press("###stylus_3");
   EXPECT_EQ(stations(painter_), Stations(3, 2));
-  EXPECT_EQ(painter_.project_tracker()->stylus_station, 3);
-  ASSERT_TRUE(painter_.save());
-  const std::filesystem::path project = painter_.path();
+  EXPECT_EQ(painter_.document().project_tracker()->stylus_station, 3);
+  ASSERT_TRUE(painter_.document().save());
+  const std::filesystem::path project = painter_.document().path();
 
   {
     Painter reopened(renderer_);
-    ASSERT_TRUE(reopened.open(project));
+    ASSERT_TRUE(reopened.document().open(project));
     EXPECT_EQ(stations(reopened), Stations(3, 2));
     Gui fresh;
     ImGui::NewFrame();
@@ -237,7 +240,7 @@ TEST_F(GuiTest, TheTrackerPanelPicksTheStationsAndTheProjectKeepsThem) {
 
   press("###reference_none");
   EXPECT_EQ(stations(painter_), Stations(3, std::nullopt));
-  EXPECT_FALSE(painter_.project_tracker()->reference_station);
+  EXPECT_FALSE(painter_.document().project_tracker()->reference_station);
   EXPECT_EQ(painter_.messages().error_count(), errors);
 }
 

@@ -123,16 +123,16 @@ class ScriptPlayTest : public ::testing::Test {
   static constexpr Rgba8 kRed{255, 0, 0, 255};
 
   void open(Painter& painter) {
-    painter.session_options.journal.sync = false;
-    painter.set_viewport(kSize, kSize);
-    ASSERT_TRUE(painter.set_mesh(test::grid_plane(60, 60, 2.0f / 60, Vec3f(-1, -1, 0)),
+    painter.document().session_options.journal.sync = false;
+    painter.view().set_viewport(kSize, kSize);
+    ASSERT_TRUE(painter.document().set_mesh(test::grid_plane(60, 60, 2.0f / 60, Vec3f(-1, -1, 0)),
                                  dir_ / ("grid" + std::to_string(++opened_) + ".ply")));
-    painter.camera().elevation_deg = 0;
-    painter.camera().azimuth_deg = 0;
-    paint::Brush brush = painter.brush();
+    painter.view().camera.elevation_deg = 0;
+    painter.view().camera.azimuth_deg = 0;
+    paint::Brush brush = painter.brushes().brush();
     brush.shape.radius = 0.1f;
     brush.source = std::make_shared<paint::SolidColor>(kRed);
-    ASSERT_TRUE(painter.set_brush(brush));
+    ASSERT_TRUE(painter.brushes().set_brush(brush));
   }
 
   void play(Painter& painter, const std::string& script) {
@@ -141,14 +141,14 @@ class ScriptPlayTest : public ::testing::Test {
 
   // Where the ray through pixel (x, y) meets the plane z = 0, solved directly.
   static Vec3d plane_hit(const Painter& painter, float x, float y) {
-    const render::Ray ray = painter.camera().pick_ray(x, y, kSize, kSize);
+    const render::Ray ray = painter.view().camera.pick_ray(x, y, kSize, kSize);
     const float t = -ray.origin.z() / ray.direction.z();
     return (ray.origin + t * ray.direction).cast<double>();
   }
 
   static std::vector<bool> red_vertices(const Painter& painter) {
     std::vector<bool> red;
-    for (const Rgba8& c : painter.mesh().colors) red.push_back(c == kRed);
+    for (const Rgba8& c : painter.document().mesh().colors) red.push_back(c == kRed);
     return red;
   }
 
@@ -177,13 +177,13 @@ TEST_F(ScriptPlayTest, TrackerDragPaintsWhatTheSamplesSentDirectlyPaint) {
   // ray, in the tracker frame.
   Painter direct(renderer_b_);
   open(direct);
-  direct.wizard()->set_mesh_from_tracker(mesh_from_tracker);
-  direct.wizard()->go_to(WizardStep::done);
+  direct.document().wizard()->set_mesh_from_tracker(mesh_from_tracker);
+  direct.document().wizard()->go_to(WizardStep::done);
   const Similarity tracker_from_mesh = mesh_from_tracker.inverse();
   std::vector<tracking::PoseSample> samples;
   for (int i = 0; i <= 12; ++i) {
     const float x = 100 + 100.0f * i / 12, y = 150 + 20.0f * i / 12;
-    const render::Ray ray = direct.camera().pick_ray(x, y, kSize, kSize);
+    const render::Ray ray = direct.view().camera.pick_ray(x, y, kSize, kSize);
     tracking::PoseSample s;
     s.position = tracker_from_mesh.apply(plane_hit(direct, x, y));
     s.orientation =
@@ -193,13 +193,13 @@ TEST_F(ScriptPlayTest, TrackerDragPaintsWhatTheSamplesSentDirectlyPaint) {
   }
   samples.push_back(samples.back());
   samples.back().pressed = false;
-  direct.tracker_samples(samples);
+  direct.stylus().tracker_samples(samples);
 
   const std::vector<bool> red = red_vertices(scripted);
   EXPECT_EQ(red, red_vertices(direct));
   EXPECT_GT(std::count(red.begin(), red.end(), true), 100);
   // Near the start painted, far from the stroke not.
-  const Mesh& mesh = scripted.mesh();
+  const Mesh& mesh = scripted.document().mesh();
   const Vec3d start = plane_hit(scripted, 100, 150);
   for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
     const double d = (mesh.positions[v].cast<double>() - start).norm();
@@ -209,10 +209,10 @@ TEST_F(ScriptPlayTest, TrackerDragPaintsWhatTheSamplesSentDirectlyPaint) {
   }
   EXPECT_FALSE(red[0]);  // the corner (-1, -1)
   // One stroke, ended by the release; the stylus points into the grid.
-  EXPECT_EQ(scripted.undo_depth(), 1u);
-  ASSERT_TRUE(scripted.stylus_pose());
-  EXPECT_LT((scripted.stylus_pose()->tip.cast<double>() - plane_hit(scripted, 200, 170)).norm(), 1e-4);
-  EXPECT_LT(scripted.stylus_pose()->direction().z(), -0.9f);
+  EXPECT_EQ(scripted.document().undo_depth(), 1u);
+  ASSERT_TRUE(scripted.stylus().stylus_pose());
+  EXPECT_LT((scripted.stylus().stylus_pose()->tip.cast<double>() - plane_hit(scripted, 200, 170)).norm(), 1e-4);
+  EXPECT_LT(scripted.stylus().stylus_pose()->direction().z(), -0.9f);
   // The mouse over the same pixels paints the same vertices (the two paths meet in paint_pose).
   render::NullRenderer renderer_c;
   Painter mouse(renderer_c);
@@ -238,22 +238,22 @@ TEST_F(ScriptPlayTest, CursorPredictionMovesTheCursorAheadButNotThePaint) {
   }
   for (Painter* p : {&plain, &predicted}) {
     open(*p);
-    p->wizard()->set_mesh_from_tracker(Similarity{});
-    p->wizard()->go_to(WizardStep::done);
+    p->document().wizard()->set_mesh_from_tracker(Similarity{});
+    p->document().wizard()->go_to(WizardStep::done);
   }
-  predicted.set_cursor_prediction(tracking::PredictionConfig{horizon, 0.0, 0.1, 0.25});
-  EXPECT_TRUE(predicted.cursor_prediction());
-  plain.tracker_samples(samples);
-  predicted.tracker_samples(samples);
-  ASSERT_TRUE(plain.stylus_pose());
-  ASSERT_TRUE(predicted.stylus_pose());
+  predicted.stylus().set_cursor_prediction(tracking::PredictionConfig{horizon, 0.0, 0.1, 0.25});
+  EXPECT_TRUE(predicted.stylus().cursor_prediction());
+  plain.stylus().tracker_samples(samples);
+  predicted.stylus().tracker_samples(samples);
+  ASSERT_TRUE(plain.stylus().stylus_pose());
+  ASSERT_TRUE(predicted.stylus().stylus_pose());
   const Vec3d newest = samples.back().position;
-  EXPECT_LT((plain.stylus_pose()->tip.cast<double>() - newest).norm(), 1e-5);
-  EXPECT_LT((predicted.stylus_pose()->tip.cast<double>() - (newest + velocity * horizon)).norm(), 1e-5);
+  EXPECT_LT((plain.stylus().stylus_pose()->tip.cast<double>() - newest).norm(), 1e-5);
+  EXPECT_LT((predicted.stylus().stylus_pose()->tip.cast<double>() - (newest + velocity * horizon)).norm(), 1e-5);
   const std::vector<bool> red = red_vertices(plain);
   EXPECT_EQ(red_vertices(predicted), red) << "paint lands where the stylus was measured";
   EXPECT_GT(std::count(red.begin(), red.end(), true), 50);
-  EXPECT_THROW(predicted.set_cursor_prediction(tracking::PredictionConfig{-1.0, 0.0, 0.1, 0.25}), InvalidInput);
+  EXPECT_THROW(predicted.stylus().set_cursor_prediction(tracking::PredictionConfig{-1.0, 0.0, 0.1, 0.25}), InvalidInput);
 }
 
 TEST_F(ScriptPlayTest, ReleasedTrackerSamplesDoNotPaint) {
@@ -262,18 +262,18 @@ TEST_F(ScriptPlayTest, ReleasedTrackerSamplesDoNotPaint) {
   play(painter, "registration identity\ntracker 150 150 up\ntracker 160 150 up\ntracker 170 150 up\n");
   const std::vector<bool> red = red_vertices(painter);
   EXPECT_EQ(std::count(red.begin(), red.end(), true), 0);
-  EXPECT_EQ(painter.undo_depth(), 0u);
+  EXPECT_EQ(painter.document().undo_depth(), 0u);
   // The stylus did move (identity: its tip is the surface point in mesh coordinates).
-  ASSERT_TRUE(painter.stylus_pose());
-  EXPECT_LT((painter.stylus_pose()->tip.cast<double>() - plane_hit(painter, 170, 150)).norm(), 1e-4);
+  ASSERT_TRUE(painter.stylus().stylus_pose());
+  EXPECT_LT((painter.stylus().stylus_pose()->tip.cast<double>() - plane_hit(painter, 170, 150)).norm(), 1e-4);
   // The registration is the project's, journaled.
-  ASSERT_TRUE(painter.session()->project().registration);
-  EXPECT_EQ(painter.session()->project().registration->method, "set");
+  ASSERT_TRUE(painter.document().session()->project().registration);
+  EXPECT_EQ(painter.document().session()->project().registration->method, "set");
   // One held sample paints.
   play(painter, "tracker 150 150 down\ntracker 150 150 up\n");
   const std::vector<bool> after = red_vertices(painter);
   EXPECT_GT(std::count(after.begin(), after.end(), true), 10);
-  EXPECT_EQ(painter.undo_depth(), 1u);
+  EXPECT_EQ(painter.document().undo_depth(), 1u);
 }
 
 TEST_F(ScriptPlayTest, OffTheMeshAHeldSampleIsNotSentAndAReleaseKeepsTheStylus) {
@@ -298,8 +298,8 @@ TEST_F(ScriptPlayTest, TrackerWithoutRegistrationIsAnError) {
   EXPECT_FALSE(play_command(painter, bad[0]));
   Similarity zero;
   zero.scale = 0;
-  EXPECT_FALSE(painter.set_registration(zero));
-  EXPECT_FALSE(painter.wizard()->has_alignment());
+  EXPECT_FALSE(painter.document().set_registration(zero));
+  EXPECT_FALSE(painter.document().wizard()->has_alignment());
 }
 
 // `stats PATH`: the frames since the last stats, each full or lazy with the triangles it drew, decided by the
@@ -308,22 +308,22 @@ TEST_F(ScriptPlayTest, StatsWritesTheFramesSinceTheLastStats) {
   EXPECT_EQ(parse_input_script("stats out/s.json\n", "s.txt").at(0).kind, Kind::stats);
   Painter painter(renderer_a_);
   open(painter);
-  const std::size_t faces = painter.mesh().face_count();
+  const std::size_t faces = painter.document().mesh().face_count();
   play(painter, "registration identity\n");
   painter.draw_frame();  // the whole mesh goes up: full
   painter.draw_frame();  // nothing changed: lazy, no triangles
-  const std::vector<Rgba8> before = painter.mesh().colors;
+  const std::vector<Rgba8> before = painter.document().mesh().colors;
   play(painter, "tracker 150 150 down\ntracker 150 150 up\n");
   painter.draw_frame();  // the painted spot: lazy
   std::vector<std::uint32_t> painted;
   for (std::uint32_t v = 0; v < before.size(); ++v)
-    if (painter.mesh().colors[v] != before[v]) painted.push_back(v);
+    if (painter.document().mesh().colors[v] != before[v]) painted.push_back(v);
   ASSERT_GT(painted.size(), 5u);
   const std::set<std::uint32_t> set(painted.begin(), painted.end());
   const auto touching = static_cast<std::uint64_t>(
-      std::count_if(painter.mesh().triangles.begin(), painter.mesh().triangles.end(),
+      std::count_if(painter.document().mesh().triangles.begin(), painter.document().mesh().triangles.end(),
                     [&](const Triangle& t) { return set.count(t[0]) || set.count(t[1]) || set.count(t[2]); }));
-  painter.camera().azimuth_deg += 10;
+  painter.view().camera.azimuth_deg += 10;
   painter.draw_frame();  // the camera moved: full
 
   const std::filesystem::path path = dir_ / "stats1.json";

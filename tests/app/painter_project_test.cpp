@@ -59,28 +59,28 @@ struct Scene {
   render::NullRenderer renderer;
   Painter painter{renderer};
   Scene() {
-    painter.session_options.journal.sync = false;
-    painter.set_viewport(kSize, kSize);
+    painter.document().session_options.journal.sync = false;
+    painter.view().set_viewport(kSize, kSize);
   }
   void aim() {
-    painter.camera().elevation_deg = 0;
-    painter.camera().azimuth_deg = 0;
+    painter.view().camera.elevation_deg = 0;
+    painter.view().camera.azimuth_deg = 0;
     painter.draw_frame();
   }
   void red_brush(float radius) {
-    paint::Brush brush = painter.brush();
+    paint::Brush brush = painter.brushes().brush();
     brush.shape.radius = radius;
     brush.source = std::make_shared<paint::SolidColor>(kRed);
-    ASSERT_TRUE(painter.set_brush(brush));
+    ASSERT_TRUE(painter.brushes().set_brush(brush));
   }
   void drag(float x0, float y0, float x1, float y1, int steps) {
-    painter.mouse_move(x0, y0);
-    painter.mouse_button(MouseButton::left, true, x0, y0, 0);
+    painter.tools().mouse_move(x0, y0);
+    painter.tools().mouse_button(MouseButton::left, true, x0, y0, 0);
     for (int i = 1; i <= steps; ++i) {
       const float s = static_cast<float>(i) / static_cast<float>(steps);
-      painter.mouse_move(x0 + s * (x1 - x0), y0 + s * (y1 - y0));
+      painter.tools().mouse_move(x0 + s * (x1 - x0), y0 + s * (y1 - y0));
     }
-    painter.mouse_button(MouseButton::left, false, x1, y1, 0);
+    painter.tools().mouse_button(MouseButton::left, false, x1, y1, 0);
   }
 };
 
@@ -95,18 +95,18 @@ std::size_t count(const Mesh& mesh, Rgba8 colour) {
 Mesh paint_and_crash(const test::TempDir& dir) {
   write_mesh(facing_grid(), dir / "grid.ply");
   Scene scene;
-  EXPECT_TRUE(scene.painter.open(dir / "grid.ply"));
-  EXPECT_EQ(scene.painter.path(), dir / "grid.scanpaint");
+  EXPECT_TRUE(scene.painter.document().open(dir / "grid.ply"));
+  EXPECT_EQ(scene.painter.document().path(), dir / "grid.scanpaint");
   EXPECT_TRUE(has_message(scene.painter, "new project"));
   scene.aim();
   scene.red_brush(0.1f);
   scene.drag(100, 150, 200, 170, 12);
-  scene.painter.mouse_move(150, 100);
-  scene.painter.mouse_button(MouseButton::left, true, 150, 100, 0);
-  scene.painter.mouse_move(150, 130);
-  EXPECT_TRUE(scene.painter.modified());
-  EXPECT_GT(count(scene.painter.mesh(), kRed), 100u);
-  return scene.painter.mesh();
+  scene.painter.tools().mouse_move(150, 100);
+  scene.painter.tools().mouse_button(MouseButton::left, true, 150, 100, 0);
+  scene.painter.tools().mouse_move(150, 130);
+  EXPECT_TRUE(scene.painter.document().modified());
+  EXPECT_GT(count(scene.painter.document().mesh(), kRed), 100u);
+  return scene.painter.document().mesh();
 }  // the painter goes without saving, as in a crash (the journal is all that is left)
 
 TEST(PainterProject, ReopeningAfterACrashOffersRecoveryAndReplayIsBitIdentical) {
@@ -116,24 +116,24 @@ TEST(PainterProject, ReopeningAfterACrashOffersRecoveryAndReplayIsBitIdentical) 
 
   // Opening the mesh again finds its project and, in it, the unsaved changes.
   Scene scene;
-  ASSERT_TRUE(scene.painter.open(dir / "grid.ply"));
+  ASSERT_TRUE(scene.painter.document().open(dir / "grid.ply"));
   EXPECT_TRUE(has_message(scene.painter, "already exists"));
-  ASSERT_TRUE(scene.painter.recovery_offer());
-  EXPECT_FALSE(scene.painter.has_mesh()) << "the document waits for the decision";
-  const RecoveryOffer& offer = *scene.painter.recovery_offer();
+  ASSERT_TRUE(scene.painter.document().recovery_offer());
+  EXPECT_FALSE(scene.painter.document().has_mesh()) << "the document waits for the decision";
+  const RecoveryOffer& offer = *scene.painter.document().recovery_offer();
   EXPECT_EQ(offer.project, dir / "grid.scanpaint");
   EXPECT_GT(offer.journal.change_records, 0u);
   EXPECT_NE(offer.summary.find("not saved"), std::string::npos) << offer.summary;
 
-  ASSERT_TRUE(scene.painter.recover(session::Recovery::replay));
-  EXPECT_FALSE(scene.painter.recovery_offer());
-  ASSERT_TRUE(scene.painter.has_mesh());
-  EXPECT_TRUE(identical(scene.painter.mesh(), on_screen));
-  EXPECT_TRUE(scene.painter.modified()) << "recovered changes are not in the project file yet";
+  ASSERT_TRUE(scene.painter.document().recover(session::Recovery::replay));
+  EXPECT_FALSE(scene.painter.document().recovery_offer());
+  ASSERT_TRUE(scene.painter.document().has_mesh());
+  EXPECT_TRUE(identical(scene.painter.document().mesh(), on_screen));
+  EXPECT_TRUE(scene.painter.document().modified()) << "recovered changes are not in the project file yet";
   // The brush comes back with the paint.
-  EXPECT_FLOAT_EQ(scene.painter.brush().shape.radius, 0.1f);
-  ASSERT_TRUE(scene.painter.brush_color());
-  EXPECT_EQ(*scene.painter.brush_color(), kRed);
+  EXPECT_FLOAT_EQ(scene.painter.brushes().brush().shape.radius, 0.1f);
+  ASSERT_TRUE(scene.painter.brushes().brush_color());
+  EXPECT_EQ(*scene.painter.brushes().brush_color(), kRed);
   // The whole recovered mesh goes to the GPU.
   EXPECT_TRUE(scene.painter.draw_frame().upload.full);
 }
@@ -142,12 +142,12 @@ TEST(PainterProject, SetAsideKeepsTheSavedProjectAndTheJournalFile) {
   test::TempDir dir;
   paint_and_crash(dir);
   Scene scene;
-  ASSERT_TRUE(scene.painter.open(dir / "grid.scanpaint"));  // the project itself, this time
-  ASSERT_TRUE(scene.painter.recovery_offer());
-  ASSERT_TRUE(scene.painter.recover(session::Recovery::discard));
-  EXPECT_EQ(count(scene.painter.mesh(), kRed), 0u);
-  EXPECT_EQ(count(scene.painter.mesh(), kWhite), scene.painter.mesh().vertex_count());
-  EXPECT_FALSE(scene.painter.modified());
+  ASSERT_TRUE(scene.painter.document().open(dir / "grid.scanpaint"));  // the project itself, this time
+  ASSERT_TRUE(scene.painter.document().recovery_offer());
+  ASSERT_TRUE(scene.painter.document().recover(session::Recovery::discard));
+  EXPECT_EQ(count(scene.painter.document().mesh(), kRed), 0u);
+  EXPECT_EQ(count(scene.painter.document().mesh(), kWhite), scene.painter.document().mesh().vertex_count());
+  EXPECT_FALSE(scene.painter.document().modified());
   // Moved beside the project, not deleted.
   int set_aside = 0;
   for (const auto& e : std::filesystem::directory_iterator(dir.path()))
@@ -155,9 +155,9 @@ TEST(PainterProject, SetAsideKeepsTheSavedProjectAndTheJournalFile) {
   EXPECT_EQ(set_aside, 1);
   // And not offered again.
   Scene again;
-  ASSERT_TRUE(again.painter.open(dir / "grid.scanpaint"));
-  EXPECT_FALSE(again.painter.recovery_offer());
-  EXPECT_TRUE(again.painter.has_mesh());
+  ASSERT_TRUE(again.painter.document().open(dir / "grid.scanpaint"));
+  EXPECT_FALSE(again.painter.document().recovery_offer());
+  EXPECT_TRUE(again.painter.document().has_mesh());
 }
 
 TEST(PainterProject, ControlSSavesTheProjectAndClearsTheJournal) {
@@ -166,44 +166,44 @@ TEST(PainterProject, ControlSSavesTheProjectAndClearsTheJournal) {
   Mesh painted;
   {
     Scene scene;
-    ASSERT_TRUE(scene.painter.open(dir / "grid.ply"));
+    ASSERT_TRUE(scene.painter.document().open(dir / "grid.ply"));
     scene.aim();
     scene.red_brush(0.1f);
     scene.drag(100, 150, 200, 170, 12);
-    ASSERT_TRUE(scene.painter.modified());
-    scene.painter.key(Key::s, modifier::kControl);
-    EXPECT_FALSE(scene.painter.modified());
+    ASSERT_TRUE(scene.painter.document().modified());
+    scene.painter.tools().key(Key::s, modifier::kControl);
+    EXPECT_FALSE(scene.painter.document().modified());
     EXPECT_TRUE(has_message(scene.painter, "saved"));
     const auto journal = session::inspect_journal(dir / "grid.scanpaint");
     ASSERT_TRUE(journal);
     EXPECT_EQ(journal->change_records, 0u);
     EXPECT_EQ(journal->settings_records, 0u);
-    painted = scene.painter.mesh();
+    painted = scene.painter.document().mesh();
     EXPECT_TRUE(identical(session::load_project(dir / "grid.scanpaint").mesh, painted));
   }
   Scene scene;
-  ASSERT_TRUE(scene.painter.open(dir / "grid.ply"));
-  EXPECT_FALSE(scene.painter.recovery_offer());
-  ASSERT_TRUE(scene.painter.has_mesh());
-  EXPECT_TRUE(identical(scene.painter.mesh(), painted));
-  EXPECT_FALSE(scene.painter.modified());
+  ASSERT_TRUE(scene.painter.document().open(dir / "grid.ply"));
+  EXPECT_FALSE(scene.painter.document().recovery_offer());
+  ASSERT_TRUE(scene.painter.document().has_mesh());
+  EXPECT_TRUE(identical(scene.painter.document().mesh(), painted));
+  EXPECT_FALSE(scene.painter.document().modified());
 }
 
 TEST(PainterProject, OpeningTheOpenProjectAgainKeepsItsSession) {
   test::TempDir dir;
   write_mesh(facing_grid(), dir / "grid.ply");
   Scene scene;
-  ASSERT_TRUE(scene.painter.open(dir / "grid.ply"));
+  ASSERT_TRUE(scene.painter.document().open(dir / "grid.ply"));
   scene.aim();
   scene.red_brush(0.1f);
   scene.drag(100, 150, 200, 170, 12);
-  const Mesh painted = scene.painter.mesh();
-  ASSERT_TRUE(scene.painter.open(dir / "grid.ply"));
-  ASSERT_TRUE(scene.painter.open(dir / "grid.scanpaint"));
+  const Mesh painted = scene.painter.document().mesh();
+  ASSERT_TRUE(scene.painter.document().open(dir / "grid.ply"));
+  ASSERT_TRUE(scene.painter.document().open(dir / "grid.scanpaint"));
   EXPECT_TRUE(has_message(scene.painter, "open already"));
-  EXPECT_FALSE(scene.painter.recovery_offer()) << "its own journal is not a crashed session's";
-  EXPECT_TRUE(identical(scene.painter.mesh(), painted));
-  EXPECT_TRUE(scene.painter.modified());
+  EXPECT_FALSE(scene.painter.document().recovery_offer()) << "its own journal is not a crashed session's";
+  EXPECT_TRUE(identical(scene.painter.document().mesh(), painted));
+  EXPECT_TRUE(scene.painter.document().modified());
 }
 
 TEST(PainterProject, RegistrationAndTrackerSettingsAreJournaledAndRecovered) {
@@ -214,33 +214,33 @@ TEST(PainterProject, RegistrationAndTrackerSettingsAreJournaledAndRecovered) {
   placed.translation = Vec3d(0.25, -0.5, 0.125);
   {
     Scene scene;
-    ASSERT_TRUE(scene.painter.open(dir / "grid.ply"));
+    ASSERT_TRUE(scene.painter.document().open(dir / "grid.ply"));
     RegistrationRecord record;
     record.mesh_from_tracker = placed;
     record.method = "horn";
     record.tracker_units = LengthUnit::cm;
     write_registration(record, dir / "reg.json");
-    ASSERT_TRUE(scene.painter.wizard_load(dir / "reg.json"));
-    session::TrackerSettings tracker = *scene.painter.project_tracker();
+    ASSERT_TRUE(scene.painter.document().wizard_load(dir / "reg.json"));
+    session::TrackerSettings tracker = *scene.painter.document().project_tracker();
     tracker.source = "opentrack";
     tracker.device = "192.168.1.7:4243";
-    ASSERT_TRUE(scene.painter.set_project_tracker(tracker));
-    EXPECT_TRUE(scene.painter.modified()) << "settings changes are unsaved changes too";
+    ASSERT_TRUE(scene.painter.document().set_project_tracker(tracker));
+    EXPECT_TRUE(scene.painter.document().modified()) << "settings changes are unsaved changes too";
   }  // no paint, no save
   Scene scene;
-  ASSERT_TRUE(scene.painter.open(dir / "grid.scanpaint"));
-  ASSERT_TRUE(scene.painter.recovery_offer()) << "settings alone are worth recovering";
-  ASSERT_TRUE(scene.painter.recover(session::Recovery::replay));
-  ASSERT_TRUE(scene.painter.wizard()->has_alignment());
-  EXPECT_TRUE(scene.painter.wizard()->mesh_from_tracker().matrix().isApprox(placed.matrix(), 1e-12));
-  EXPECT_EQ(scene.painter.tracker_units, LengthUnit::cm);
-  EXPECT_EQ(scene.painter.project_tracker()->device, "192.168.1.7:4243");
+  ASSERT_TRUE(scene.painter.document().open(dir / "grid.scanpaint"));
+  ASSERT_TRUE(scene.painter.document().recovery_offer()) << "settings alone are worth recovering";
+  ASSERT_TRUE(scene.painter.document().recover(session::Recovery::replay));
+  ASSERT_TRUE(scene.painter.document().wizard()->has_alignment());
+  EXPECT_TRUE(scene.painter.document().wizard()->mesh_from_tracker().matrix().isApprox(placed.matrix(), 1e-12));
+  EXPECT_EQ(scene.painter.document().tracker_units, LengthUnit::cm);
+  EXPECT_EQ(scene.painter.document().project_tracker()->device, "192.168.1.7:4243");
   // Refused settings leave the project as it was (so that it still saves).
-  session::TrackerSettings bad = *scene.painter.project_tracker();
+  session::TrackerSettings bad = *scene.painter.document().project_tracker();
   bad.replay_speed = std::nan("");
-  EXPECT_FALSE(scene.painter.set_project_tracker(bad));
-  EXPECT_EQ(scene.painter.project_tracker()->replay_speed, 1.0);
-  EXPECT_TRUE(scene.painter.save());
+  EXPECT_FALSE(scene.painter.document().set_project_tracker(bad));
+  EXPECT_EQ(scene.painter.document().project_tracker()->replay_speed, 1.0);
+  EXPECT_TRUE(scene.painter.document().save());
 }
 
 TEST(PainterProject, TheUpAxisIsKeptInTheProjectAndRecoveredFromTheJournal) {
@@ -248,25 +248,25 @@ TEST(PainterProject, TheUpAxisIsKeptInTheProjectAndRecoveredFromTheJournal) {
   write_mesh(facing_grid(), dir / "grid.ply");
   {
     Scene scene;
-    ASSERT_TRUE(scene.painter.open(dir / "grid.ply"));
+    ASSERT_TRUE(scene.painter.document().open(dir / "grid.ply"));
     EXPECT_EQ(scene.painter.up_axis(), render::UpAxis::pos_y) << "a new project is +Y up, as glTF";
     scene.painter.set_up_axis(render::UpAxis::pos_z);
-    EXPECT_EQ(scene.painter.camera().up, render::UpAxis::pos_z);
-    EXPECT_TRUE(scene.painter.modified());
-    ASSERT_TRUE(scene.painter.save());
+    EXPECT_EQ(scene.painter.view().camera.up, render::UpAxis::pos_z);
+    EXPECT_TRUE(scene.painter.document().modified());
+    ASSERT_TRUE(scene.painter.document().save());
   }
   {
     Scene scene;
-    ASSERT_TRUE(scene.painter.open(dir / "grid.scanpaint"));
-    EXPECT_FALSE(scene.painter.recovery_offer());
+    ASSERT_TRUE(scene.painter.document().open(dir / "grid.scanpaint"));
+    EXPECT_FALSE(scene.painter.document().recovery_offer());
     EXPECT_EQ(scene.painter.up_axis(), render::UpAxis::pos_z) << "saved and reopened";
     EXPECT_EQ(session::load_project(dir / "grid.scanpaint").view.up_axis, "z");
     scene.painter.set_up_axis(render::UpAxis::neg_x);
   }  // no save: the change is only in the journal
   Scene scene;
-  ASSERT_TRUE(scene.painter.open(dir / "grid.scanpaint"));
-  ASSERT_TRUE(scene.painter.recovery_offer());
-  ASSERT_TRUE(scene.painter.recover(session::Recovery::replay));
+  ASSERT_TRUE(scene.painter.document().open(dir / "grid.scanpaint"));
+  ASSERT_TRUE(scene.painter.document().recovery_offer());
+  ASSERT_TRUE(scene.painter.document().recover(session::Recovery::replay));
   EXPECT_EQ(scene.painter.up_axis(), render::UpAxis::neg_x) << "recovered from the journal";
 }
 
@@ -279,8 +279,8 @@ TEST(PainterProject, AnOldProjectOpensWithYUp) {
   std::filesystem::copy_file(seed, dir / "old.scanpaint");
   EXPECT_EQ(session::load_project(dir / "old.scanpaint").view.up_axis, "y");
   Scene scene;
-  scene.painter.camera().up = render::UpAxis::neg_z;  // left from some earlier document
-  ASSERT_TRUE(scene.painter.open(dir / "old.scanpaint"));
+  scene.painter.view().camera.up = render::UpAxis::neg_z;  // left from some earlier document
+  ASSERT_TRUE(scene.painter.document().open(dir / "old.scanpaint"));
   EXPECT_EQ(scene.painter.up_axis(), render::UpAxis::pos_y);
 }
 
@@ -296,7 +296,7 @@ TEST(PainterProject, ASaveIntoADirectoryThatBecameReadOnlyShowsAnErrorAndLosesNo
     int code = 0;
     try {
       Scene scene;
-      if (!scene.painter.open(dir / "grid.ply")) _exit(3);
+      if (!scene.painter.document().open(dir / "grid.ply")) _exit(3);
       scene.aim();
       scene.red_brush(0.1f);
       scene.drag(100, 150, 200, 170, 12);
@@ -305,13 +305,13 @@ TEST(PainterProject, ASaveIntoADirectoryThatBecameReadOnlyShowsAnErrorAndLosesNo
       chmod(expected.c_str(), 0666);
       chmod(dir.path().c_str(), 0555);
       if (geteuid() == 0 && setuid(65534) != 0) _exit(77);
-      if (scene.painter.save()) _exit(4);
+      if (scene.painter.document().save()) _exit(4);
       const Message* error = scene.painter.messages().last_error();
       if (!error || error->text.find("nothing is lost") == std::string::npos) _exit(5);
-      if (!scene.painter.modified()) _exit(6);
+      if (!scene.painter.document().modified()) _exit(6);
       if (read_bytes(dir / "grid.scanpaint") != saved_before) _exit(7);
       scene.drag(100, 100, 200, 110, 8);  // painting goes on, journaled
-      const auto& colours = scene.painter.mesh().colors;
+      const auto& colours = scene.painter.document().mesh().colors;
       std::ofstream(expected, std::ios::binary)
           .write(reinterpret_cast<const char*>(colours.data()), static_cast<std::streamsize>(colours.size() * 4));
     } catch (...) {
@@ -328,11 +328,11 @@ TEST(PainterProject, ASaveIntoADirectoryThatBecameReadOnlyShowsAnErrorAndLosesNo
   ASSERT_EQ(WEXITSTATUS(status), 0) << "3: open, 4: the save did not fail, 5: no error shown, 6: marked saved, "
                                        "7: the project file changed, 9: threw";
   Scene scene;
-  ASSERT_TRUE(scene.painter.open(dir / "grid.scanpaint"));
-  ASSERT_TRUE(scene.painter.recover(session::Recovery::replay));
-  const auto& colours = scene.painter.mesh().colors;
+  ASSERT_TRUE(scene.painter.document().open(dir / "grid.scanpaint"));
+  ASSERT_TRUE(scene.painter.document().recover(session::Recovery::replay));
+  const auto& colours = scene.painter.document().mesh().colors;
   EXPECT_EQ(std::string(reinterpret_cast<const char*>(colours.data()), colours.size() * 4), read_bytes(expected));
-  EXPECT_GT(count(scene.painter.mesh(), kRed), 100u);
+  EXPECT_GT(count(scene.painter.document().mesh(), kRed), 100u);
 }
 
 TEST(PainterProject, AMeshInAnUnwritableDirectoryGetsItsProjectInTheStateDirectory) {
@@ -348,12 +348,12 @@ TEST(PainterProject, AMeshInAnUnwritableDirectoryGetsItsProjectInTheStateDirecto
   if (pid == 0) {
     if (geteuid() == 0 && setuid(65534) != 0) _exit(77);
     setenv("XDG_STATE_HOME", (dir / "state").c_str(), 1);
-    const std::filesystem::path project = Painter::project_path_for(dir / "scans" / "grid.ply");
+    const std::filesystem::path project = Document::project_path_for(dir / "scans" / "grid.ply");
     if (project.parent_path() != dir / "state" / "scanpaint" / "projects") _exit(3);
     if (!project.filename().string().starts_with("grid-")) _exit(4);
     Scene scene;
-    if (!scene.painter.open(dir / "scans" / "grid.ply")) _exit(5);
-    if (scene.painter.path() != project || !std::filesystem::exists(project)) _exit(6);
+    if (!scene.painter.document().open(dir / "scans" / "grid.ply")) _exit(5);
+    if (scene.painter.document().path() != project || !std::filesystem::exists(project)) _exit(6);
     _exit(0);
   }
   int status = 0;
@@ -363,7 +363,7 @@ TEST(PainterProject, AMeshInAnUnwritableDirectoryGetsItsProjectInTheStateDirecto
   if (WEXITSTATUS(status) == 77) GTEST_SKIP() << "cannot drop privileges";
   EXPECT_EQ(WEXITSTATUS(status), 0) << "3: not in the state directory, 4: badly named, 5: open failed, 6: no project";
   // A writable directory keeps the project beside the mesh.
-  EXPECT_EQ(Painter::project_path_for(dir / "scans" / "grid.ply"), dir / "scans" / "grid.scanpaint");
+  EXPECT_EQ(Document::project_path_for(dir / "scans" / "grid.ply"), dir / "scans" / "grid.scanpaint");
 }
 
 }  // namespace
