@@ -12,7 +12,7 @@
 #include "app/brush_presets.h"
 #include "app/painter.h"
 #include "core/errors.h"
-#include "grid_scene.h"
+#include "support/grid_scene.h"
 #include "render/image.h"
 #include "render/null_renderer.h"
 #include "support/temp_dir.h"

@@ -12,7 +12,7 @@
 #include <fstream>
 
 #include "app/painter.h"
-#include "grid_scene.h"
+#include "support/grid_scene.h"
 #include "io/mesh_io.h"
 #include "render/null_renderer.h"
 #include "session/project.h"

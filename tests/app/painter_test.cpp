@@ -5,7 +5,7 @@
 
 #include <fstream>
 
-#include "grid_scene.h"
+#include "support/grid_scene.h"
 #include "io/mesh_io.h"
 #include "render/null_renderer.h"
 #include "support/temp_dir.h"

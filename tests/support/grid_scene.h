@@ -1,6 +1,6 @@
 #pragma once
-// The painter tests' scene: a 2 × 2 grid in the z = 0 plane, facing the default camera, and the two colours
-// they paint and clear with.
+// The scene of the painter and brush settings tests: a 2 × 2 grid in the z = 0 plane, facing the default
+// camera, and the two colours they paint and clear with. Core only, so any runner may use it.
 
 #include "core/mesh.h"
 #include "support/test_meshes.h"
