@@ -9,6 +9,7 @@
 #include "cli/progress_bar.h"
 #include "core/errors.h"
 #include "io/mesh_io.h"
+#include "io/texture_files.h"
 
 namespace scanpaint::cli {
 
@@ -65,8 +66,6 @@ void add_atlas_command(CLI::App& app) {
         mesh.textures = {atlas::bake_vertex_colors(mesh, result.width, result.height, bake)};
         baked = "the vertex colours";
       }
-      if (!mesh.textures.empty())
-        mesh.textures[0].name = std::filesystem::path(options->output).stem().string() + ".png";
     }
     WriteOptions write_options;
     write_options.progress = &progress;
@@ -76,7 +75,12 @@ void add_atlas_command(CLI::App& app) {
               << result.width << " x " << result.height << " texels (" << std::setprecision(1)
               << 100.0 * result.area_fraction << "% used), L2 stretch " << std::setprecision(3) << result.l2_stretch
               << " (worst triangle " << result.linf_stretch << "), " << seconds << " s\n";
-    if (!baked.empty()) std::cout << "baked " << baked << " into " << mesh.textures[0].name << "\n";
+    if (!baked.empty()) {
+      // OBJ and PLY put the image beside the mesh (io/texture_files.h names it); GLB embeds it.
+      const bool embedded = format_from_extension(options->output) == MeshFormat::glb;
+      std::cout << "baked " << baked << " into the " << result.width << " x " << result.height << " texture"
+                << (embedded ? " (embedded)" : " " + texture_io::texture_file_name(options->output, 0, 1)) << "\n";
+    }
   });
 }
 
