@@ -22,8 +22,9 @@ scanpaint_add_library(app_logic
     stylus_input.cpp
     tool_controller.cpp
     tracker_session.cpp
+  # io is public: brush_settings.h names io's image and volume texture files.
   DEPS scanpaint::render scanpaint::paint scanpaint::registration scanpaint::tracking scanpaint::spatial scanpaint::session
-  PRIVATE_DEPS scanpaint::io)
+       scanpaint::io)
 # Its headers are app/... like the window's: both targets are the module app (the folder src/app).
 set_target_properties(scanpaint_app_logic PROPERTIES SCANPAINT_MODULE app)
 
