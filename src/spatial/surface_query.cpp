@@ -843,6 +843,27 @@ void LocalOcclusionIndex::commit(const Mesh& mesh) {
   dirty_ = false;
 }
 
+namespace {
+
+// Whether the part [near, far] of the ray origin + t * direction (its box lo, hi) may meet a block whose inflated
+// bounds are `reach`: the parameter range inside them, per axis (slabs); an axis the direction hardly moves along
+// is left to the box test. The margin of the bounds covers the rounding.
+bool ray_may_meet(const Aabb& reach, const Vec3f& origin, const Vec3f& direction, const Vec3f& inverse, float near,
+                  float far, const Vec3f& lo, const Vec3f& hi) {
+  if ((lo.array() > reach.max.array()).any() || (hi.array() < reach.min.array()).any()) return false;
+  float enter = near, leave = far;
+  for (int k = 0; k < 3; ++k) {
+    if (!(std::abs(direction[k]) > 1e-6f)) continue;
+    float t0 = (reach.min[k] - origin[k]) * inverse[k], t1 = (reach.max[k] - origin[k]) * inverse[k];
+    if (t0 > t1) std::swap(t0, t1);
+    enter = std::max(enter, t0);
+    leave = std::min(leave, t1);
+  }
+  return !(enter - leave > 1e-5f * (std::abs(enter) + std::abs(leave)) + 1e-30f);
+}
+
+}  // namespace
+
 bool LocalOcclusionIndex::occluded(const Vec3f& a, const Vec3f& b, float epsilon) const {
   require_finite(a, "occlusion segment start");
   require_finite(b, "occlusion segment end");
@@ -855,20 +876,9 @@ bool LocalOcclusionIndex::occluded(const Vec3f& a, const Vec3f& b, float epsilon
   const float near = epsilon, far = length - epsilon;
   const Vec3f p = a + near * direction, q = a + far * direction;
   const Vec3f lo = p.cwiseMin(q), hi = p.cwiseMax(q);
-  // The parameter range of the segment inside a block's inflated bounds, per axis (slabs); an axis the
-  // direction hardly moves along is left to the box test above. The margin of the bounds covers the rounding.
   const Vec3f inverse = direction.cwiseInverse();
   for (const Block* block : focused_) {
-    if ((lo.array() > block->reach.max.array()).any() || (hi.array() < block->reach.min.array()).any()) continue;
-    float enter = near, leave = far;
-    for (int k = 0; k < 3; ++k) {
-      if (!(std::abs(direction[k]) > 1e-6f)) continue;
-      float t0 = (block->reach.min[k] - a[k]) * inverse[k], t1 = (block->reach.max[k] - a[k]) * inverse[k];
-      if (t0 > t1) std::swap(t0, t1);
-      enter = std::max(enter, t0);
-      leave = std::min(leave, t1);
-    }
-    if (enter - leave > 1e-5f * (std::abs(enter) + std::abs(leave)) + 1e-30f) continue;
+    if (!ray_may_meet(block->reach, a, direction, inverse, near, far, lo, hi)) continue;
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     RTCRay ray = make_ray(a, direction, epsilon, length - epsilon);
@@ -876,6 +886,123 @@ bool LocalOcclusionIndex::occluded(const Vec3f& a, const Vec3f& b, float epsilon
     if (ray.tfar < 0.0f) return true;
   }
   return false;
+}
+
+void LocalOcclusionIndex::begin_batch() { batch_.clear(); }
+
+void LocalOcclusionIndex::add_segment(const Vec3f& a, const Vec3f& b) { batch_.push_back({a, b}); }
+
+void LocalOcclusionIndex::occluded_batch(float epsilon, std::span<std::uint8_t> blocked) const {
+  if (blocked.size() != batch_.size()) {
+    throw InvalidInput("LocalOcclusionIndex: occluded_batch needs one output per segment (" +
+                       std::to_string(batch_.size()) + " segments, " + std::to_string(blocked.size()) + " outputs)");
+  }
+  if (!(epsilon >= 0.0f)) throw InvalidInput("LocalOcclusionIndex: occlusion epsilon must be >= 0 (and not NaN)");
+  SCANPAINT_CHECK(!dirty_ && focused_current_, "LocalOcclusionIndex: queried before commit() and focus()");
+  for (const Segment& s : batch_) {
+    require_finite(s.a, "occlusion segment start");
+    require_finite(s.b, "occlusion segment end");
+  }
+  trace(0, batch_.size(), epsilon, blocked);
+}
+
+void LocalOcclusionIndex::trace(std::size_t begin, std::size_t end, float epsilon,
+                                std::span<std::uint8_t> blocked) const {
+  Tracer& tracer = tracer_;
+  // The rays as occluded() makes them, one per segment longer than both ends' epsilon.
+  std::vector<OpenRay>& open = tracer.open;
+  std::vector<std::uint32_t>& open_of = tracer.open_of;
+  std::vector<std::uint32_t>& crossing = tracer.crossing;
+  open.clear();
+  open_of.clear();
+  for (std::size_t i = begin; i < end; ++i) {
+    const Vec3f& a = batch_[i].a;
+    blocked[i] = 0;
+    const Vec3f d = batch_[i].b - a;
+    const float length = d.norm();
+    if (length <= 2.0f * epsilon) continue;
+    const Vec3f direction = d / length;
+    const float near = epsilon, far = length - epsilon;
+    const Vec3f p = a + near * direction, q = a + far * direction;
+    open.push_back({a, direction, direction.cwiseInverse(), p.cwiseMin(q), p.cwiseMax(q), near, far});
+    open_of.push_back(static_cast<std::uint32_t>(i));
+  }
+  constexpr std::size_t kPacket = 16;
+  alignas(64) int valid[kPacket];
+  RTCRay16 packet;
+  RTCIntersectContext context;
+  // Runs of consecutive rays (neighbours in the batch, so near each other) with the box of their boxes: a block
+  // that misses a run's box misses every ray of it.
+  constexpr std::size_t kRun = 32;
+  std::vector<Aabb>& runs = tracer.runs;
+  const auto box_runs = [&] {
+    runs.clear();
+    for (std::size_t start = 0; start < open.size(); start += kRun) {
+      Aabb box;
+      for (std::size_t j = start; j < std::min(open.size(), start + kRun); ++j) {
+        box.extend(open[j].lo);
+        box.extend(open[j].hi);
+      }
+      runs.push_back(box);
+    }
+  };
+  box_runs();
+  for (const Block* block : focused_) {
+    if (open.empty()) break;
+    crossing.clear();
+    const Aabb& reach = block->reach;
+    for (std::size_t run = 0; run < runs.size(); ++run) {
+      if ((runs[run].min.array() > reach.max.array()).any() || (runs[run].max.array() < reach.min.array()).any())
+        continue;
+      for (std::size_t j = run * kRun; j < std::min(open.size(), (run + 1) * kRun); ++j) {
+        const OpenRay& r = open[j];
+        if (ray_may_meet(reach, r.origin, r.direction, r.inverse, r.near, r.far, r.lo, r.hi))
+          crossing.push_back(static_cast<std::uint32_t>(j));
+      }
+    }
+    bool any = false;
+    for (std::size_t start = 0; start < crossing.size(); start += kPacket) {
+      const std::size_t count = std::min(kPacket, crossing.size() - start);
+      for (std::size_t lane = 0; lane < kPacket; ++lane) {
+        const bool used = lane < count;
+        valid[lane] = used ? -1 : 0;
+        // Unused lanes get a copy of the packet's first ray (valid 0: Embree ignores them).
+        const OpenRay& r = open[crossing[start + (used ? lane : 0)]];
+        packet.org_x[lane] = r.origin.x();
+        packet.org_y[lane] = r.origin.y();
+        packet.org_z[lane] = r.origin.z();
+        packet.dir_x[lane] = r.direction.x();
+        packet.dir_y[lane] = r.direction.y();
+        packet.dir_z[lane] = r.direction.z();
+        packet.tnear[lane] = r.near;
+        packet.tfar[lane] = r.far;
+        packet.time[lane] = 0.0f;
+        packet.mask[lane] = 0xFFFFFFFFu;
+        packet.id[lane] = 0;
+        packet.flags[lane] = 0;
+      }
+      rtcInitIntersectContext(&context);
+      context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+      rtcOccluded16(valid, block->scene, &context, &packet);
+      for (std::size_t lane = 0; lane < count; ++lane) {
+        if (!(packet.tfar[lane] < 0.0f)) continue;  // Embree sets tfar to -inf on a hit
+        blocked[open_of[crossing[start + lane]]] = 1;
+        any = true;
+      }
+    }
+    if (!any) continue;
+    // Blocked rays need no other block.
+    std::size_t kept = 0;
+    for (std::size_t j = 0; j < open.size(); ++j) {
+      if (blocked[open_of[j]]) continue;
+      open[kept] = open[j];
+      open_of[kept] = open_of[j];
+      ++kept;
+    }
+    open.resize(kept);
+    open_of.resize(kept);
+    box_runs();
+  }
 }
 
 void LocalOcclusionIndex::focus(const Aabb& box) {

@@ -120,6 +120,16 @@ class LocalOcclusionIndex {
   void focus(const Aabb& box);
   //! As SurfaceQuery::occluded, against the held faces only. Thread-safe between changes.
   bool occluded(const Vec3f& a, const Vec3f& b, float epsilon) const;
+  //! A batch of segments for occluded_batch(): begin_batch() empties it, add_segment() appends one. Kept
+  //! between calls, so a stroke's samples allocate nothing once it has grown.
+  void begin_batch();
+  void add_segment(const Vec3f& a, const Vec3f& b);
+  std::size_t batch_size() const { return batch_.size(); }
+  //! blocked[i] = occluded(a_i, b_i, epsilon) for the batch's segments, in the order added. Each block takes
+  //! the segments still open that cross its inflated bounds, in packets of 16 rays (rtcOccluded16): Embree's
+  //! packet kernel evaluates the same robust triangle test per lane as its single-ray one, so the answers are
+  //! occluded()'s (tests LocalOcclusionIndex.BatchEqualsOneRayAtATime*). Not to be called concurrently.
+  void occluded_batch(float epsilon, std::span<std::uint8_t> blocked) const;
   //! Faces held.
   std::size_t size() const { return held_; }
   std::size_t block_count() const;
@@ -134,6 +144,23 @@ class LocalOcclusionIndex {
   void add_block(std::unique_ptr<Block> block);
   void release_block(std::size_t index);
   void hold(std::uint32_t face, std::uint32_t holder, std::uint32_t primitive);
+
+  struct Segment {
+    Vec3f a, b;
+  };
+  struct OpenRay {
+    Vec3f origin, direction, inverse, lo, hi;  // lo, hi: the box of the part tested
+    float near, far;
+  };
+  struct Tracer {  // occluded_batch's scratch for a run of the batch
+    std::vector<OpenRay> open;
+    std::vector<std::uint32_t> open_of;  // per open ray: its segment
+    std::vector<std::uint32_t> crossing;
+    std::vector<Aabb> runs;  // per run of consecutive open rays: the box of their boxes
+  };
+  void trace(std::size_t begin, std::size_t end, float epsilon, std::span<std::uint8_t> blocked) const;
+  std::vector<Segment> batch_;
+  mutable Tracer tracer_;
 
   std::vector<std::unique_ptr<Block>> blocks_;  // null slots are free
   std::vector<const Block*> focused_;           // the blocks queries visit (fresh part included)

@@ -489,6 +489,37 @@ TEST(Displace, VisibleOcclusionWithUndoInTheMiddleEqualsTheWholeMeshIndex) {
   expect_bitwise_equal(twins.local_mesh(), start);
 }
 
+// Ridges seen at a slant: each ridge hides part of the next valley from the tip, so many of the rays (traced in
+// packets against the local index) are blocked, and which ones changes as the ridges are pulled up and split.
+// Each sample must leave the mesh bit for bit as the whole mesh's index (one ray at a time) does.
+TEST(Displace, VisibleOcclusionOverRidgesEqualsTheWholeMeshIndex) {
+  // Ridges 0.2 high every 0.3 (slopes up to 2:1); the tip skims 0.13 above the middle, pointing 50 degrees off
+  // the vertical across them: a ray to a valley vertex one ridge away passes below the crest between.
+  Mesh start = scanpaint::test::grid_plane(44, 44, 0.05f);  // 2.2 x 2.2
+  for (Vec3f& p : start.positions) p.z() = 0.1f * std::sin(p.x() * 2.0f * 3.14159265f / 0.3f);
+  compute_vertex_normals(start);
+  Brush brush = displace_brush(0.45f, 0.004f, 1, 0.14f);
+  brush.occlusion = Occlusion::visible;
+  TwinCanvases twins(start, brush);
+  std::size_t rays = 0, moved = 0, splits = 0;
+  for (int i = 0; i < 80; ++i) {
+    const float s = static_cast<float>(i);
+    if (i == 40) twins.end_stroke();
+    const Vec3f tip(0.5f + 0.014f * s, 0.8f + 0.2f * std::sin(0.15f * s), 0.13f);
+    twins.paint(BrushPose::pointing(tip, Vec3f(1.0f, 0.05f, -0.8f).normalized()));
+    rays += twins.local().last_stats().rays;
+    moved += twins.local().last_stats().painted;
+    splits += twins.local().last_stats().splits;
+    ASSERT_TRUE(twins.same()) << "sample " << i;
+  }
+  // Blocked rays, and open ones: the comparison is not vacuous either way.
+  EXPECT_GT(rays - moved, rays / 20) << rays << " rays, " << moved << " moved";
+  EXPECT_GT(moved, rays / 4) << rays << " rays, " << moved << " moved";
+  EXPECT_GT(splits, 5u);
+  twins.end_stroke();
+  ASSERT_TRUE(twins.same());
+}
+
 // Found by the paint soak: a displacement stroke that split edges, undone; then a brush that paints lighting
 // coefficients gives the mesh their arrays; redo appended the split vertices from a tail without coefficients
 // and was refused ("undo delta: appended materials do not match the mesh"). They now get the defaults.

@@ -439,6 +439,112 @@ TEST(LocalOcclusionIndex, AgreesWithTheWholeMeshIndexThroughMovesRewritesAndAppe
   EXPECT_FALSE(local.holds(0));
 }
 
+// occluded_batch traces the segments in packets of 16, block by block: each answer must be occluded()'s, one
+// ray at a time (and the whole mesh's index, the independent truth). Segments as the displacement brush casts
+// them (from a tip to every vertex around it: coherent packets, a third of them blocked by the far side), through
+// vertices and edges exactly (watertightness at shared edges), and random ones; after corners moved and faces
+// split into the fresh part; with a packet's last lanes unused (counts not a multiple of 16).
+TEST(LocalOcclusionIndex, BatchEqualsOneRayAtATimeThroughMovesAndSplits) {
+  Mesh mesh = test::icosphere(3);
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<float> bump(-0.08f, 0.08f), coordinate(-1.3f, 1.3f), unit(0.0f, 1.0f);
+  for (Vec3f& p : mesh.positions) p *= 1.0f + bump(rng);
+  LocalOcclusionIndex local;
+  local.set_block_size(0.4f);
+  std::vector<std::uint32_t> all(mesh.face_count());
+  for (std::uint32_t f = 0; f < all.size(); ++f) all[f] = f;
+  local.add_blocks(mesh, all);
+  Aabb everywhere;
+  everywhere.extend(Vec3f::Constant(-2.0f));
+  everywhere.extend(Vec3f::Constant(2.0f));
+  std::vector<std::uint8_t> blocked;
+  std::size_t total_blocked = 0, total_open = 0;
+  const auto compare = [&](const char* stage, std::size_t count) {
+    local.commit(mesh);
+    local.focus(everywhere);
+    const SurfaceQuery whole(mesh);
+    std::vector<std::pair<Vec3f, Vec3f>> segments;
+    // From a point outside the sphere to every vertex within reach of it (as a brush tip).
+    const Vec3f tip = 1.4f * mesh.positions[static_cast<std::size_t>(unit(rng) * static_cast<float>(mesh.vertex_count() - 1))];
+    for (const Vec3f& p : mesh.positions)
+      if ((p - tip).norm() < 1.6f) segments.push_back({tip, p});
+    // Through a vertex and through the middle of an edge, on to the far side (the segment crosses them inside).
+    for (std::size_t i = 0; i < 200; ++i) {
+      const Triangle& t = mesh.triangles[static_cast<std::size_t>(unit(rng) * static_cast<float>(mesh.face_count() - 1))];
+      const Vec3f through = i % 2 == 0 ? mesh.positions[t[0]] : 0.5f * (mesh.positions[t[0]] + mesh.positions[t[1]]);
+      segments.push_back({tip, tip + 1.5f * (through - tip)});
+    }
+    while (segments.size() < count)
+      segments.push_back({Vec3f(coordinate(rng), coordinate(rng), coordinate(rng)),
+                          Vec3f(coordinate(rng), coordinate(rng), coordinate(rng))});
+    segments.resize(count);
+    segments.push_back({tip, tip + Vec3f::Constant(0.001f)});  // shorter than both ends' epsilon: open
+    local.begin_batch();
+    for (const auto& [a, b] : segments) local.add_segment(a, b);
+    ASSERT_EQ(local.batch_size(), segments.size());
+    blocked.assign(segments.size(), 7);
+    local.occluded_batch(0.01f, blocked);
+    std::size_t stage_blocked = 0;
+    for (std::size_t i = 0; i < segments.size(); ++i) {
+      const bool one = local.occluded(segments[i].first, segments[i].second, 0.01f);
+      ASSERT_EQ(whole.occluded(segments[i].first, segments[i].second, 0.01f), one) << stage << ", segment " << i;
+      ASSERT_EQ(blocked[i], one ? 1 : 0) << stage << ", segment " << i;
+      stage_blocked += one;
+    }
+    EXPECT_GT(stage_blocked, segments.size() / 10) << stage;
+    EXPECT_LT(stage_blocked, segments.size() - segments.size() / 10) << stage;
+    total_blocked += stage_blocked;
+    total_open += segments.size() - stage_blocked;
+  };
+  compare("built", 1003);
+
+  std::vector<std::vector<std::uint32_t>> faces_of(mesh.vertex_count());
+  for (std::uint32_t f = 0; f < mesh.face_count(); ++f)
+    for (const std::uint32_t v : mesh.triangles[f]) faces_of[v].push_back(f);
+  std::vector<std::uint32_t> changed;
+  for (int i = 0; i < 300; ++i) {
+    const auto v = static_cast<std::size_t>(unit(rng) * static_cast<float>(mesh.vertex_count() - 1));
+    mesh.positions[v] += Vec3f(bump(rng), bump(rng), bump(rng));
+    changed.insert(changed.end(), faces_of[v].begin(), faces_of[v].end());
+  }
+  local.update(mesh, changed);
+  compare("moved", 1500);
+
+  std::vector<std::uint32_t> rewritten, appended;
+  for (int i = 0; i < 300; ++i) {
+    const auto f = static_cast<std::uint32_t>(unit(rng) * static_cast<float>(mesh.face_count() - 1));
+    const Triangle t = mesh.triangles[f];
+    const auto m = static_cast<std::uint32_t>(mesh.vertex_count());
+    mesh.positions.push_back(0.5f * (mesh.positions[t[0]] + mesh.positions[t[1]]) +
+                             Vec3f(bump(rng), bump(rng), bump(rng)) * 0.2f);
+    mesh.triangles[f] = Triangle{t[0], m, t[2]};
+    mesh.triangles.push_back(Triangle{m, t[1], t[2]});
+    rewritten.push_back(f);
+    appended.push_back(static_cast<std::uint32_t>(mesh.face_count() - 1));
+  }
+  local.update(mesh, rewritten);
+  local.add_fresh(appended);  // under the fold: the fresh part answers too
+  compare("split", 1201);
+  EXPECT_GT(total_blocked, 300u);
+  EXPECT_GT(total_open, 300u);
+
+  // An empty batch; outputs that do not match the batch; a query before commit and focus.
+  local.begin_batch();
+  std::vector<std::uint8_t> none;
+  EXPECT_NO_THROW(local.occluded_batch(0.01f, none));
+  local.add_segment(Vec3f::Zero(), Vec3f::Ones());
+  EXPECT_THROW(local.occluded_batch(0.01f, none), InvalidInput);
+  std::vector<std::uint8_t> one(1);
+  EXPECT_THROW(local.occluded_batch(-1.0f, one), InvalidInput);
+  local.begin_batch();
+  local.add_segment(Vec3f(std::numeric_limits<float>::quiet_NaN(), 0, 0), Vec3f::Ones());
+  EXPECT_THROW(local.occluded_batch(0.01f, one), InvalidInput);
+  local.update(mesh, rewritten);
+  local.begin_batch();
+  local.add_segment(Vec3f::Zero(), Vec3f::Ones());
+  EXPECT_THROW(local.occluded_batch(0.01f, one), std::logic_error);
+}
+
 TEST(SurfaceQueryErrors, EmptyMeshesAndBadInput) {
   Mesh empty;
   empty.positions = {{0, 0, 0}};
