@@ -20,6 +20,7 @@
 #include "paint/canvas.h"
 #include "paint/image_texture.h"
 #include "paint/solid_texture.h"
+#include "spatial/surface_query.h"
 
 namespace scanpaint::paint {
 namespace {
@@ -312,6 +313,56 @@ BENCHMARK(BM_DisplaceStrokeVisible)
     ->Args({2, 0})
     ->Unit(benchmark::kMicrosecond)
     ->Iterations(3000);
+
+// The visible test's rays alone, as the displacement brush casts them at 1.1M triangles: from the tip of the walk's
+// first pose to every vertex of the brush (about 2,000), against a local occlusion index of every face with a
+// corner within two radii (blocks one radius wide, as the canvas cuts them). Arg 0: one rtcOccluded1 a ray and
+// block (LocalOcclusionIndex::occluded); 1: the batch in packets of 16 (occluded_batch). Per iteration: every ray.
+void BM_LocalOcclusionRays(benchmark::State& state) {
+  const Scene& s = scene(2);
+  const Mesh& mesh = s.mesh;
+  const Vec3f tip = s.path[0].tip;
+  const VoxelHash hash(mesh.positions, VoxelHash::suggest_voxel_size(mesh));
+  std::vector<std::uint32_t> targets, near_vertices;
+  hash.query_radius(tip, s.radius, targets);
+  hash.query_radius(tip, 2.0f * s.radius, near_vertices);
+  std::vector<std::uint8_t> near(mesh.vertex_count(), 0);
+  for (const std::uint32_t v : near_vertices) near[v] = 1;
+  std::vector<std::uint32_t> faces;
+  for (std::uint32_t f = 0; f < mesh.face_count(); ++f) {
+    const Triangle& t = mesh.triangles[f];
+    if (near[t[0]] || near[t[1]] || near[t[2]]) faces.push_back(f);
+  }
+  LocalOcclusionIndex index;
+  index.set_block_size(s.radius);
+  index.add_blocks(mesh, faces);
+  index.commit(mesh);
+  Aabb box;
+  box.extend(tip);
+  for (const std::uint32_t v : targets) box.extend(mesh.positions[v]);
+  index.focus(box);
+  const float epsilon = 0.25f * VoxelHash::suggest_voxel_size(mesh) / 2.5f;
+  std::vector<std::uint8_t> blocked(targets.size());
+  const bool batch = state.range(0) != 0;
+  for (auto _ : state) {
+    if (batch) {
+      index.begin_batch();
+      for (const std::uint32_t v : targets) index.add_segment(tip, mesh.positions[v]);
+      index.occluded_batch(epsilon, blocked);
+    } else {
+      for (std::size_t i = 0; i < targets.size(); ++i)
+        blocked[i] = index.occluded(tip, mesh.positions[targets[i]], epsilon) ? 1 : 0;
+    }
+    benchmark::DoNotOptimize(blocked.data());
+  }
+  std::size_t hidden = 0;
+  for (const std::uint8_t b : blocked) hidden += b;
+  state.counters["rays"] = static_cast<double>(targets.size());
+  state.counters["blocked"] = static_cast<double>(hidden);
+  state.counters["faces"] = static_cast<double>(faces.size());
+  state.counters["blocks"] = static_cast<double>(index.block_count());
+}
+BENCHMARK(BM_LocalOcclusionRays)->ArgName("batch")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_UndoMemoryPerPaintedVertex(benchmark::State& state) {
   const Scene& s = scene(static_cast<int>(state.range(0)));
