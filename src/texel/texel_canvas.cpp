@@ -21,6 +21,8 @@ namespace {
 // mean edge is the voxel hash's suggestion / 2.5), and below this many rays the test stays on this thread.
 constexpr float kTexelOcclusionEpsilonEdges = 0.25f;
 constexpr std::size_t kTexelParallelRays = 128;
+// Below this many 8×8 blocks under the brush the containment tests stay on this thread.
+constexpr std::size_t kTexelParallelBlocks = 64;
 // Points of a shared edge tested against the volume by the flood fill.
 constexpr int kEdgeSamples = 9;
 
@@ -58,7 +60,7 @@ TexelCanvas::~TexelCanvas() = default;
 std::size_t TexelCanvas::memory_bytes() const {
   std::size_t bytes = map_.memory_bytes() + capacity_bytes(adjacency_offsets_) + capacity_bytes(adjacency_) +
                       capacity_bytes(block_stamp_) + capacity_bytes(face_stamp_) + capacity_bytes(tile_stamp_) +
-                      capacity_bytes(inside_) + capacity_bytes(selected_) + capacity_bytes(pending_) +
+                      capacity_bytes(inside_) + capacity_bytes(block_list_) + capacity_bytes(block_scratch_) + capacity_bytes(selected_) + capacity_bytes(pending_) +
                       capacity_bytes(face_first_) + capacity_bytes(face_count_) + capacity_bytes(by_face_) +
                       capacity_bytes(stroke_slot_) + capacity_bytes(dirty_rect_) + capacity_bytes(dirty_flag_);
   for (const auto* list : {&stroke_tiles_, &spare_tiles_})
@@ -268,19 +270,32 @@ void TexelCanvas::collect_inside() {
   const float turn = sweep_.direction_turn_bound();
   const float chord = 2.0f * std::sin(0.5f * std::min(turn, 3.15f)) + 1e-5f;
   const float chord_squared = chord * chord;
-  std::size_t candidates = 0;
   const std::vector<TexelTile>& tiles = map_.tiles();
+  block_list_.clear();
   for (const Aabb& box : sweep_.covering_boxes()) {
     map_.for_each_block(box, [&](std::uint32_t b) {
       if (block_stamp_[b] == generation) return;
       block_stamp_[b] = generation;
-      const TexelBlock& block = map_.blocks()[b];
+      block_list_.push_back(b);
+    });
+  }
+  // Each block's texels into its own stretch of the scratch (in parallel for many blocks), then compacted
+  // in block order: the same list whatever the thread count.
+  const std::size_t blocks = block_list_.size();
+  block_scratch_.resize(blocks * kBlockSize * kBlockSize);
+  block_found_.assign(blocks, 0);
+  block_tested_.assign(blocks, 0);
+  const auto test_blocks = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) {
+      const TexelBlock& block = map_.blocks()[block_list_[k]];
       const TexelTile& tile = tiles[block.tile];
+      InsideTexel* out = block_scratch_.data() + k * kBlockSize * kBlockSize;
+      std::uint32_t found = 0, tested = 0;
       for (int r = 0; r < kBlockSize; ++r)
         for (int c = 0; c < kBlockSize; ++c) {
           const int e = block.first_entry + r * kTileSize + c;
           if (!tile.own[e]) continue;
-          ++candidates;
+          ++tested;
           paint::BrushSweep::Hit hit;
           if (!sweep_.contains(tile.point[e], hit)) continue;
           bool facing = true;
@@ -293,9 +308,23 @@ void TexelCanvas::collect_inside() {
               facing = n.dot(sweep_.direction_at(hit.s)) < 0.0f;
             }
           }
-          inside_.push_back({block.tile, static_cast<std::uint16_t>(e), facing, hit.s, hit.tip_distance});
+          out[found++] = {block.tile, static_cast<std::uint16_t>(e), facing, hit.s, hit.tip_distance};
         }
-    });
+      block_found_[k] = found;
+      block_tested_[k] = tested;
+    }
+  };
+  if (blocks < kTexelParallelBlocks) {
+    test_blocks(0, blocks);
+  } else {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, kTexelParallelBlocks / 4),
+                      [&](const tbb::blocked_range<std::size_t>& r) { test_blocks(r.begin(), r.end()); });
+  }
+  std::size_t candidates = 0;
+  for (std::size_t k = 0; k < blocks; ++k) {
+    candidates += block_tested_[k];
+    const InsideTexel* in = block_scratch_.data() + k * kBlockSize * kBlockSize;
+    inside_.insert(inside_.end(), in, in + block_found_[k]);
   }
   stats_.candidates = candidates;
   stats_.in_volume = inside_.size();

@@ -33,7 +33,7 @@
 //
 // The mesh's positions, normals, triangles and UVs must not change while the canvas lives (it rasterized
 // them once); its textures change only through the canvas (or call dilate_all() after loading new texels).
-// Not thread-safe: one thread paints (the occlusion rays fan out over TBB). Deterministic: the same mesh,
+// Not thread-safe: one thread paints (the containment tests and occlusion rays fan out over TBB). Deterministic: the same mesh,
 // brush and poses give bit-identical textures whatever the thread count. A sample costs time in proportion to
 // the texels near the brush, not to the texture size.
 
@@ -189,6 +189,9 @@ class TexelCanvas {
   std::uint32_t generation_ = 0;
 
   std::vector<InsideTexel> inside_;
+  std::vector<std::uint32_t> block_list_;     // blocks under the brush this sample
+  std::vector<InsideTexel> block_scratch_;    // kBlockSize² entries per listed block
+  std::vector<std::uint32_t> block_found_, block_tested_;
   std::vector<std::uint32_t> selected_;
   std::vector<Pending> pending_;
   std::vector<std::uint8_t> blocked_;

@@ -1,6 +1,7 @@
 #include "texel/texel_canvas.h"
 
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -383,6 +384,27 @@ TEST(TexelCanvas, FloodFillStaysOnTheSeedSheet) {
       EXPECT_NE(texel_at(tm, 28, 88), kWhite);
     }
   }
+}
+
+TEST(TexelCanvas, SameTexturesWhateverTheThreadCount) {
+  // Visible occlusion casts its rays in parallel past 128 rays; the result must not depend on it.
+  Brush b;
+  b.shape.radius = 0.2f;
+  b.occlusion = paint::Occlusion::visible;
+  b.source = noise_source();
+  b.filter = {paint::FilterKind::distance, 1.0f, paint::Falloff::smooth};
+  std::vector<Texture> results;
+  for (const int threads : {1, 2}) {
+    Mesh m = test::uv_grid(24, 4, 128);
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      TexelCanvas canvas(m, b);
+      paint_texels(canvas);
+      EXPECT_GT(canvas.last_stats().rays, 128u);
+    });
+    results.push_back(m.textures[0]);
+  }
+  EXPECT_EQ(results[0], results[1]);
 }
 
 TEST(TexelCanvas, CostFollowsTheBrushNotTheTexture) {
