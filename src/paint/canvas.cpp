@@ -620,20 +620,8 @@ void Canvas::apply_local_occlusion() {
   local_occlusion_->focus(near);
   stats_.occlusion_faces = local_occlusion_->size();
   stats_.occlusion_built = local_occlusion_->take_built_faces();
-  // The rays as cast_occlusion_rays makes them, traced as one batch (in packets, block by block).
-  const std::size_t n = pending_.size();
-  local_occlusion_->begin_batch();
-  for (const PendingPaint& p : pending_) {
-    const InsideVertex& c = inside_[p.slot];
-    local_occlusion_->add_segment(sweep_.tip_at(c.s), positions[c.vertex]);
-  }
-  blocked_.assign(n, 0);
-  local_occlusion_->occluded_batch(kOcclusionEpsilonEdges * mean_edge_length_, blocked_);
-  std::size_t kept = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    if (!blocked_[i]) pending_[kept++] = pending_[i];
-  pending_.resize(kept);
-  stats_.rays = n;
+  // One ray at a time: measured cheaper than LocalOcclusionIndex::occluded_batch's packets (BM_LocalOcclusionRays).
+  cast_occlusion_rays(*local_occlusion_);
 }
 
 template <class Query>
