@@ -170,6 +170,40 @@ TEST(TexelCanvas, TexelAtAVertexGetsTheVertexPaint) {
   }
 }
 
+TEST(TexelCanvas, PaintsEveryTextureOfTheMesh) {
+  // Faces alternate between two textures of the same size and chart: each texture's texel at a vertex
+  // (where one of its faces has that corner) gets the vertex's paint, and dirty rectangles name both.
+  const int n = 12;
+  Mesh base = test::uv_grid(n, 4, 64);
+  base.textures.push_back(base.textures[0]);
+  base.face_textures.assign(base.face_count(), 0);
+  for (std::size_t f = 1; f < base.face_count(); f += 2) base.face_textures[f] = 1;
+  Brush b;
+  b.shape.radius = 0.3f;
+  b.source = noise_source();
+  b.filter = {paint::FilterKind::distance, 1.0f, paint::Falloff::linear};
+  Mesh vertices = base;
+  vertices.colors.assign(vertices.vertex_count(), kWhite);
+  paint_vertices(vertices, b, 0.0f);
+  Mesh texels = base;
+  TexelCanvas canvas(texels, b);
+  paint_texels(canvas);
+  std::size_t checked = 0;
+  for (std::uint32_t t = 0; t < 2; ++t)
+    for (int j = 0; j <= n; ++j)
+      for (int i = 0; i <= n; ++i) {
+        const int x = 4 + 4 * i, y = 4 + 4 * j;
+        if (canvas.map().kind(t, x, y) != TexelKind::covered) continue;
+        ++checked;
+        EXPECT_EQ(texels.textures[t].texels[static_cast<std::size_t>(y) * 64 + x], vertices.colors[j * (n + 1) + i])
+            << "texture " << t << " vertex " << i << "," << j;
+      }
+  EXPECT_GT(checked, 200u);
+  bool seen[2] = {false, false};
+  for (const DirtyRect& r : canvas.take_dirty_rects()) seen[r.texture] = true;
+  EXPECT_TRUE(seen[0] && seen[1]);
+}
+
 TEST(TexelCanvas, RefusesBrushesItCannotPaint) {
   Mesh m = test::uv_grid(4, 4, 32);
   Brush specular;
