@@ -1,5 +1,8 @@
 #include <chrono>
+#include <cstring>
 #include <iomanip>
+#include <limits>
+#include <unordered_map>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -9,6 +12,51 @@
 #include "io/mesh_io.h"
 
 namespace scanpaint::cli {
+namespace {
+
+// UV seams: vertices whose corners carry more than one texture coordinate, and edges whose two sides
+// (the first two faces that use it) give its ends different texture coordinates; by value, bit for bit.
+struct SeamCounts {
+  std::size_t vertices = 0;
+  std::size_t edges = 0;
+};
+
+bool same_uv_bits(const Vec2f& a, const Vec2f& b) { return std::memcmp(a.data(), b.data(), sizeof(Vec2f)) == 0; }
+
+SeamCounts count_seams(const Mesh& mesh) {
+  SeamCounts counts;
+  if (!mesh.has_uvs()) return counts;
+  std::vector<std::uint32_t> first_uv(mesh.vertex_count(), std::numeric_limits<std::uint32_t>::max());
+  std::vector<bool> seam(mesh.vertex_count(), false);
+  std::unordered_map<std::uint64_t, std::pair<std::uint32_t, std::uint32_t>> edge_uvs;  // (low, high) end UVs
+  std::unordered_map<std::uint64_t, bool> edge_seam;
+  for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      const std::uint32_t v = mesh.triangles[f][k], t = mesh.uv_triangles[f][k];
+      if (first_uv[v] == std::numeric_limits<std::uint32_t>::max()) {
+        first_uv[v] = t;
+      } else if (!seam[v] && !same_uv_bits(mesh.uvs[first_uv[v]], mesh.uvs[t])) {
+        seam[v] = true;
+        ++counts.vertices;
+      }
+      const std::uint32_t w = mesh.triangles[f][(k + 1) % 3], s = mesh.uv_triangles[f][(k + 1) % 3];
+      if (v == w) continue;
+      const bool ordered = v < w;
+      const std::uint64_t key = ordered ? (std::uint64_t{v} << 32 | w) : (std::uint64_t{w} << 32 | v);
+      const std::pair<std::uint32_t, std::uint32_t> ends = ordered ? std::pair{t, s} : std::pair{s, t};
+      const auto [it, inserted] = edge_uvs.try_emplace(key, ends);
+      if (!inserted && !edge_seam[key] &&
+          (!same_uv_bits(mesh.uvs[it->second.first], mesh.uvs[ends.first]) ||
+           !same_uv_bits(mesh.uvs[it->second.second], mesh.uvs[ends.second]))) {
+        edge_seam[key] = true;
+        ++counts.edges;
+      }
+    }
+  }
+  return counts;
+}
+
+}  // namespace
 
 void add_info_command(CLI::App& app) {
   struct Options {
@@ -38,6 +86,7 @@ void add_info_command(CLI::App& app) {
     const double topology_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
     const Vec3f lo = box.empty() ? Vec3f::Zero() : box.min;
     const Vec3f hi = box.empty() ? Vec3f::Zero() : box.max;
+    const SeamCounts seams = count_seams(mesh);
 
     if (options->json) {
       nlohmann::ordered_json j;
@@ -61,6 +110,19 @@ void add_info_command(CLI::App& app) {
       j["colors"] = mesh.has_colors();
       j["normals"] = mesh.has_normals();
       j["materials"] = mesh.has_materials();
+      j["texture_coordinates"] = mesh.uvs.size();
+      j["uv_seam_vertices"] = seams.vertices;
+      j["uv_seam_edges"] = seams.edges;
+      nlohmann::ordered_json textures = nlohmann::ordered_json::array();
+      for (std::size_t t = 0; t < mesh.textures.size(); ++t) {
+        std::size_t faces = 0;
+        for (std::size_t f = 0; f < mesh.face_count(); ++f) faces += mesh.face_texture(f) == t ? 1 : 0;
+        textures.push_back({{"name", mesh.textures[t].name},
+                            {"width", mesh.textures[t].width},
+                            {"height", mesh.textures[t].height},
+                            {"faces", faces}});
+      }
+      j["textures"] = std::move(textures);
       j["load_ms"] = load_ms;
       j["topology_ms"] = topology_ms;
       std::cout << j.dump(2) << "\n";
@@ -87,9 +149,22 @@ void add_info_command(CLI::App& app) {
     }
     std::cout
               << "colours:               " << (mesh.has_colors() ? "yes" : "no") << "\n"
-              << "colours:               " << (mesh.has_colors() ? "yes" : "no") << "\n"
               << "normals:               " << (mesh.has_normals() ? "yes" : "no") << "\n"
-              << "lighting coefficients: " << (mesh.has_materials() ? "yes" : "no") << "\n"
+              << "lighting coefficients: " << (mesh.has_materials() ? "yes" : "no") << "\n";
+    if (mesh.has_uvs()) {
+      std::cout << "texture coordinates:   " << mesh.uvs.size() << " (UV seams: " << seams.vertices << " vertices, "
+                << seams.edges << " edges)\n";
+    } else {
+      std::cout << "texture coordinates:   no\n";
+    }
+    for (std::size_t t = 0; t < mesh.textures.size(); ++t) {
+      std::size_t faces = 0;
+      for (std::size_t f = 0; f < mesh.face_count(); ++f) faces += mesh.face_texture(f) == t ? 1 : 0;
+      std::cout << "texture " << t << ":" << std::string(t < 10 ? 14 : 13, ' ') << mesh.textures[t].width << " x "
+                << mesh.textures[t].height << " " << (mesh.textures[t].name.empty() ? "(unnamed)" : mesh.textures[t].name)
+                << ", " << faces << " faces\n";
+    }
+    std::cout
               << std::fixed << std::setprecision(1) << "load time:             " << load_ms << " ms\n"
               << "topology time:         " << topology_ms << " ms\n";
   });

@@ -108,6 +108,12 @@ std::uint32_t split_edge(Mesh& mesh, EditableTopology& topology, std::uint32_t a
   }
   std::vector<EditableTopology::FaceChange>& changes = scratch.changes;
   changes.clear();
+  // Texture coordinates by corner: the new corner of each face gets the mean of that face's UVs at the
+  // edge's ends, one new UV per distinct (UV at a, UV at b) pair, so the faces on one side of a UV seam
+  // share one and each side gets its own. The appended half keeps the face's texture.
+  const bool uvs = mesh.has_uvs();
+  std::uint32_t shared_ua = 0, shared_ub = 0, shared_uv = 0;
+  bool have_shared = false;
   for (const std::uint32_t f : scratch.edge_faces) {
     const Triangle t = mesh.triangles[f];
     int k = 0;
@@ -120,6 +126,32 @@ std::uint32_t split_edge(Mesh& mesh, EditableTopology& topology, std::uint32_t a
     const auto g = static_cast<std::uint32_t>(mesh.face_count());
     mesh.triangles[f] = first;
     mesh.triangles.push_back(second);
+    if (uvs) {
+      const Triangle tu = mesh.uv_triangles[f];
+      const bool a_first = t[k] == a;
+      const std::uint32_t ua = a_first ? tu[k] : tu[(k + 1) % 3], ub = a_first ? tu[(k + 1) % 3] : tu[k];
+      // Edges have at most a few faces, so the pairs seen are compared with the first one only; a third
+      // face with yet another pair (non-manifold) just gets its own UV.
+      std::uint32_t uv = 0;
+      if (have_shared && shared_ua == ua && shared_ub == ub) {
+        uv = shared_uv;
+      } else {
+        uv = static_cast<std::uint32_t>(mesh.uvs.size());
+        mesh.uvs.push_back(0.5f * (mesh.uvs[ua] + mesh.uvs[ub]));
+        if (!have_shared) {
+          have_shared = true;
+          shared_ua = ua;
+          shared_ub = ub;
+          shared_uv = uv;
+        }
+      }
+      Triangle first_uv = tu, second_uv = tu;
+      first_uv[(k + 1) % 3] = uv;
+      second_uv[k] = uv;
+      mesh.uv_triangles[f] = first_uv;
+      mesh.uv_triangles.push_back(second_uv);
+    }
+    if (!mesh.face_textures.empty()) mesh.face_textures.push_back(mesh.face_textures[f]);
     changes.push_back({f, t});
     changes.push_back({g, std::nullopt});
   }

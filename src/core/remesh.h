@@ -66,6 +66,10 @@ using EdgeEligible = std::function<bool(std::uint32_t, std::uint32_t)>;
 //! material rounded means of the ends' when the mesh has them) and, for each face on the edge, rewrites it
 //! in place and appends the other half, both keeping the face's orientation; `topology` follows. Returns
 //! the new vertex. A face naming a and b without the edge between them is left alone. Appends to `record`.
+//! Texture coordinates (Mesh::uvs by corner) follow: each face's new corner gets the mean of its UVs at a
+//! and b, a new UV per distinct pair (one per side of a UV seam); the appended half keeps the face's
+//! texture (face_textures). New UVs are appended after the others. (The canvas's undo of splits does not
+//! restore texture coordinates yet: see issue 15.)
 //! Precondition: a != b, both < mesh.vertex_count(), topology is mesh's.
 std::uint32_t split_edge(Mesh& mesh, EditableTopology& topology, std::uint32_t a, std::uint32_t b,
                          bool interpolate_normal, EdgeSplitRecord& record, EdgeSplitScratch& scratch);

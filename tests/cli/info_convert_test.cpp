@@ -9,6 +9,7 @@
 #include "support/run.h"
 #include "support/temp_dir.h"
 #include "support/test_meshes.h"
+#include "support/textured_meshes.h"
 
 namespace scanpaint {
 namespace {
@@ -167,6 +168,55 @@ TEST(CliErrors, UnknownFormatAndMissingFile) {
   EXPECT_NE(r.err.find("unknown mesh format"), std::string::npos);
   r = run({cli_path(), "info"});
   EXPECT_NE(r.exit_code, 0);
+}
+
+}  // namespace
+}  // namespace scanpaint
+
+namespace scanpaint {
+namespace {
+
+// A cube of six separate atlas squares: every vertex is on a seam, the 12 cube edges are seams and the 6
+// square diagonals are not.
+TEST(CliInfo, ReportsTextureCoordinatesSeamsAndTextures) {
+  test::TempDir dir;
+  write_mesh(test::textured_cube(), dir / "cube.obj");
+  const auto r = test::run({test::cli_path(), "info", (dir / "cube.obj").string(), "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["vertices"], 8);
+  EXPECT_EQ(j["texture_coordinates"], 24);
+  EXPECT_EQ(j["uv_seam_vertices"], 8);
+  EXPECT_EQ(j["uv_seam_edges"], 12);
+  ASSERT_EQ(j["textures"].size(), 2u);
+  EXPECT_EQ(j["textures"][1]["width"], 5);
+  EXPECT_EQ(j["textures"][1]["faces"], 6);
+  const auto text = test::run({test::cli_path(), "info", (dir / "cube.obj").string()});
+  EXPECT_NE(text.out.find("UV seams: 8 vertices, 12 edges"), std::string::npos) << text.out;
+
+  // The image gone: a warning naming it, the mesh and its UVs still there.
+  std::filesystem::remove(dir / "cube_texture0.png");
+  const auto missing = test::run({test::cli_path(), "info", (dir / "cube.obj").string(), "--json"});
+  ASSERT_EQ(missing.exit_code, 0) << missing.err;
+  EXPECT_NE(missing.err.find("warning"), std::string::npos) << missing.err;
+  EXPECT_NE(missing.err.find("cube_texture0.png"), std::string::npos) << missing.err;
+  EXPECT_EQ(nlohmann::json::parse(missing.out)["texture_coordinates"], 24);
+}
+
+TEST(CliConvert, KeepsTexturesThroughGlbAndPly) {
+  test::TempDir dir;
+  const Mesh cube = test::textured_cube();
+  write_mesh(cube, dir / "cube.obj");
+  for (const char* target : {"cube.glb", "cube.ply"}) {
+    const auto r = test::run({test::cli_path(), "convert", (dir / "cube.obj").string(), (dir / target).string()});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const Mesh back = read_mesh(dir / target);
+    ASSERT_EQ(back.vertex_count(), 8u);
+    ASSERT_EQ(back.textures.size(), 2u) << target;
+    EXPECT_TRUE(back.textures[1].texels == cube.textures[1].texels) << target;
+    for (std::size_t f = 0; f < cube.face_count(); ++f)
+      for (std::size_t k = 0; k < 3; ++k) ASSERT_EQ(test::corner_uv(back, f, k), test::corner_uv(cube, f, k)) << target;
+  }
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 
 #include "core/topology.h"
 #include "support/test_meshes.h"
+#include "support/textured_meshes.h"
 
 namespace scanpaint {
 namespace {
@@ -296,6 +297,80 @@ TEST(RefineAround, SameAsSplitLongEdgesOnTheRegionsFaceEdges) {
   EXPECT_EQ(a.positions, b.positions);
   EXPECT_EQ(a.triangles, b.triangles);
   EXPECT_EQ(ra.splits, rb.splits);
+}
+
+}  // namespace
+}  // namespace scanpaint
+
+namespace scanpaint {
+namespace {
+
+// The UV of a point of the textured cube from the affine map of the cube side it lies on (each side is one
+// atlas square, so its two triangles share one map): the truth split faces' UVs must keep.
+Vec2f cube_uv_at(const Mesh& cube, std::size_t side, const Vec3f& p) {
+  const std::size_t f0 = 2 * side, f1 = 2 * side + 1;  // quad (v0 v1 v2) + (v0 v2 v3)
+  const Vec3f p0 = cube.positions[cube.triangles[f0][0]], p1 = cube.positions[cube.triangles[f0][1]],
+              p3 = cube.positions[cube.triangles[f1][2]];
+  const Vec2f t0 = test::corner_uv(cube, f0, 0), t1 = test::corner_uv(cube, f0, 1), t3 = test::corner_uv(cube, f1, 2);
+  const float s = (p - p0).dot(p1 - p0) / (p1 - p0).squaredNorm();
+  const float t = (p - p0).dot(p3 - p0) / (p3 - p0).squaredNorm();
+  return t0 + s * (t1 - t0) + t * (t3 - t0);
+}
+
+std::size_t cube_side(const Mesh& cube, const Mesh& m, std::size_t f) {
+  const Vec3f n = face_normal_weighted(m, m.triangles[f]).normalized();
+  for (std::size_t side = 0; side < 6; ++side)
+    if (face_normal_weighted(cube, cube.triangles[2 * side]).normalized().dot(n) > 0.99f) return side;
+  return 6;
+}
+
+TEST(SplitEdgeTextured, ASeamEdgeGetsOneNewUvPerSideAndAnInnerEdgeOne) {
+  const Mesh cube = test::textured_cube();
+  Mesh m = cube;
+  EditableTopology topology(build_topology(m));
+  EdgeSplitRecord record;
+  EdgeSplitScratch scratch;
+  // Edge (0, 1) joins the -z side (texture 0) and the -y side (texture 0) of different atlas squares.
+  split_edge(m, topology, 0, 1, true, record, scratch);
+  ASSERT_NO_THROW(m.validate());
+  EXPECT_EQ(m.uvs.size(), cube.uvs.size() + 2);
+  // Edge (0, 2) is the -z side's diagonal, inside one square: one new UV for both faces.
+  const std::size_t before = m.uvs.size();
+  split_edge(m, topology, 0, 2, true, record, scratch);
+  ASSERT_NO_THROW(m.validate());
+  EXPECT_EQ(m.uvs.size(), before + 1);
+  ASSERT_EQ(m.face_textures.size(), m.face_count());
+  for (std::size_t f = 0; f < m.face_count(); ++f) {
+    const std::size_t side = cube_side(cube, m, f);
+    ASSERT_LT(side, 6u);
+    EXPECT_EQ(m.face_texture(f), cube.face_texture(2 * side)) << "face " << f;
+    for (std::size_t k = 0; k < 3; ++k)
+      EXPECT_LT((test::corner_uv(m, f, k) - cube_uv_at(cube, side, m.positions[m.triangles[f][k]])).norm(), 1e-6f)
+          << "face " << f << " corner " << k;
+  }
+}
+
+TEST(SplitEdgeTextured, LongEdgeSplittingKeepsEveryCornerOnItsSidesTextureMap) {
+  const Mesh cube = test::textured_cube();
+  Mesh m = cube;
+  EditableTopology topology(build_topology(m));
+  EdgeSplitRecord record;
+  EdgeSplitScratch scratch;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> seeds;
+  for (const Triangle& t : m.triangles)
+    for (int k = 0; k < 3; ++k) seeds.emplace_back(t[k], t[(k + 1) % 3]);
+  EdgeSplitOptions options;
+  options.max_edge_length = 0.3f;
+  EXPECT_GT(split_long_edges(m, topology, seeds, options, {}, record, scratch), 30u);
+  ASSERT_NO_THROW(m.validate());
+  for (std::size_t f = 0; f < m.face_count(); ++f) {
+    const std::size_t side = cube_side(cube, m, f);
+    ASSERT_LT(side, 6u);
+    EXPECT_EQ(m.face_texture(f), cube.face_texture(2 * side));
+    for (std::size_t k = 0; k < 3; ++k)
+      ASSERT_LT((test::corner_uv(m, f, k) - cube_uv_at(cube, side, m.positions[m.triangles[f][k]])).norm(), 1e-5f)
+          << "face " << f << " corner " << k;
+  }
 }
 
 }  // namespace

@@ -8,9 +8,12 @@ scanpaint_add_test(io
     ply_test.cpp
     print_formats_test.cpp
     stl_test.cpp
+    texture_interop_test.cpp
     texture_io_test.cpp
     volume_file_test.cpp
   DEPS scanpaint::io)
+# Open3D (python3-open3d) reads back the textured files (tests skip when python3 cannot import it).
+target_compile_definitions(test_io PRIVATE SCANPAINT_OPEN3D_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/open3d_read_textured.py")
 # A second glTF implementation, to check that our GLB output is readable and that we read its output.
 find_package(TinyGLTF REQUIRED)
 target_link_libraries(test_io PRIVATE TinyGLTF::TinyGLTF)
