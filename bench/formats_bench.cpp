@@ -89,8 +89,10 @@ void run_write(benchmark::State& state, Writer write) {
   set_counters(state, mesh, size);
 }
 
-void BM_ObjRead(benchmark::State& state) { run_read(state, "bunny.obj", read_obj, write_obj); }
-void BM_ObjWrite(benchmark::State& state) { run_write(state, write_obj); }
+// write_obj also takes the OBJ's file name (for its MTL); the benchmarks write untextured meshes.
+void write_plain_obj(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) { write_obj(mesh, sink, options); }
+void BM_ObjRead(benchmark::State& state) { run_read(state, "bunny.obj", read_obj, write_plain_obj); }
+void BM_ObjWrite(benchmark::State& state) { run_write(state, write_plain_obj); }
 void BM_OffRead(benchmark::State& state) { run_read(state, "bunny.off", read_off, write_off); }
 void BM_OffWrite(benchmark::State& state) { run_write(state, write_off); }
 void BM_StlBinaryRead(benchmark::State& state) { run_read(state, "bunny.stl", read_stl, write_stl); }

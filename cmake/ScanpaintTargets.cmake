@@ -83,8 +83,8 @@ endfunction()
 # (for tests that share something, such as X servers started through xvfb-run); LOCKED_SUITES limits it to
 # those suites. SPLIT_SUITES: suites whose tests are registered one by one, so that their long tests run in
 # parallel. In the sanitized build a runner's own files are compiled -Og (a third less compile time than -O1;
-# the code they test is in the libraries, compiled as those are); OPTIMIZED keeps -O1 for a runner whose own
-# files do the heavy work (the paint soak's harness and invariant checks).
+# the code they test is in the libraries, compiled as those are); OPTIMIZED compiles them -O2 instead, for a
+# runner whose own files do the heavy work (the paint soak's harness and invariant checks).
 set(SCANPAINT_LIST_TESTS_SCRIPT ${CMAKE_CURRENT_LIST_DIR}/ScanpaintListTests.cmake)
 function(scanpaint_add_test name)
   cmake_parse_arguments(ARG "OPTIMIZED" "RESOURCE_LOCK" "SOURCES;DEPS;SPLIT_SUITES;LOCKED_SUITES" ${ARGN})
@@ -93,6 +93,9 @@ function(scanpaint_add_test name)
   scanpaint_target_defaults(test_${name})
   if(SCANPAINT_SANITIZE AND NOT ARG_OPTIMIZED)
     target_compile_options(test_${name} PRIVATE -Og)  # after scanpaint_target_defaults' -O1, so it wins
+  endif()
+  if(SCANPAINT_SANITIZE AND ARG_OPTIMIZED)
+    target_compile_options(test_${name} PRIVATE -O2)  # clang's -O1 left the soak's Eigen loops uninlined
   endif()
   scanpaint_precompile_headers(test_${name} TEST)
   set(ctest_file ${CMAKE_CURRENT_BINARY_DIR}/test_${name}_tests.cmake)

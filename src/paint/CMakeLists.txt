@@ -12,3 +12,6 @@ scanpaint_add_library(paint
     undo.cpp
   DEPS scanpaint::core scanpaint::io scanpaint::spatial scanpaint::tracking
   PRIVATE_DEPS nlohmann_json::nlohmann_json TBB::tbb)
+# -O2 in the sanitized build too: the paint soak (PaintSoakSeed.*) spends its time here, and clang's -O1 ran it
+# a quarter slower for 4 s more compile time.
+scanpaint_hot_code(scanpaint_paint)
