@@ -75,8 +75,10 @@ void Canvas::absorb_splits() {
 
 bool Canvas::refine_under_brush() {
   const float detail = brush_.source->detail_length();
+  // A textured mesh is not refined: undo does not yet restore the texture coordinates of split faces
+  // (MeshDelta holds no UVs), so a split could not be undone exactly.
   const EdgeSplitOptions options{.max_edge_length = std::max(0.5f * detail, kRefineFloorEdges * mean_edge_length_),
-                                 .max_splits = kMaxRefineSplitsPerSample,
+                                 .max_splits = mesh_.has_uvs() ? 0 : kMaxRefineSplitsPerSample,
                                  .interpolate_normals = true};
   edit_faces_.clear();
   moved_.clear();
@@ -122,8 +124,10 @@ void Canvas::displace() {
     moved_.push_back(v);
   }
   stats_.moved = moved_.size();
-  const EdgeSplitOptions options{
-      .max_edge_length = d.max_edge_length, .max_splits = kMaxDisplaceSplitsPerSample, .interpolate_normals = false};
+  // On a textured mesh the displacement moves vertices but splits no edge (see refine_under_brush).
+  const EdgeSplitOptions options{.max_edge_length = d.max_edge_length,
+                                 .max_splits = mesh_.has_uvs() ? 0 : kMaxDisplaceSplitsPerSample,
+                                 .interpolate_normals = false};
   split_edges_at(mesh_, *topology_, moved_, options, /*eligible=*/{}, split_record_, split_scratch_);
   absorb_splits();
   finish_geometry_sample(/*recompute_normals=*/true);

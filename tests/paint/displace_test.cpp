@@ -173,6 +173,38 @@ TEST(Displace, UndoRestoresBitForBitAndRedoReapplies) {
   EXPECT_FALSE(canvas.can_undo());
 }
 
+// Undo cannot yet restore the texture coordinates of split faces, so on a textured mesh the displacement
+// moves vertices and splits nothing: counts and UVs stay, and undo gives the textured mesh back exactly.
+TEST(Displace, TexturedMeshMovesVerticesWithoutSplittingAndUndoesExactly) {
+  Mesh mesh = scanpaint::test::icosphere(3);
+  mesh.uvs.resize(mesh.vertex_count());
+  for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+    const Vec3f& p = mesh.positions[v];
+    mesh.uvs[v] = Vec2f(0.5f + 0.5f * p.x(), 0.5f + 0.5f * p.y());
+  }
+  mesh.uv_triangles = mesh.triangles;
+  mesh.textures.push_back(Texture{"t.png", 2, 2, std::vector<Rgba8>(4, Rgba8{10, 20, 30, 255})});
+  mesh.validate();
+  Brush brush = displace_brush(0.5f, 0.04f, 1, 0.2f);
+  brush.occlusion = Occlusion::none;
+  Canvas canvas(mesh, brush);
+  const Mesh before = mesh;
+  pull_cap(canvas, 25);
+  float top = 0;
+  for (const Vec3f& p : mesh.positions) top = std::max(top, p.z());
+  EXPECT_GT(top, 1.2f);  // the cap was pulled well past the 0.2 edge bound, with no split
+  EXPECT_EQ(mesh.vertex_count(), before.vertex_count());
+  EXPECT_EQ(mesh.face_count(), before.face_count());
+  EXPECT_EQ(mesh.uv_triangles, before.uv_triangles);
+  EXPECT_EQ(mesh.uvs, before.uvs);
+  EXPECT_NO_THROW(mesh.validate());
+  canvas.undo();
+  expect_bitwise_equal(mesh, before);
+  EXPECT_EQ(mesh.uv_triangles, before.uv_triangles);
+  EXPECT_EQ(mesh.textures, before.textures);
+  EXPECT_NO_THROW(mesh.validate());
+}
+
 TEST(Displace, PlaneStrokeIndexMatchesRebuilt) {
   Mesh mesh = scanpaint::test::grid_plane(30, 30, 0.05f);
   Brush brush = displace_brush(0.3f, 0.03f, 1, 0.08f);
