@@ -10,21 +10,14 @@
 
 #include "atlas/atlas.h"
 #include "atlas/bake.h"
+#include "bench_meshes.h"
 #include "core/subdivide.h"
 #include "io/mesh_io.h"
 
 namespace scanpaint {
 namespace {
 
-const Mesh& bunny(int levels) {
-  static std::map<int, Mesh> cache;
-  auto it = cache.find(levels);
-  if (it == cache.end()) {
-    Mesh base = read_mesh("/usr/share/glmark2/models/bunny.obj");
-    it = cache.emplace(levels, subdivide_midpoint(base, levels)).first;
-  }
-  return it->second;
-}
+const Mesh& bunny(int levels) { return bench::subdivided_bunny(levels); }
 
 double texel_size_for(const Mesh& mesh, int side) {
   double area = 0;

@@ -6,6 +6,7 @@
 #include <map>
 #include <random>
 
+#include "bench_meshes.h"
 #include "core/subdivide.h"
 #include "core/topology.h"
 #include "core/voxel_hash.h"
@@ -14,15 +15,7 @@
 namespace scanpaint {
 namespace {
 
-const Mesh& bunny(int levels) {
-  static std::map<int, Mesh> cache;
-  auto it = cache.find(levels);
-  if (it == cache.end()) {
-    Mesh base = read_mesh("/usr/share/glmark2/models/bunny.obj");
-    it = cache.emplace(levels, subdivide_midpoint(base, levels)).first;
-  }
-  return it->second;
-}
+const Mesh& bunny(int levels) { return bench::subdivided_bunny(levels); }
 
 void BM_TopologyBuild(benchmark::State& state) {
   const Mesh& mesh = bunny(static_cast<int>(state.range(0)));
