@@ -619,12 +619,12 @@ class GlbReader {
     int untextured = -1;
     for (std::size_t t = 0; t < loaded_textures_.size(); ++t)
       mesh_.textures.push_back(loaded_textures_[t] ? std::move(*loaded_textures_[t])
-                                                   : texture_io::placeholder_texture(loaded_names_[t]));
+                                                   : texture_io::flat_color_texture(loaded_names_[t]));
     for (int& t : face_textures_) {
       if (t < 0) {
         if (untextured < 0) {
           untextured = static_cast<int>(mesh_.textures.size());
-          mesh_.textures.push_back(texture_io::placeholder_texture(""));
+          mesh_.textures.push_back(texture_io::flat_color_texture(""));
         }
         t = untextured;
       }

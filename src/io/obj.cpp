@@ -275,7 +275,8 @@ class ObjReader {
     }
   }
 
-  // The textures of the faces read: one per distinct image (or placeholder) in order of first use.
+  // The textures of the faces read: one per distinct image (or flat colour, for a material whose image is
+  // missing) in order of first use.
   void finish_textures() {
     if (face_material_.empty()) return;
     const bool any_map = std::any_of(materials_.begin(), materials_.end(), [](const ObjMaterial& m) {
@@ -283,7 +284,7 @@ class ObjReader {
     });
     if (!any_map || !has_face_uvs_) return;
     std::vector<int> texture_of_material(materials_.size() + 1, -1);  // [0]: no material
-    std::vector<std::string> keys;  // per texture: the image name, or "\n<material>" for a placeholder
+    std::vector<std::string> keys;  // per texture: the image name, or "\n<material>" for a flat colour
     std::vector<std::optional<Texture>> loaded;
     std::vector<Rgba8> fallback;
     std::vector<std::uint16_t> face_textures(mesh_.triangles.size());
@@ -320,7 +321,7 @@ class ObjReader {
       if (loaded[t]) {
         mesh_.textures.push_back(std::move(*loaded[t]));
       } else {
-        mesh_.textures.push_back(texture_io::placeholder_texture(keys[t].starts_with('\n') ? std::string() : keys[t],
+        mesh_.textures.push_back(texture_io::flat_color_texture(keys[t].starts_with('\n') ? std::string() : keys[t],
                                                                  fallback[t]));
       }
     }

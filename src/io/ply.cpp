@@ -1314,7 +1314,7 @@ void finish_ply_textures(Mesh& mesh, const Header& header, const FaceAttributes&
   }
   if (!any) return;
   for (std::size_t t = 0; t < loaded.size(); ++t)
-    mesh.textures.push_back(loaded[t] ? std::move(*loaded[t]) : texture_io::placeholder_texture(header.texture_files[t]));
+    mesh.textures.push_back(loaded[t] ? std::move(*loaded[t]) : texture_io::flat_color_texture(header.texture_files[t]));
   if (mesh.textures.size() > 1 && attributes.texnumbers.size() == mesh.triangles.size()) {
     mesh.face_textures.resize(mesh.triangles.size());
     for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {

@@ -75,7 +75,7 @@ std::optional<Texture> load_texture(std::string_view file_name, const ReadOption
   }
 }
 
-Texture placeholder_texture(std::string name, Rgba8 color) {
+Texture flat_color_texture(std::string name, Rgba8 color) {
   Texture texture;
   texture.name = std::move(name);
   texture.width = 1;

@@ -40,8 +40,9 @@ std::optional<Texture> load_texture(std::string_view file_name, const ReadOption
 std::optional<std::vector<char>> read_external_file(std::string_view file_name, const ReadOptions& options,
                                                     const std::filesystem::path& mesh_name, std::string_view what);
 
-//! A 1x1 texture of one colour, standing for an image that could not be read when others could.
-Texture placeholder_texture(std::string name, Rgba8 color = kDefaultColor);
+//! A 1x1 texture of one colour: what faces get whose image could not be read while others' could (the
+//! material's Kd colour, documented in the README), or whose material names no image.
+Texture flat_color_texture(std::string name, Rgba8 color = kDefaultColor);
 
 //! The texture as a PNG file's bytes. Throws InvalidInput for an empty texture.
 std::vector<char> encode_png(const Texture& texture);
