@@ -489,41 +489,52 @@ double distance_to_polyline(const Eigen::Vector3d& p, const std::vector<Eigen::V
   return best;
 }
 
-// The pressed runs of samples as polylines (positions times scale), each extended at both ends by one and a
-// half of its end segments: the tip lands on the stroke between two samples of one device, and the other's
-// first or last pressed sample may lie that much beyond.
-std::vector<std::vector<Eigen::Vector3d>> pressed_polylines(const std::vector<PoseSample>& samples, double scale) {
+// The world's pressed strokes as dense polylines (tracker frame, inches): the hand at 20 times the runtime's
+// frame rate, kept wherever the button is down within 1.5 runtime frames. A device shows the tip at some moment
+// of the script; OpenXR may pair a frame's button with the next frame's pose (inputs are read at
+// xrSyncActions, the pose just after), so a pressed OpenXR tip may lie up to a frame beyond the pressed span.
+std::vector<std::vector<Eigen::Vector3d>> truth_strokes(const VirtualWorld& world) {
+  const double dt = 1 / (20 * kRateHz);
+  const auto steps = static_cast<std::size_t>(std::ceil((world.script_duration_s() + 0.5) / dt)) + 1;
+  std::vector<bool> pressed(steps);
+  for (std::size_t i = 0; i < steps; ++i) pressed[i] = world.hand(static_cast<double>(i) * dt).pressed;
+  const auto margin = static_cast<std::size_t>(std::ceil(1.5 * 20));
+  std::vector<bool> near(steps, false);
+  for (std::size_t i = 0; i < steps; ++i) {
+    if (!pressed[i]) continue;
+    for (std::size_t j = i > margin ? i - margin : 0; j < std::min(steps, i + margin + 1); ++j) near[j] = true;
+  }
   std::vector<std::vector<Eigen::Vector3d>> runs;
-  bool in = false;
-  for (const PoseSample& s : samples) {
-    if (s.pressed && !in) runs.emplace_back();
-    if (s.pressed) runs.back().push_back(s.position * scale);
-    in = s.pressed;
-  }
-  for (auto& run : runs) {
-    if (run.size() < 2) continue;
-    const Eigen::Vector3d before = run[0] - 1.5 * (run[1] - run[0]);
-    const Eigen::Vector3d after = run.back() + 1.5 * (run.back() - run[run.size() - 2]);
-    run.insert(run.begin(), before);
-    run.push_back(after);
+  for (std::size_t i = 0; i < steps; ++i) {
+    if (!near[i]) continue;
+    if (i == 0 || !near[i - 1]) runs.emplace_back();
+    runs.back().push_back(world.hand(static_cast<double>(i) * dt).tip);
   }
   return runs;
 }
 
-double distance_to_strokes(const Eigen::Vector3d& p, const std::vector<std::vector<Eigen::Vector3d>>& strokes) {
-  double best = INFINITY;
-  for (const auto& stroke : strokes) best = std::min(best, distance_to_polyline(p, stroke));
-  return best;
-}
-
-std::size_t xr_pressed_runs(const std::vector<PoseSample>& samples) {
-  std::size_t runs = 0;
-  bool in = false;
+// A device's pressed tips against the world's strokes: how many lie nearest each stroke, and the worst distance
+// (inches; positions times scale).
+struct StrokeFit {
+  std::vector<std::size_t> per_stroke;
+  double worst_in = 0;
+};
+StrokeFit fit_to_strokes(const std::vector<PoseSample>& samples, double scale,
+                         const std::vector<std::vector<Eigen::Vector3d>>& strokes) {
+  StrokeFit fit;
+  fit.per_stroke.assign(strokes.size(), 0);
   for (const PoseSample& s : samples) {
-    if (s.pressed && !in) ++runs;
-    in = s.pressed;
+    if (!s.pressed) continue;
+    std::size_t nearest = 0;
+    double best = INFINITY;
+    for (std::size_t k = 0; k < strokes.size(); ++k) {
+      const double d = distance_to_polyline(s.position * scale, strokes[k]);
+      if (d < best) best = d, nearest = k;
+    }
+    ++fit.per_stroke[nearest];
+    fit.worst_in = std::max(fit.worst_in, best);
   }
-  return runs;
+  return fit;
 }
 
 TEST(OpenXrEndToEnd, TheTipsEqualThoseOfTheFastrakEmulatorAfterUnits) {
@@ -543,47 +554,51 @@ TEST(OpenXrEndToEnd, TheTipsEqualThoseOfTheFastrakEmulatorAfterUnits) {
 
   openxr.start();
   fastrak.start();
+  const auto strokes = truth_strokes(*world);
+  ASSERT_EQ(strokes.size(), 2u);
   std::vector<PoseSample> xr_samples, fastrak_samples;
+  // OpenXR's script clock starts at its first session, the Fastrak's at the driver's first request; both run in
+  // real time. Wait for the Fastrak's script to end and for OpenXR to have lifted after its second stroke (on a
+  // loaded machine its session may start late), then a little more.
+  std::size_t xr_seen = 0, xr_on_last_stroke = 0;
+  auto xr_finished = [&] {
+    for (; xr_seen < xr_samples.size(); ++xr_seen) {
+      const PoseSample& s = xr_samples[xr_seen];
+      const Eigen::Vector3d tip = s.position / kMetresPerInch;
+      if (s.pressed && distance_to_polyline(tip, strokes.back()) < distance_to_polyline(tip, strokes.front()))
+        ++xr_on_last_stroke;
+    }
+    return xr_on_last_stroke >= 5 && !xr_samples.back().pressed;
+  };
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  // OpenXR's script clock started at its first session; the Fastrak's at the driver's first request. Both run
-  // in real time: wait for the Fastrak's script to end, then a little more for OpenXR's.
-  while (std::chrono::steady_clock::now() < give_up && !rig.device().script_finished()) {
+  while (std::chrono::steady_clock::now() < give_up && !(rig.device().script_finished() && xr_finished())) {
     openxr.drain(xr_samples);
     fastrak.drain(fastrak_samples);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
   fastrak.stop();
   openxr.stop();
   openxr.drain(xr_samples);
   fastrak.drain(fastrak_samples);
   ASSERT_TRUE(rig.device().script_finished());
 
-  ASSERT_GT(fastrak_samples.size(), 50u);
-  ASSERT_GT(xr_samples.size(), 50u) << openxr.status_message();
-  const auto fastrak_strokes = pressed_polylines(fastrak_samples, 1.0);  // inches
-  const auto xr_strokes = pressed_polylines(xr_samples, 1 / kMetresPerInch);
-  // Both painted both strokes.
-  EXPECT_EQ(xr_pressed_runs(fastrak_samples), 2u);
-  EXPECT_EQ(xr_pressed_runs(xr_samples), 2u);
-  // Every pressed tip of one lies on the other's strokes: to the Fastrak's resolution plus the chord of a
-  // stroke sampled at 120 Hz (4 in/s on a 3-inch sphere: 1e-4 in).
-  double worst_xr = 0, worst_fastrak = 0;
-  std::size_t xr_pressed = 0, fastrak_pressed = 0;
-  for (const PoseSample& s : xr_samples) {
-    if (!s.pressed) continue;
-    ++xr_pressed;
-    worst_xr = std::max(worst_xr, distance_to_strokes(s.position / kMetresPerInch, fastrak_strokes));
+  ASSERT_GT(fastrak_samples.size(), 20u);
+  ASSERT_GT(xr_samples.size(), 20u) << openxr.status_message();
+  // Every pressed tip of each device lies on the world's strokes, so on the other's: to the Fastrak's
+  // resolution (1e-4 in) plus the chord of the truth sampled at 4.8 kHz; and each device painted both strokes.
+  // Each is compared with the truth, not with the other's samples, and how many samples arrive is not asked
+  // for: both run in real time, and on a loaded machine a device thread held up for a moment drops samples
+  // (a gap whose chord cuts inside the sphere, or a lift missed), which says nothing about the tips it did
+  // report.
+  const StrokeFit xr_fit = fit_to_strokes(xr_samples, 1 / kMetresPerInch, strokes);
+  const StrokeFit fastrak_fit = fit_to_strokes(fastrak_samples, 1.0, strokes);
+  for (std::size_t k = 0; k < strokes.size(); ++k) {
+    EXPECT_GE(xr_fit.per_stroke[k], 5u) << "OpenXR tips on stroke " << k;
+    EXPECT_GE(fastrak_fit.per_stroke[k], 5u) << "Fastrak tips on stroke " << k;
   }
-  for (const PoseSample& s : fastrak_samples) {
-    if (!s.pressed) continue;
-    ++fastrak_pressed;
-    worst_fastrak = std::max(worst_fastrak, distance_to_strokes(s.position, xr_strokes));
-  }
-  EXPECT_GT(xr_pressed, 30u);
-  EXPECT_GT(fastrak_pressed, 30u);
-  EXPECT_LT(worst_xr, 0.002) << "inches";
-  EXPECT_LT(worst_fastrak, 0.002) << "inches";
+  EXPECT_LT(xr_fit.worst_in, 0.002) << "inches";
+  EXPECT_LT(fastrak_fit.worst_in, 0.002) << "inches";
 }
 
 }  // namespace
