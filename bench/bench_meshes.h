@@ -14,7 +14,7 @@ inline const Mesh& subdivided_bunny(int levels) {
   static std::map<int, Mesh> cache;
   auto it = cache.find(levels);
   if (it == cache.end()) {
-    Mesh base = read_mesh("/usr/share/glmark2/models/bunny.obj");
+    Mesh base = io::read_mesh("/usr/share/glmark2/models/bunny.obj");
     it = cache.emplace(levels, subdivide_midpoint(base, levels)).first;
   }
   return it->second;

@@ -22,7 +22,7 @@ namespace {
 struct Scene {
   Mesh mesh;
   Topology topology;
-  std::unique_ptr<SurfaceQuery> query;
+  std::unique_ptr<spatial::SurfaceQuery> query;
   std::vector<std::vector<Vec3f>> strokes;
   CurveNetwork network;
   PatchLabels labels;
@@ -35,10 +35,10 @@ const Scene& scene(int levels) {
   if (slot) return *slot;
   slot = std::make_unique<Scene>();
   Scene& s = *slot;
-  s.mesh = read_mesh("/usr/share/glmark2/models/bunny.obj");
+  s.mesh = io::read_mesh("/usr/share/glmark2/models/bunny.obj");
   if (levels > 0) s.mesh = subdivide_midpoint(s.mesh, levels);
   s.topology = build_topology(s.mesh);
-  s.query = std::make_unique<SurfaceQuery>(s.mesh);
+  s.query = std::make_unique<spatial::SurfaceQuery>(s.mesh);
   const Eigen::Vector2f corners[5] = {{0.0f, -0.55f}, {0.5f, -0.55f}, {0.5f, -0.05f}, {0.0f, -0.05f}, {0.0f, -0.55f}};
   for (int side = 0; side < 4; ++side) {
     std::vector<Vec3f> stroke;

@@ -18,10 +18,10 @@ namespace scanpaint {
 namespace {
 
 // Counts bytes and discards them, to time encoding alone.
-class CountingSink final : public ByteSink {
+class CountingSink final : public io::ByteSink {
  public:
   void write(const void* /*data*/, std::size_t size) override { bytes_ += size; }
-  using ByteSink::write;
+  using io::ByteSink::write;
   std::size_t bytes() const { return bytes_; }
 
  private:
@@ -33,7 +33,7 @@ const Mesh& painted_bunny(int levels) {
   static std::map<int, Mesh> cache;
   auto it = cache.find(levels);
   if (it == cache.end()) {
-    Mesh mesh = subdivide_midpoint(read_mesh("/usr/share/glmark2/models/bunny.obj"), levels);
+    Mesh mesh = subdivide_midpoint(io::read_mesh("/usr/share/glmark2/models/bunny.obj"), levels);
     if (!mesh.has_normals()) compute_vertex_normals(mesh);
     std::mt19937 rng(7);
     mesh.colors.resize(mesh.vertex_count());
@@ -48,15 +48,15 @@ const Mesh& painted_bunny(int levels) {
   return it->second;
 }
 
-using Writer = void (*)(const Mesh&, ByteSink&, const WriteOptions&);
-using Reader = Mesh (*)(std::span<const char>, const std::filesystem::path&, const ReadOptions&);
+using Writer = void (*)(const Mesh&, io::ByteSink&, const io::WriteOptions&);
+using Reader = Mesh (*)(std::span<const char>, const std::filesystem::path&, const io::ReadOptions&);
 
 const std::vector<char>& encoded(const char* format, Writer writer, int levels) {
   static std::map<std::pair<std::string, int>, std::vector<char>> cache;
   auto& bytes = cache[{format, levels}];
   if (bytes.empty()) {
-    MemorySink sink;
-    writer(painted_bunny(levels), sink, WriteOptions{});
+    io::MemorySink sink;
+    writer(painted_bunny(levels), sink, io::WriteOptions{});
     bytes = std::move(sink.bytes());
   }
   return bytes;
@@ -72,7 +72,7 @@ void run_read(benchmark::State& state, const char* format, Reader read, Writer w
   const std::vector<char>& bytes = encoded(format, write, static_cast<int>(state.range(0)));
   Mesh mesh;
   for (auto _ : state) {
-    mesh = read(bytes, format, ReadOptions{});
+    mesh = read(bytes, format, io::ReadOptions{});
     benchmark::DoNotOptimize(mesh.triangles.data());
   }
   set_counters(state, mesh, bytes.size());
@@ -83,14 +83,14 @@ void run_write(benchmark::State& state, Writer write) {
   std::size_t size = 0;
   for (auto _ : state) {
     CountingSink sink;
-    write(mesh, sink, WriteOptions{});
+    write(mesh, sink, io::WriteOptions{});
     size = sink.bytes();
   }
   set_counters(state, mesh, size);
 }
 
 // write_obj also takes the OBJ's file name (for its MTL); the benchmarks write untextured meshes.
-void write_plain_obj(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) { write_obj(mesh, sink, options); }
+void write_plain_obj(const Mesh& mesh, io::ByteSink& sink, const io::WriteOptions& options) { io::write_obj(mesh, sink, options); }
 void BM_ObjRead(benchmark::State& state) { run_read(state, "bunny.obj", read_obj, write_plain_obj); }
 void BM_ObjWrite(benchmark::State& state) { run_write(state, write_plain_obj); }
 void BM_OffRead(benchmark::State& state) { run_read(state, "bunny.off", read_off, write_off); }
@@ -99,7 +99,7 @@ void BM_StlBinaryRead(benchmark::State& state) { run_read(state, "bunny.stl", re
 void BM_StlBinaryWrite(benchmark::State& state) { run_write(state, write_stl); }
 // The print formats, written only: 3MF (XML deflated into a ZIP: the compression is most of the cost) and VRML.
 void BM_ThreeMfWrite(benchmark::State& state) {
-  run_write(state, [](const Mesh& mesh, ByteSink& sink, const WriteOptions& options) { write_3mf(mesh, sink, options); });
+  run_write(state, [](const Mesh& mesh, io::ByteSink& sink, const io::WriteOptions& options) { io::write_3mf(mesh, sink, options); });
 }
 void BM_VrmlWrite(benchmark::State& state) { run_write(state, write_vrml); }
 void BM_GlbRead(benchmark::State& state) { run_read(state, "bunny.glb", read_glb, write_glb); }
@@ -130,7 +130,7 @@ void BM_ReadGlmark2BunnyObj(benchmark::State& state) {
   const std::vector<char>& bytes = glmark2_bunny_bytes();
   Mesh mesh;
   for (auto _ : state) {
-    mesh = read_obj(bytes, "bunny.obj");
+    mesh = io::read_obj(bytes, "bunny.obj");
     benchmark::DoNotOptimize(mesh.triangles.data());
   }
   set_counters(state, mesh, bytes.size());

@@ -23,10 +23,10 @@ namespace {
 const std::filesystem::path kBunnyObj = "/usr/share/glmark2/models/bunny.obj";
 
 // Counts bytes and discards them, to time encoding alone.
-class CountingSink final : public ByteSink {
+class CountingSink final : public io::ByteSink {
  public:
   void write(const void* /*data*/, std::size_t size) override { bytes_ += size; }
-  using ByteSink::write;
+  using io::ByteSink::write;
   std::size_t bytes() const { return bytes_; }
 
  private:
@@ -57,7 +57,7 @@ const Fixture& bunny(int levels, bool full) {
   auto it = cache.find(key);
   if (it == cache.end()) {
     Fixture f;
-    f.mesh = subdivide_midpoint(read_mesh(kBunnyObj), levels);
+    f.mesh = subdivide_midpoint(io::read_mesh(kBunnyObj), levels);
     if (full) {
       if (!f.mesh.has_normals()) compute_vertex_normals(f.mesh);
       std::mt19937 rng(7);
@@ -72,9 +72,9 @@ const Fixture& bunny(int levels, bool full) {
     }
     f.ply_path = std::filesystem::temp_directory_path() /
                  ("scanpaint-bench-bunny" + std::to_string(levels) + (full ? "-full" : "") + ".ply");
-    write_mesh(f.mesh, f.ply_path);
+    io::write_mesh(f.mesh, f.ply_path);
     temp_files.paths.push_back(f.ply_path);
-    const MappedFile file(f.ply_path);
+    const io::MappedFile file(f.ply_path);
     f.ply_bytes.assign(file.bytes().begin(), file.bytes().end());
     it = cache.emplace(key, std::move(f)).first;
   }
@@ -92,7 +92,7 @@ void BM_ReadBunnyObj(benchmark::State& state) {
   const auto file_bytes = std::filesystem::file_size(kBunnyObj);
   Mesh mesh;
   for (auto _ : state) {
-    mesh = read_mesh(kBunnyObj);
+    mesh = io::read_mesh(kBunnyObj);
     benchmark::DoNotOptimize(mesh.positions.data());
   }
   set_counters(state, mesh, file_bytes);
@@ -103,7 +103,7 @@ BENCHMARK(BM_ReadBunnyObj)->Unit(benchmark::kMillisecond)->UseRealTime();
 void BM_PlyReadBinaryFile(benchmark::State& state) {
   const Fixture& f = bunny(static_cast<int>(state.range(0)), state.range(1) != 0);
   for (auto _ : state) {
-    Mesh mesh = read_mesh(f.ply_path);
+    Mesh mesh = io::read_mesh(f.ply_path);
     benchmark::DoNotOptimize(mesh.triangles.data());
   }
   set_counters(state, f.mesh, f.ply_bytes.size());
@@ -118,7 +118,7 @@ BENCHMARK(BM_PlyReadBinaryFile)
 void BM_PlyReadBinaryMemory(benchmark::State& state) {
   const Fixture& f = bunny(static_cast<int>(state.range(0)), state.range(1) != 0);
   for (auto _ : state) {
-    Mesh mesh = read_ply(f.ply_bytes, f.ply_path);
+    Mesh mesh = io::read_ply(f.ply_bytes, f.ply_path);
     benchmark::DoNotOptimize(mesh.triangles.data());
   }
   set_counters(state, f.mesh, f.ply_bytes.size());
@@ -135,7 +135,7 @@ void BM_PlyWriteBinaryEncode(benchmark::State& state) {
   const Fixture& f = bunny(static_cast<int>(state.range(0)), state.range(1) != 0);
   for (auto _ : state) {
     CountingSink sink;
-    write_ply(f.mesh, sink);
+    io::write_ply(f.mesh, sink);
     benchmark::DoNotOptimize(sink.bytes());
   }
   set_counters(state, f.mesh, f.ply_bytes.size());
@@ -146,7 +146,7 @@ BENCHMARK(BM_PlyWriteBinaryEncode)->Args({4, 0})->Args({4, 1})->Unit(benchmark::
 void BM_PlyWriteBinaryFile(benchmark::State& state) {
   const Fixture& f = bunny(static_cast<int>(state.range(0)), state.range(1) != 0);
   const std::filesystem::path out = std::filesystem::temp_directory_path() / "scanpaint-bench-write.ply";
-  for (auto _ : state) write_mesh(f.mesh, out);
+  for (auto _ : state) io::write_mesh(f.mesh, out);
   std::filesystem::remove(out);
   set_counters(state, f.mesh, f.ply_bytes.size());
 }
@@ -161,18 +161,18 @@ BENCHMARK(BM_PlyWriteBinaryFile)
 // triangles) with normals and colours.
 void BM_PlyAscii(benchmark::State& state) {
   const Fixture& f = bunny(2, true);
-  WriteOptions options;
+  io::WriteOptions options;
   options.ascii = true;
-  MemorySink text;
-  write_ply(f.mesh, text, options);
+  io::MemorySink text;
+  io::write_ply(f.mesh, text, options);
   const bool read = state.range(0) != 0;
   for (auto _ : state) {
     if (read) {
-      Mesh mesh = read_ply(text.bytes(), "bunny2.ply");
+      Mesh mesh = io::read_ply(text.bytes(), "bunny2.ply");
       benchmark::DoNotOptimize(mesh.triangles.data());
     } else {
       CountingSink sink;
-      write_ply(f.mesh, sink, options);
+      io::write_ply(f.mesh, sink, options);
       benchmark::DoNotOptimize(sink.bytes());
     }
   }

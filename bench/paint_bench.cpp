@@ -60,7 +60,7 @@ const Scene& scene(int levels) {
   auto& slot = cache[levels];
   if (!slot) {
     slot = std::make_unique<Scene>();
-    Mesh base = read_mesh("/usr/share/glmark2/models/bunny.obj");
+    Mesh base = io::read_mesh("/usr/share/glmark2/models/bunny.obj");
     slot->mesh = subdivide_midpoint(base, levels);
     Mesh& m = slot->mesh;
     if (!m.has_normals()) compute_vertex_normals(m);
@@ -209,7 +209,7 @@ std::shared_ptr<const ColorSource> bench_texture(int kind, const Scene& s) {
     return std::make_shared<SolidTexture>(o);
   }
   if (kind == 3) {
-    auto image = std::make_shared<ImageRgba8>();
+    auto image = std::make_shared<io::ImageRgba8>();
     image->width = image->height = 512;
     for (int y = 0; y < 512; ++y)
       for (int x = 0; x < 512; ++x)
@@ -333,7 +333,7 @@ void BM_LocalOcclusionRays(benchmark::State& state) {
     const Triangle& t = mesh.triangles[f];
     if (near[t[0]] || near[t[1]] || near[t[2]]) faces.push_back(f);
   }
-  LocalOcclusionIndex index;
+  spatial::LocalOcclusionIndex index;
   index.set_block_size(s.radius);
   index.add_blocks(mesh, faces);
   index.commit(mesh);

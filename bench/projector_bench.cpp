@@ -30,7 +30,7 @@ double median(std::vector<double> v) {
 
 //! The glmark2 bunny at the Stanford bunny's size (15.6 cm across), in tracker inches.
 Mesh bunny_in_inches() {
-  Mesh mesh = read_mesh("/usr/share/glmark2/models/bunny.obj");
+  Mesh mesh = io::read_mesh("/usr/share/glmark2/models/bunny.obj");
   const Aabb box = bounds(mesh);
   const float inches_per_unit = 15.5699f / 2.54f / box.extent().x();
   for (Vec3f& p : mesh.positions) p *= inches_per_unit;
@@ -91,7 +91,7 @@ BENCHMARK(BM_CalibrationError)
 void BM_ProjectorViewFrame(benchmark::State& state) {
   render::HeadlessContext context;
   render::GlRenderer renderer(render::GlRendererOptions{.offscreen = true});
-  Mesh mesh = read_mesh("/usr/share/glmark2/models/bunny.obj");
+  Mesh mesh = io::read_mesh("/usr/share/glmark2/models/bunny.obj");
   mesh.ensure_colors();
   VirtualProjectorOptions options;
   const ProjectorModel model = random_projector(mesh, options);

@@ -38,7 +38,7 @@ const Bunny& bunny() {
     Bunny out;
     const std::filesystem::path shared = SCANPAINT_SOURCE_DIR "/../shared/data/stanford-bunny.obj";
     if (std::filesystem::exists(shared)) {
-      out.mesh = read_mesh(shared);
+      out.mesh = io::read_mesh(shared);
       out.mesh.units = LengthUnit::m;
       out.name = "bun_zipper";
     } else {
@@ -50,8 +50,8 @@ const Bunny& bunny() {
   return b;
 }
 
-const Registrar& registrar() {
-  static const Registrar r(bunny().mesh);
+const registration::Registrar& registrar() {
+  static const registration::Registrar r(bunny().mesh);
   return r;
 }
 
@@ -65,11 +65,11 @@ const test::SyntheticCase& the_case(std::uint64_t seed = 7) {
 
 Similarity from_pairs(const test::SyntheticCase& c) {
   std::vector<Vec3d> tracker, mesh;
-  for (const CorrespondencePair& p : c.pairs) {
+  for (const registration::CorrespondencePair& p : c.pairs) {
     tracker.push_back(p.tracker);
     mesh.push_back(p.mesh);
   }
-  return horn_similarity(tracker, mesh);
+  return registration::horn_similarity(tracker, mesh);
 }
 
 void report_error(benchmark::State& state, const test::SyntheticCase& c, const Similarity& estimate) {
@@ -82,7 +82,7 @@ void report_error(benchmark::State& state, const test::SyntheticCase& c, const S
 
 void BM_RegistrarBuild(benchmark::State& state) {
   for (auto _ : state) {
-    const Registrar r(bunny().mesh);
+    const registration::Registrar r(bunny().mesh);
     benchmark::DoNotOptimize(r.diagonal());
   }
   state.SetLabel(bunny().name + ", " + std::to_string(bunny().mesh.face_count()) + " triangles");
@@ -101,9 +101,9 @@ BENCHMARK(BM_HornFourPairs);
 void BM_IcpFromPairs(benchmark::State& state) {
   const test::SyntheticCase& c = the_case();
   const Similarity start = from_pairs(c);
-  IcpOptions options;
+  registration::IcpOptions options;
   options.parallel = state.range(0) != 0;
-  IcpResult r;
+  registration::IcpResult r;
   for (auto _ : state) r = registrar().icp(c.samples_tracker, start, options);
   report_error(state, c, r.mesh_from_tracker);
   state.counters["iterations"] = r.iterations;
@@ -114,10 +114,10 @@ BENCHMARK(BM_IcpFromPairs)->Arg(1)->Arg(0)->ArgName("threads2")->Unit(benchmark:
 void BM_IcpPointToPoint(benchmark::State& state) {
   const test::SyntheticCase& c = the_case();
   const Similarity start = from_pairs(c);
-  IcpOptions options;
-  options.metric = IcpMetric::point_to_point;
+  registration::IcpOptions options;
+  options.metric = registration::IcpMetric::point_to_point;
   options.convergence.max_iterations = 300;
-  IcpResult r;
+  registration::IcpResult r;
   for (auto _ : state) r = registrar().icp(c.samples_tracker, start, options);
   report_error(state, c, r.mesh_from_tracker);
   state.counters["iterations"] = r.iterations;
@@ -127,11 +127,11 @@ BENCHMARK(BM_IcpPointToPoint)->Unit(benchmark::kMillisecond);
 // Automatic coarse alignment from the samples alone (units known), then the final ICP.
 void BM_AutoCoarse(benchmark::State& state) {
   const test::SyntheticCase& c = the_case();
-  CoarseOptions options;
+  registration::CoarseOptions options;
   options.expected_noise_tracker = 0.03;
-  CoarseResult r;
-  for (auto _ : state) r = coarse_align(registrar(), c.samples_tracker, 0.0254, options);
-  IcpOptions final_icp;
+  registration::CoarseResult r;
+  for (auto _ : state) r = registration::coarse_align(registrar(), c.samples_tracker, 0.0254, options);
+  registration::IcpOptions final_icp;
   final_icp.estimate_scale = false;
   report_error(state, c, registrar().icp(c.samples_tracker, r.mesh_from_tracker, final_icp).mesh_from_tracker);
   state.counters["confidence"] = r.confidence;
@@ -141,10 +141,10 @@ BENCHMARK(BM_AutoCoarse)->Unit(benchmark::kMillisecond);
 // The whole `register` pipeline without pairs (coarse + ICP), over several hidden rotations.
 void BM_RegisterAuto(benchmark::State& state) {
   const test::SyntheticCase& c = the_case(static_cast<std::uint64_t>(state.range(0)));
-  RegisterOptions options;
+  registration::RegisterOptions options;
   options.mesh_units = LengthUnit::m;
-  RegistrationRecord r;
-  for (auto _ : state) r = register_samples(registrar(), c.samples_tracker, {}, options);
+  registration::RegistrationRecord r;
+  for (auto _ : state) r = registration::register_samples(registrar(), c.samples_tracker, {}, options);
   report_error(state, c, r.mesh_from_tracker);
   state.counters["confidence"] = r.confidence.value_or(0.0);
 }
@@ -157,7 +157,7 @@ BENCHMARK(BM_RegisterAuto)->Arg(7)->Arg(8)->Arg(9)->ArgName("seed")->Unit(benchm
 // is built outside the timed loop; its build time is reported as a counter.
 struct Subdivided {
   Mesh mesh;
-  std::unique_ptr<Registrar> registrar;
+  std::unique_ptr<registration::Registrar> registrar;
   double build_ms = 0;
 };
 
@@ -170,7 +170,7 @@ const Subdivided& subdivided(int levels) {
     fresh = std::make_unique<Subdivided>();
     fresh->mesh = subdivide_midpoint(bunny().mesh, levels);
     const auto t0 = std::chrono::steady_clock::now();
-    fresh->registrar = std::make_unique<Registrar>(fresh->mesh);
+    fresh->registrar = std::make_unique<registration::Registrar>(fresh->mesh);
     fresh->build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return *fresh;
   }
@@ -180,16 +180,16 @@ const Subdivided& subdivided(int levels) {
 void BM_AutoAlignMeshSize(benchmark::State& state) {
   const Subdivided& s = subdivided(static_cast<int>(state.range(0)));
   const test::SyntheticCase& c = the_case();
-  CoarseOptions options;
+  registration::CoarseOptions options;
   options.expected_noise_tracker = 0.03;
-  IcpOptions final_icp;
+  registration::IcpOptions final_icp;
   final_icp.estimate_scale = false;
-  IcpResult r;
-  CoarseResult coarse;
+  registration::IcpResult r;
+  registration::CoarseResult coarse;
   double coarse_ms = 0, icp_ms = 0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    coarse = coarse_align(*s.registrar, c.samples_tracker, 0.0254, options);
+    coarse = registration::coarse_align(*s.registrar, c.samples_tracker, 0.0254, options);
     const auto t1 = std::chrono::steady_clock::now();
     r = s.registrar->icp(c.samples_tracker, coarse.mesh_from_tracker, final_icp);
     coarse_ms += std::chrono::duration<double, std::milli>(t1 - t0).count();
@@ -212,10 +212,10 @@ void BM_RegisterAutoWildSamples(benchmark::State& state) {
   std::vector<Vec3d> samples = c.samples_tracker;
   const double distance = state.range(0) == 0 ? 0.0 : std::pow(10.0, static_cast<double>(state.range(0)));
   if (distance > 0) test::add_wild_samples(samples, samples.size() / 100, distance, 5);
-  RegisterOptions options;
+  registration::RegisterOptions options;
   options.mesh_units = LengthUnit::m;
-  RegistrationRecord r;
-  for (auto _ : state) r = register_samples(registrar(), samples, {}, options);
+  registration::RegistrationRecord r;
+  for (auto _ : state) r = registration::register_samples(registrar(), samples, {}, options);
   report_error(state, c, r.mesh_from_tracker);
   state.counters["rejected"] = static_cast<double>(r.rejected_samples);
   state.SetLabel(distance > 0 ? "1% of the samples wild" : "clean");
@@ -237,7 +237,7 @@ void BM_Reregister(benchmark::State& state) {
   for (Vec3d& p : moved.surface_points_tracker) p = nudge.apply(p);
   moved.mesh_from_tracker = c.mesh_from_tracker * nudge.inverse();
   const Similarity before = c.mesh_from_tracker;
-  IcpResult r;
+  registration::IcpResult r;
   for (auto _ : state) r = registrar().icp(moved.samples_tracker, before);
   report_error(state, moved, r.mesh_from_tracker);
   state.counters["iterations"] = r.iterations;
@@ -255,7 +255,7 @@ std::vector<Vec3f> near_surface_points(std::size_t count, float noise) {
 }
 
 void BM_SurfaceQueryClosestPoint(benchmark::State& state) {
-  const SurfaceQuery& surface = registrar().surface();
+  const spatial::SurfaceQuery& surface = registrar().surface();
   const std::vector<Vec3f> points = near_surface_points(4096, 0.001f);
   const float radius = state.range(0) == 0 ? std::numeric_limits<float>::infinity() : 0.002f;
   std::size_t i = 0;
@@ -267,7 +267,7 @@ void BM_SurfaceQueryClosestPoint(benchmark::State& state) {
 BENCHMARK(BM_SurfaceQueryClosestPoint)->Arg(0)->Arg(1);
 
 void BM_SurfaceQueryIntersect(benchmark::State& state) {
-  const SurfaceQuery& surface = registrar().surface();
+  const spatial::SurfaceQuery& surface = registrar().surface();
   const std::vector<Vec3f> targets = near_surface_points(4096, 0.0f);
   const Vec3f eye = registrar().surface_centroid().cast<float>() + Vec3f(0, 0, 0.5f);
   std::size_t i = 0;
@@ -279,7 +279,7 @@ BENCHMARK(BM_SurfaceQueryIntersect);
 
 // Visibility of every vertex from one brush position (the paint engine's `visible` occlusion).
 void BM_SurfaceQueryOccludedMany(benchmark::State& state) {
-  const SurfaceQuery& surface = registrar().surface();
+  const spatial::SurfaceQuery& surface = registrar().surface();
   const std::vector<Vec3f>& targets = bunny().mesh.positions;
   const Vec3f eye = registrar().surface_centroid().cast<float>() + Vec3f(0, 0, 0.5f);
   std::vector<std::uint8_t> blocked(targets.size());
@@ -292,7 +292,7 @@ void BM_SurfaceQueryOccludedMany(benchmark::State& state) {
 BENCHMARK(BM_SurfaceQueryOccludedMany)->Unit(benchmark::kMillisecond);
 
 void BM_SurfaceQueryOccludedOneByOne(benchmark::State& state) {
-  const SurfaceQuery& surface = registrar().surface();
+  const spatial::SurfaceQuery& surface = registrar().surface();
   const std::vector<Vec3f>& targets = bunny().mesh.positions;
   const Vec3f eye = registrar().surface_centroid().cast<float>() + Vec3f(0, 0, 0.5f);
   std::size_t hidden = 0;
@@ -306,7 +306,7 @@ BENCHMARK(BM_SurfaceQueryOccludedOneByOne)->Unit(benchmark::kMillisecond);
 
 void BM_SurfaceQueryRefit(benchmark::State& state) {
   Mesh mesh = bunny().mesh;
-  SurfaceQuery surface(mesh);
+  spatial::SurfaceQuery surface(mesh);
   float offset = 0;
   for (auto _ : state) {
     offset += 1e-6f;

@@ -28,7 +28,7 @@ const Mesh& bunny(int levels) {
   static std::map<int, Mesh> cache;
   auto it = cache.find(levels);
   if (it == cache.end()) {
-    Mesh base = read_mesh("/usr/share/glmark2/models/bunny.obj");
+    Mesh base = io::read_mesh("/usr/share/glmark2/models/bunny.obj");
     Mesh m = levels ? subdivide_midpoint(base, levels) : base;
     compute_vertex_normals(m);
     m.ensure_colors();

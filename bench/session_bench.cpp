@@ -32,7 +32,7 @@ fs::path bench_dir() {
 
 const Mesh& bunny() {
   static const Mesh mesh = [] {
-    Mesh m = read_mesh("/usr/share/glmark2/models/bunny.obj");
+    Mesh m = io::read_mesh("/usr/share/glmark2/models/bunny.obj");
     m.ensure_colors();
     compute_vertex_normals(m);
     return m;
@@ -151,7 +151,7 @@ void BM_Replay(benchmark::State& state) {
       journal.end_group(session::GroupKind::stroke);
     }
   }
-  const MappedFile file(path);
+  const io::MappedFile file(path);
   Mesh mesh;
   std::size_t steps = 0;
   for (auto _ : state) {

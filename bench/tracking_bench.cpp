@@ -140,7 +140,7 @@ void report_sample_ages(benchmark::State& state, std::vector<double> to_queue_ms
 void BM_SampleAgeDeviceToQueue(benchmark::State& state) {
   const auto format = state.range(0) == 0 ? fastrak::Format::ascii : fastrak::Format::binary;
   const auto wanted = static_cast<std::size_t>(state.range(1));
-  Mesh mesh = read_mesh("/usr/share/glmark2/models/bunny.obj");
+  Mesh mesh = io::read_mesh("/usr/share/glmark2/models/bunny.obj");
   const double inches_per_unit = 8.0 / bounds(mesh).diagonal();
   const Similarity placement = random_placement(mesh, inches_per_unit, 7);
   HandScript idle;
@@ -243,7 +243,7 @@ BENCHMARK(BM_VrpnDecode)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 // the consumer, over TCP on loopback at 240 report cycles a second (stylus and object sensors).
 void BM_VrpnSampleAge(benchmark::State& state) {
   const auto wanted = static_cast<std::size_t>(state.range(0));
-  Mesh mesh = read_mesh("/usr/share/glmark2/models/bunny.obj");
+  Mesh mesh = io::read_mesh("/usr/share/glmark2/models/bunny.obj");
   const double inches_per_unit = 8.0 / bounds(mesh).diagonal();
   const Similarity placement = random_placement(mesh, inches_per_unit, 7);
   auto world = std::make_shared<const VirtualWorld>(std::move(mesh), placement, HandScript{});
@@ -301,7 +301,7 @@ BENCHMARK(BM_VrpnSampleAge)->Arg(2400)->Iterations(1)->Unit(benchmark::kMillisec
 // and to the consumer, UDP on loopback at 240 frames a second (a stylus body and an object body).
 void BM_DTrackSampleAge(benchmark::State& state) {
   const auto wanted = static_cast<std::size_t>(state.range(0));
-  Mesh mesh = read_mesh("/usr/share/glmark2/models/bunny.obj");
+  Mesh mesh = io::read_mesh("/usr/share/glmark2/models/bunny.obj");
   const double inches_per_unit = 8.0 / bounds(mesh).diagonal();
   const Similarity placement = random_placement(mesh, inches_per_unit, 7);
   auto world = std::make_shared<const VirtualWorld>(std::move(mesh), placement, HandScript{});
@@ -362,7 +362,7 @@ BENCHMARK(BM_DTrackSampleAge)->Arg(2400)->Iterations(1)->Unit(benchmark::kMillis
 void BM_CursorPrediction(benchmark::State& state) {
   const double latency_s = static_cast<double>(state.range(0)) * 1e-3;
   const double noise_in = state.range(1) ? 0.03 : 0.0;
-  Mesh mesh = read_mesh("/usr/share/glmark2/models/bunny.obj");
+  Mesh mesh = io::read_mesh("/usr/share/glmark2/models/bunny.obj");
   const Aabb box = bounds(mesh);
   const double inches_per_unit = 8.0 / box.diagonal();
   const Similarity placement = random_placement(mesh, inches_per_unit, 7);

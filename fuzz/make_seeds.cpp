@@ -45,7 +45,7 @@ void put(const std::string& target, const std::string& name, std::string_view by
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 }
 
-std::string to_string(const MemorySink& sink) { return {sink.bytes().begin(), sink.bytes().end()}; }
+std::string to_string(const io::MemorySink& sink) { return {sink.bytes().begin(), sink.bytes().end()}; }
 
 Mesh tetrahedron() {
   Mesh m;
@@ -93,7 +93,7 @@ Mesh grid(int nx, int ny) {
 //! The first faces of the glmark2 bunny with their vertices renumbered in order of first use: real scan
 //! geometry (irregular triangles, float noise) at a size the fuzzer can mutate quickly.
 Mesh bunny_patch(std::size_t faces) {
-  const Mesh bunny = read_mesh("/usr/share/glmark2/models/bunny.obj");
+  const Mesh bunny = io::read_mesh("/usr/share/glmark2/models/bunny.obj");
   Mesh m;
   std::unordered_map<std::uint32_t, std::uint32_t> renumber;
   for (std::size_t f = 0; f < faces && f < bunny.triangles.size(); ++f) {
@@ -145,20 +145,20 @@ void mesh_seeds() {
       {"tetrahedron", tetrahedron()}, {"cone", cone(7)}, {"grid", grid(3, 2)}, {"bunny-patch", bunny_patch(60)}};
   for (const auto& [name, mesh] : meshes) {
     for (bool ascii : {false, true}) {
-      WriteOptions options;
+      io::WriteOptions options;
       options.ascii = ascii;
       const std::string suffix = ascii ? "-ascii" : "-binary";
-      MemorySink ply, obj, off, glb;
-      write_ply(mesh, ply, options);
+      io::MemorySink ply, obj, off, glb;
+      io::write_ply(mesh, ply, options);
       put("ply", name + suffix + ".ply", to_string(ply));
       if (ascii) {
-        write_obj(mesh, obj, options);
+        io::write_obj(mesh, obj, options);
         put("obj", name + ".obj", to_string(obj));
-        write_off(mesh, off, options);
+        io::write_off(mesh, off, options);
         put("off", name + ".off", to_string(off));
         put("stl", name + "-ascii.stl", ascii_stl(mesh));
       } else {
-        write_glb(mesh, glb, options);
+        io::write_glb(mesh, glb, options);
         put("glb", name + ".glb", to_string(glb));
         put("stl", name + "-binary.stl", binary_stl(mesh));
       }
@@ -245,7 +245,7 @@ void tracking_seeds() {
 
 #ifdef SCANPAINT_HAVE_REGISTRATION
 void registration_seeds() {
-  RegistrationRecord record;
+  registration::RegistrationRecord record;
   record.mesh_from_tracker.scale = 0.0254;
   record.mesh_from_tracker.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(0, 1, 1).normalized()));
   record.mesh_from_tracker.translation = Eigen::Vector3d(0.1, -0.2, 0.3);
@@ -259,7 +259,7 @@ void registration_seeds() {
   record.mesh_units = LengthUnit::m;
   record.confidence = 0.93;
   record.warnings = {"few pairs"};
-  put("reg_json", "full.json", registration_to_json(record));
+  put("reg_json", "full.json", registration::registration_to_json(record));
   put("reg_json", "sixteen-numbers.json",
       "{\"mesh_from_tracker\": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1], \"rms\": 0, \"inlier_fraction\": 1,"
       " \"iterations\": 0, \"converged\": true, \"method\": \"pairs\", \"rms_mm\": null}");

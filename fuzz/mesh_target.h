@@ -25,12 +25,12 @@ inline bool same_mesh(const Mesh& a, const Mesh& b) {
          same_array(a.materials, b.materials) && a.units == b.units;
 }
 
-using MeshReader = Mesh (*)(std::span<const char>, const std::filesystem::path&, const ReadOptions&);
+using MeshReader = Mesh (*)(std::span<const char>, const std::filesystem::path&, const io::ReadOptions&);
 
 inline int fuzz_mesh_reader(MeshReader reader, const std::uint8_t* data, std::size_t size) {
   Mesh mesh;
   try {
-    mesh = reader(as_chars(data, size), "fuzz-input", ReadOptions{});
+    mesh = reader(as_chars(data, size), "fuzz-input", io::ReadOptions{});
   } catch (const IoError&) {
     return 0;
   } catch (const ResourceLimit&) {
@@ -42,11 +42,11 @@ inline int fuzz_mesh_reader(MeshReader reader, const std::uint8_t* data, std::si
     std::fprintf(stderr, "%s\n", e.what());
     fuzz_fail("a reader returned a mesh that does not validate");
   }
-  MemorySink sink;
-  write_ply(mesh, sink);
+  io::MemorySink sink;
+  io::write_ply(mesh, sink);
   Mesh again;
   try {
-    again = read_ply(sink.bytes(), "round-trip.ply", ReadOptions{});
+    again = io::read_ply(sink.bytes(), "round-trip.ply", io::ReadOptions{});
   } catch (const IoError& e) {
     std::fprintf(stderr, "%s\n", e.what());
     fuzz_fail("binary PLY written from a read mesh does not read back");

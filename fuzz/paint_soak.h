@@ -268,14 +268,14 @@ class PaintSoak {
     std::filesystem::create_directories(options_.dir);
     project_path_ = options_.dir / "soak.scanpaint";
     detail::write_test_png(options_.dir / "image.png", 32, 24);
-    RgbaVolume volume;
+    io::RgbaVolume volume;
     volume.nx = 4;
     volume.ny = 3;
     volume.nz = 5;
     for (int i = 0; i < volume.nx * volume.ny * volume.nz; ++i)
       volume.voxels.push_back({static_cast<std::uint8_t>(i * 37), static_cast<std::uint8_t>(i * 11),
                                static_cast<std::uint8_t>(255 - i * 5), static_cast<std::uint8_t>(i % 3 ? 255 : 90)});
-    write_volume_file(volume, options_.dir / "volume.vol");
+    io::write_volume_file(volume, options_.dir / "volume.vol");
 
     Mesh mesh;
     switch (in_.byte() % 5) {
@@ -570,9 +570,9 @@ class PaintSoak {
       if (got != want) fail("the voxel hash answers a radius query unlike brute force");
     }
     // The ray index, when the brushes so far needed one (commits it, as the next visible sample would).
-    const SurfaceQuery* incremental = const_cast<paint::Canvas&>(c).ray_index();
+    const spatial::SurfaceQuery* incremental = const_cast<paint::Canvas&>(c).ray_index();
     if (!incremental) return;
-    const SurfaceQuery rebuilt(m);
+    const spatial::SurfaceQuery rebuilt(m);
     for (int q = 0; q < options_.queries; ++q) {
       const Vec3f origin = random_point() + Vec3f::Constant(0.5f * diagonal) * (unit(rng) - 0.5f);
       const Vec3f target = random_point();

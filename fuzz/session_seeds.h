@@ -110,7 +110,7 @@ inline void session_seeds(const SeedWriter& put) {
   project.mesh_source_hash = 42;
   project.mesh = journal_fuzz_mesh();
   put("project", "bare.scanpaint", encode_project(project));
-  RegistrationRecord reg;
+  registration::RegistrationRecord reg;
   reg.mesh_from_tracker.scale = 0.0254;
   reg.rms = 0.01;
   reg.inlier_fraction = 1;

@@ -2,5 +2,5 @@
 #include "fuzz/mesh_target.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  return scanpaint::fuzz::fuzz_mesh_reader(&scanpaint::read_obj, data, size);
+  return scanpaint::fuzz::fuzz_mesh_reader(&scanpaint::io::read_obj, data, size);
 }

@@ -9,17 +9,17 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace scanpaint;
-  RegistrationRecord record;
+  registration::RegistrationRecord record;
   try {
-    record = parse_registration_json(fuzz::as_text(data, size), "REG.json");
+    record = registration::parse_registration_json(fuzz::as_text(data, size), "REG.json");
   } catch (const IoError&) {
     return 0;
   }
   const Similarity& s = record.mesh_from_tracker;
   FUZZ_EXPECT(std::isfinite(s.scale) && s.scale > 0 && s.rotation.coeffs().allFinite() && s.translation.allFinite());
-  RegistrationRecord again;
+  registration::RegistrationRecord again;
   try {
-    again = parse_registration_json(registration_to_json(record), "round-trip.json");
+    again = registration::parse_registration_json(registration::registration_to_json(record), "round-trip.json");
   } catch (const IoError& e) {
     std::fprintf(stderr, "%s\n", e.what());
     fuzz::fuzz_fail("registration_to_json output does not parse");

@@ -37,11 +37,11 @@ BrushSettings settings_from_brush(const paint::Brush& brush, const BrushSettings
     s.source = SourceKind::volume_texture;
     s.volume_options = volume->options();
     // Shared with the brush, which holds it for as long as these settings may.
-    s.volume = std::shared_ptr<const RgbaVolume>(brush.source, &volume->volume());
+    s.volume = std::shared_ptr<const io::RgbaVolume>(brush.source, &volume->volume());
   } else if (const auto* image = dynamic_cast<const paint::ImageTexture*>(source)) {
     s.source = SourceKind::image_texture;
     s.image_options = image->options();
-    s.image = std::shared_ptr<const ImageRgba8>(brush.source, &image->image());
+    s.image = std::shared_ptr<const io::ImageRgba8>(brush.source, &image->image());
   }
   return s;
 }
@@ -136,7 +136,7 @@ void load_volume(BrushSettings& settings, const std::filesystem::path& path) {
   std::error_code error;
   std::filesystem::path absolute = std::filesystem::absolute(path, error);
   if (error) absolute = path;
-  auto volume = std::make_shared<const RgbaVolume>(read_volume_file(absolute));
+  auto volume = std::make_shared<const io::RgbaVolume>(io::read_volume_file(absolute));
   settings.volume = std::move(volume);
   settings.volume_options.path = absolute;
   settings.source = SourceKind::volume_texture;
@@ -146,7 +146,7 @@ void load_image(BrushSettings& settings, const std::filesystem::path& path) {
   std::error_code error;
   std::filesystem::path absolute = std::filesystem::absolute(path, error);
   if (error) absolute = path;
-  auto image = std::make_shared<const ImageRgba8>(read_image_file(absolute));
+  auto image = std::make_shared<const io::ImageRgba8>(io::read_image_file(absolute));
   paint::TexturePlane& plane = settings.image_options.plane;
   if (image->width > 0)
     plane.height = plane.width * static_cast<float>(image->height) / static_cast<float>(image->width);

@@ -27,9 +27,9 @@ struct BrushSettings {
   Rgba8 color{255, 0, 0, 255};
   paint::SolidTextureOptions solid;
   //! The loaded volume and image (null until a file is loaded); their options hold the file path.
-  std::shared_ptr<const RgbaVolume> volume;
+  std::shared_ptr<const io::RgbaVolume> volume;
   paint::VolumeTextureOptions volume_options;
-  std::shared_ptr<const ImageRgba8> image;
+  std::shared_ptr<const io::ImageRgba8> image;
   paint::ImageTextureOptions image_options;
   //! The displacement brush's parameters, used when brush.displace is set (kept while it is off).
   paint::Displacement displace{0.001f, 1, 0.004f};

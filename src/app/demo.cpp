@@ -158,7 +158,7 @@ std::vector<DemoSession::Stroke> DemoSession::plan_strokes() const {
   // Each stroke runs across the front (+z side) at its own height: rays straight down -z find the surface,
   // and the longest run of consecutive hits becomes the polyline. The airbrush hovers above the surface,
   // since its apex is the tip.
-  const SurfaceQuery surface(mesh);
+  const spatial::SurfaceQuery surface(mesh);
   const Vec3f extent = box.extent();
   const int columns = 60;
   const float spacing = 0.62f / static_cast<float>(std::max<std::size_t>(strokes.size() - 1, 1));

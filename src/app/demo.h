@@ -50,7 +50,7 @@ struct DemoStrokeTruth {
 
 struct DemoReport {
   std::size_t registration_samples = 0;
-  std::optional<RegistrationRecord> registration;
+  std::optional<registration::RegistrationRecord> registration;
   //! Largest distance, over the mesh's bounding-box corners, between where the estimated and the hidden
   //! true registration put them (mesh units), and the same relative to the mesh diagonal.
   double registration_error = 0;

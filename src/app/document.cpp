@@ -194,7 +194,7 @@ bool Document::create_project(const std::filesystem::path& mesh_path, const std:
   session::Project p;
   if (!guarded("open", [&] {
         p = session::new_project(mesh_path);
-        if (weld_on_open) weld_by_position(p.mesh);
+        if (weld_on_open) io::weld_by_position(p.mesh);
         check_paintable(p.mesh, mesh_path);
       }))
     return false;
@@ -238,10 +238,10 @@ bool Document::create_session(session::Project project, const std::filesystem::p
 }
 
 bool Document::adopt(std::unique_ptr<session::Session> session, const Progress* progress) {
-  std::unique_ptr<SurfaceQuery> picker;
+  std::unique_ptr<spatial::SurfaceQuery> picker;
   if (!guarded("open", [&] {
         report(progress, "picking index", 0.0);
-        picker = std::make_unique<SurfaceQuery>(session->mesh());
+        picker = std::make_unique<spatial::SurfaceQuery>(session->mesh());
         report(progress, "picking index", 1.0);
       }))
     return false;
@@ -316,20 +316,20 @@ bool Document::export_mesh(const std::filesystem::path& path) {
     return false;
   }
   if (!guarded("export", [&] {
-        const MeshFormat format = format_from_extension(path);
-        if (format != MeshFormat::ply && format != MeshFormat::glb && format != MeshFormat::threemf &&
-            format != MeshFormat::vrml && format != MeshFormat::stl)
+        const io::MeshFormat format = io::format_from_extension(path);
+        if (format != io::MeshFormat::ply && format != io::MeshFormat::glb && format != io::MeshFormat::threemf &&
+            format != io::MeshFormat::vrml && format != io::MeshFormat::stl)
           throw InvalidInput(path.string() +
                              ": the painter exports .ply or .glb (they keep colours and coefficients), or for "
                              "printing .3mf, .wrl (colour) and .stl (geometry only)");
         end_stroke();
-        write_mesh(*mesh_, path);
+        io::write_mesh(*mesh_, path);
       }))
     return false;
-  const MeshFormat format = format_from_extension(path);
-  if (format == MeshFormat::stl) {
+  const io::MeshFormat format = io::format_from_extension(path);
+  if (format == io::MeshFormat::stl) {
     messages_.info("exported " + path.string() + " for printing: geometry only, no colour");
-  } else if (format == MeshFormat::threemf || format == MeshFormat::vrml) {
+  } else if (format == io::MeshFormat::threemf || format == io::MeshFormat::vrml) {
     messages_.info("exported " + path.string() + " for printing: colour kept, coefficients not");
   } else {
     messages_.info("exported " + path.string());
@@ -398,7 +398,7 @@ void Document::settings_changed() {
 
 void Document::registration_changed() {
   if (!session_ || !wizard_ || !wizard_->has_alignment()) return;
-  RegistrationRecord record = wizard_->record().value_or(RegistrationRecord{});
+  registration::RegistrationRecord record = wizard_->record().value_or(registration::RegistrationRecord{});
   if (!wizard_->record()) {
     record.mesh_from_tracker = wizard_->mesh_from_tracker();
     record.method = "hand";
@@ -433,7 +433,7 @@ bool Document::mesh_change(const char* what, F&& call) {
     if (changes.empty()) return true;
     modified_ = true;
     if (changes.topology) {
-      picker_ = std::make_unique<SurfaceQuery>(*mesh_);
+      picker_ = std::make_unique<spatial::SurfaceQuery>(*mesh_);
       mean_edge_ = document_mean_edge_length(*mesh_);
     } else if (changes.geometry) {
       picker_->refit();
@@ -518,7 +518,7 @@ bool Document::wizard_auto(std::optional<double> mesh_units_per_tracker_unit) {
              throw InvalidInput("the mesh's units are unknown: set them, or give the object's size, or pick pairs");
            wizard_->run_auto(*scale);
            registration_changed();
-           const RegistrationRecord& r = *wizard_->record();
+           const registration::RegistrationRecord& r = *wizard_->record();
            messages_.info("automatic alignment: rms " + std::to_string(r.rms) + ", confidence " +
                           std::to_string(r.confidence.value_or(0)));
            for (const std::string& w : r.warnings) messages_.warning(w);
@@ -529,7 +529,7 @@ bool Document::wizard_accept_ambiguous() {
   return wizard_ && guarded("accept ambiguous alignment", [&] {
            wizard_->accept_ambiguous();
            registration_changed();
-           const RegistrationRecord& r = *wizard_->record();
+           const registration::RegistrationRecord& r = *wizard_->record();
            messages_.warning("accepted an ambiguous automatic alignment (confidence " +
                              std::to_string(r.confidence.value_or(0)) + "): check it, or add pairs and align again");
            messages_.info("automatic alignment: rms " + std::to_string(r.rms));
@@ -559,7 +559,7 @@ bool Document::set_registration(const Similarity& mesh_from_tracker) {
            if (!(std::isfinite(m.scale) && m.scale > 0) || !m.translation.allFinite() ||
                !m.rotation.coeffs().allFinite() || std::abs(m.rotation.norm() - 1.0) > 1e-6)
              throw InvalidInput("mesh_from_tracker is not a similarity (positive scale, unit rotation, finite)");
-           RegistrationRecord record;
+           registration::RegistrationRecord record;
            record.mesh_from_tracker = mesh_from_tracker;
            record.method = "set";
            record.tracker_units = tracker_units;

@@ -116,7 +116,7 @@ class Document {
   //! Counts the documents opened, so that panels notice a new one.
   std::uint64_t generation() const { return generation_; }
   //! Ray queries on the mesh (picking), kept up to date with its changes; null with no document.
-  const SurfaceQuery* picker() const { return picker_.get(); }
+  const spatial::SurfaceQuery* picker() const { return picker_.get(); }
   //! Mean edge length of the mesh, in its units (0 with no document).
   float mean_edge() const { return mean_edge_; }
 
@@ -197,7 +197,7 @@ class Document {
   std::vector<DocumentObserver*> observers_;
   std::unique_ptr<session::Session> session_;
   const Mesh* mesh_ = nullptr;  // the session's
-  std::unique_ptr<SurfaceQuery> picker_;
+  std::unique_ptr<spatial::SurfaceQuery> picker_;
   std::unique_ptr<RegistrationWizard> wizard_;
   std::filesystem::path path_;
   bool modified_ = false;

@@ -786,7 +786,7 @@ void Gui::draw_file_dialog(Painter& painter) {
           break;
         case DialogPurpose::brush_save: {
           const std::string json = paint::brush_to_json(painter.brushes().brush());
-          write_file_atomically(chosen, json);
+          io::write_file_atomically(chosen, json);
           painter.messages().info("saved brush " + chosen.string());
           break;
         }

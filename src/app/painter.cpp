@@ -67,7 +67,7 @@ void Painter::build_overlay() {
       const auto colors = wizard->sample_colors();
       for (std::size_t i = 0; i < points.size(); ++i) render::add_cross(overlay_, points[i], diagonal / 150, colors[i]);
     }
-    for (const CorrespondencePair& p : wizard->pairs())
+    for (const registration::CorrespondencePair& p : wizard->pairs())
       render::add_cross(overlay_, p.mesh.cast<float>(), diagonal / 40, {0, 220, 255, 255});
     if (const auto& m = wizard->pending_mesh_point())
       render::add_cross(overlay_, m->cast<float>(), diagonal / 30, {255, 230, 0, 255});
@@ -161,7 +161,7 @@ bool Painter::write_frame_stats(const std::filesystem::path& path) {
                 frame_records_dropped_);
   json += line;
   try {
-    write_file_atomically(path, json);
+    io::write_file_atomically(path, json);
   } catch (const std::exception& e) {
     messages_.error(std::string("stats: ") + e.what());
     return false;

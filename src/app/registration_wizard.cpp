@@ -33,8 +33,8 @@ const char* to_string(WizardStep step) {
 RegistrationWizard::RegistrationWizard(const Mesh& mesh) : mesh_(mesh) {}
 RegistrationWizard::~RegistrationWizard() = default;
 
-const Registrar& RegistrationWizard::registrar() {
-  if (!registrar_) registrar_ = std::make_unique<Registrar>(mesh_);
+const registration::Registrar& RegistrationWizard::registrar() {
+  if (!registrar_) registrar_ = std::make_unique<registration::Registrar>(mesh_);
   return *registrar_;
 }
 
@@ -91,8 +91,8 @@ void RegistrationWizard::remove_last_pair() {
 }
 
 namespace {
-void split_pairs(const std::vector<CorrespondencePair>& pairs, std::vector<Vec3d>& tracker, std::vector<Vec3d>& mesh) {
-  for (const CorrespondencePair& p : pairs) {
+void split_pairs(const std::vector<registration::CorrespondencePair>& pairs, std::vector<Vec3d>& tracker, std::vector<Vec3d>& mesh) {
+  for (const registration::CorrespondencePair& p : pairs) {
     tracker.push_back(p.tracker);
     mesh.push_back(p.mesh);
   }
@@ -104,7 +104,7 @@ void RegistrationWizard::rough_align() {
   std::vector<Vec3d> tracker, mesh;
   split_pairs(pairs_, tracker, mesh);
   mesh_from_tracker_ =
-      rough_alignment(tracker, mesh, {}, has_alignment_ ? mesh_from_tracker_.rotation : Eigen::Quaterniond::Identity());
+      registration::rough_alignment(tracker, mesh, {}, has_alignment_ ? mesh_from_tracker_.rotation : Eigen::Quaterniond::Identity());
   has_alignment_ = true;
   residuals_.clear();
   step_ = WizardStep::refine;
@@ -114,7 +114,7 @@ void RegistrationWizard::horn_align() {
   pending_ambiguous_.reset();
   std::vector<Vec3d> tracker, mesh;
   split_pairs(pairs_, tracker, mesh);
-  mesh_from_tracker_ = horn_similarity(tracker, mesh);
+  mesh_from_tracker_ = registration::horn_similarity(tracker, mesh);
   has_alignment_ = true;
   residuals_.clear();
   step_ = WizardStep::refine;
@@ -152,11 +152,11 @@ void RegistrationWizard::set_mesh_from_tracker(const Similarity& transform) {
   residuals_.clear();
 }
 
-void RegistrationWizard::after_refinement(const IcpResult& result, const std::string& method, double elapsed_ms) {
+void RegistrationWizard::after_refinement(const registration::IcpResult& result, const std::string& method, double elapsed_ms) {
   mesh_from_tracker_ = result.mesh_from_tracker;
   has_alignment_ = true;
   inlier_distance_ = result.inlier_distance;
-  RegistrationRecord record;
+  registration::RegistrationRecord record;
   record.mesh_from_tracker = result.mesh_from_tracker;
   record.rms = result.rms;
   record.inlier_fraction = result.inlier_fraction;
@@ -174,7 +174,7 @@ void RegistrationWizard::run_icp() {
     throw InvalidInput("ICP needs at least 3 samples, there are " + std::to_string(samples_.size()));
   const auto t0 = std::chrono::steady_clock::now();
   const Similarity start = has_alignment_ ? mesh_from_tracker_ : Similarity{};
-  const IcpResult result = registrar().icp(samples_, start, {}, &residuals_);
+  const registration::IcpResult result = registrar().icp(samples_, start, {}, &residuals_);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   after_refinement(result, pairs_.empty() ? "hand+icp" : "pairs+icp", ms);
 }
@@ -185,16 +185,16 @@ void RegistrationWizard::run_auto(double mesh_units_per_tracker_unit, bool accep
                        std::to_string(mesh_units_per_tracker_unit));
   pending_ambiguous_.reset();
   const auto t0 = std::chrono::steady_clock::now();
-  const ScreenedSamples screened = screen_samples(samples_);
+  const registration::ScreenedSamples screened = registration::screen_samples(samples_);
   // The tracker's units are not known here, so neither is its noise: only the relative thickness test of
   // coarse_align applies to flat sample sets.
-  const CoarseResult coarse = coarse_align(registrar(), screened.kept, mesh_units_per_tracker_unit);
+  const registration::CoarseResult coarse = registration::coarse_align(registrar(), screened.kept, mesh_units_per_tracker_unit);
   PendingAuto found;
   found.kept_index = screened.kept_index;
   found.coarse = coarse.mesh_from_tracker;
   found.confidence = coarse.confidence;
   found.ambiguous = coarse.ambiguous;
-  if (coarse.ambiguous) found.message = ambiguity_message(coarse);
+  if (coarse.ambiguous) found.message = registration::ambiguity_message(coarse);
   found.rejected = screened.rejected();
   found.warnings = screened.warnings;
   found.warnings.insert(found.warnings.end(), coarse.warnings.begin(), coarse.warnings.end());
@@ -202,7 +202,7 @@ void RegistrationWizard::run_auto(double mesh_units_per_tracker_unit, bool accep
   found.sample_count = samples_.size();
   if (coarse.ambiguous && !accept_ambiguous) {
     pending_ambiguous_ = std::move(found);
-    throw AmbiguousAlignment(ambiguity_message(coarse) + ", or accept the best guess; nothing was applied");
+    throw registration::AmbiguousAlignment(registration::ambiguity_message(coarse) + ", or accept the best guess; nothing was applied");
   }
   apply_auto(found);
 }
@@ -234,7 +234,7 @@ void RegistrationWizard::apply_auto(const PendingAuto& pending) {
   kept.reserve(pending.kept_index.size());
   for (const std::size_t i : pending.kept_index) kept.push_back(samples_[i]);
   std::vector<double> kept_residuals;
-  const IcpResult result = registrar().icp(kept, pending.coarse, {}, &kept_residuals);
+  const registration::IcpResult result = registrar().icp(kept, pending.coarse, {}, &kept_residuals);
   // Residuals per sample as collected: the left-out ones are shown as rejected.
   residuals_.assign(samples_.size(), std::numeric_limits<double>::infinity());
   for (std::size_t k = 0; k < pending.kept_index.size(); ++k) residuals_[pending.kept_index[k]] = kept_residuals[k];
@@ -275,7 +275,7 @@ std::vector<Rgba8> RegistrationWizard::sample_colors() const {
 
 void RegistrationWizard::save(const std::filesystem::path& path, LengthUnit tracker_units,
                               LengthUnit mesh_units) const {
-  RegistrationRecord record = record_.value_or(RegistrationRecord{});
+  registration::RegistrationRecord record = record_.value_or(registration::RegistrationRecord{});
   if (!record_) {
     record.mesh_from_tracker = mesh_from_tracker_;
     record.method = "hand";
@@ -283,12 +283,12 @@ void RegistrationWizard::save(const std::filesystem::path& path, LengthUnit trac
   record.tracker_units = tracker_units;
   record.mesh_units = mesh_units;
   if (const auto m = metres_per_unit(tracker_units)) record.rms_mm = record.rms * *m * 1000.0;
-  write_registration(record, path);
+  registration::write_registration(record, path);
 }
 
-void RegistrationWizard::load(const std::filesystem::path& path) { set_record(read_registration(path)); }
+void RegistrationWizard::load(const std::filesystem::path& path) { set_record(registration::read_registration(path)); }
 
-void RegistrationWizard::set_record(RegistrationRecord record) {
+void RegistrationWizard::set_record(registration::RegistrationRecord record) {
   pending_ambiguous_.reset();
   mesh_from_tracker_ = record.mesh_from_tracker;
   has_alignment_ = true;

@@ -44,7 +44,7 @@ class RegistrationWizard {
   // in either order; the second completes it.
   void pick_mesh_point(const Vec3d& mesh_point);
   void touch_tracker_point(const Vec3d& tracker_point);
-  const std::vector<CorrespondencePair>& pairs() const { return pairs_; }
+  const std::vector<registration::CorrespondencePair>& pairs() const { return pairs_; }
   const std::optional<Vec3d>& pending_mesh_point() const { return pending_mesh_; }
   const std::optional<Vec3d>& pending_tracker_point() const { return pending_tracker_; }
   void remove_last_pair();
@@ -87,7 +87,7 @@ class RegistrationWizard {
   //! True once an alignment was computed or loaded.
   bool has_alignment() const { return has_alignment_; }
   //! After ICP, auto or load: the full record.
-  const std::optional<RegistrationRecord>& record() const { return record_; }
+  const std::optional<registration::RegistrationRecord>& record() const { return record_; }
 
   //! The samples in mesh coordinates under the current alignment.
   std::vector<Vec3f> samples_in_mesh() const;
@@ -101,24 +101,24 @@ class RegistrationWizard {
   void save(const std::filesystem::path& path, LengthUnit tracker_units, LengthUnit mesh_units) const;
   void load(const std::filesystem::path& path);
   //! Takes a registration as load() does (a project's, a recovered one).
-  void set_record(RegistrationRecord record);
+  void set_record(registration::RegistrationRecord record);
 
  private:
-  const Registrar& registrar();
+  const registration::Registrar& registrar();
   Vec3d samples_centroid_mesh() const;
-  void after_refinement(const IcpResult& result, const std::string& method, double elapsed_ms);
+  void after_refinement(const registration::IcpResult& result, const std::string& method, double elapsed_ms);
   struct PendingAuto;
   void apply_auto(const PendingAuto& pending);
 
   const Mesh& mesh_;
-  std::unique_ptr<Registrar> registrar_;
+  std::unique_ptr<registration::Registrar> registrar_;
   WizardStep step_ = WizardStep::collect;
   std::vector<Vec3d> samples_;
-  std::vector<CorrespondencePair> pairs_;
+  std::vector<registration::CorrespondencePair> pairs_;
   std::optional<Vec3d> pending_mesh_, pending_tracker_;
   Similarity mesh_from_tracker_;
   bool has_alignment_ = false;
-  std::optional<RegistrationRecord> record_;
+  std::optional<registration::RegistrationRecord> record_;
   std::vector<double> residuals_;
   double inlier_distance_ = 0;
   struct PendingAuto {

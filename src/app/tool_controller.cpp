@@ -35,8 +35,8 @@ void ToolController::document_opened(Document&) {
   hover_pose_.reset();
 }
 
-std::optional<RayHit> ToolController::hit_at(float x_px, float y_px) const {
-  const SurfaceQuery* picker = document_.picker();
+std::optional<spatial::RayHit> ToolController::hit_at(float x_px, float y_px) const {
+  const spatial::SurfaceQuery* picker = document_.picker();
   if (!picker) return std::nullopt;
   const render::Ray ray = view_.pick_ray(x_px, y_px);
   return picker->intersect(ray.origin, ray.direction);

@@ -64,7 +64,7 @@ class ToolController final : private DocumentObserver {
  private:
   void document_opened(Document&) override;
   void strokes_closed(Document&) override { mouse_painting_ = false; }
-  std::optional<RayHit> hit_at(float x_px, float y_px) const;
+  std::optional<spatial::RayHit> hit_at(float x_px, float y_px) const;
   void press_tool(float x, float y, int modifiers);
   void drag_plane(float dx, float dy);
 

@@ -65,7 +65,7 @@ std::optional<std::filesystem::path> VolumeDialog::draw(MessageLog& messages) {
       options.inside_above = !inside_below_;
       const Mesh mesh = volume::mesh_from_volume(v, options);
       const std::filesystem::path out = volume::mesh_path_for_volume(path_, iso_);
-      write_mesh(mesh, out);
+      io::write_mesh(mesh, out);
       messages.info("wrote " + out.string() + ": " + std::to_string(mesh.vertex_count()) + " vertices, " +
                     std::to_string(mesh.face_count()) + " triangles, from " + path_.filename().string());
       result = out;

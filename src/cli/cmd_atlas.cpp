@@ -38,11 +38,11 @@ void add_atlas_command(CLI::App& app) {
   cmd->add_flag("--no-bake", options->no_bake,
                 "Write the UVs only: no texture from the vertex colours (or the input's texture)");
   cmd->callback([options] {
-    format_from_extension(options->output);  // an unknown output format is refused before any work
+    io::format_from_extension(options->output);  // an unknown output format is refused before any work
     TerminalProgress progress;
-    ReadOptions read_options;
+    io::ReadOptions read_options;
     read_options.progress = &progress;
-    const Mesh input = read_mesh(options->input, read_options);
+    const Mesh input = io::read_mesh(options->input, read_options);
     atlas::AtlasOptions atlas_options;
     atlas_options.texel_size = options->texel_size;
     atlas_options.gutter = options->gutter;
@@ -67,9 +67,9 @@ void add_atlas_command(CLI::App& app) {
         baked = "the vertex colours";
       }
     }
-    WriteOptions write_options;
+    io::WriteOptions write_options;
     write_options.progress = &progress;
-    write_mesh(mesh, options->output, write_options);
+    io::write_mesh(mesh, options->output, write_options);
     std::cout << std::fixed << std::setprecision(3) << "wrote " << options->output << ": " << mesh.vertex_count()
               << " vertices, " << mesh.face_count() << " faces, " << result.charts.size() << " charts in "
               << result.width << " x " << result.height << " texels (" << std::setprecision(1)
@@ -77,9 +77,9 @@ void add_atlas_command(CLI::App& app) {
               << " (worst triangle " << result.linf_stretch << "), " << seconds << " s\n";
     if (!baked.empty()) {
       // OBJ and PLY put the image beside the mesh (io/texture_files.h names it); GLB embeds it.
-      const bool embedded = format_from_extension(options->output) == MeshFormat::glb;
+      const bool embedded = io::format_from_extension(options->output) == io::MeshFormat::glb;
       std::cout << "baked " << baked << " into the " << result.width << " x " << result.height << " texture"
-                << (embedded ? " (embedded)" : " " + texture_io::texture_file_name(options->output, 0, 1)) << "\n";
+                << (embedded ? " (embedded)" : " " + io::texture_io::texture_file_name(options->output, 0, 1)) << "\n";
     }
   });
 }

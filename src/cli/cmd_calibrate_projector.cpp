@@ -111,10 +111,10 @@ void add_emulate_projector_command(CLI::App& emulate_command) {
   cmd->callback([o, emulate] {
     if (!emulate->remaining().empty())
       throw InvalidInput("emulate: unexpected argument '" + emulate->remaining().front() + "' before the device");
-    const Mesh mesh = read_mesh(o->object);
+    const Mesh mesh = io::read_mesh(o->object);
     Similarity mesh_from_tracker;
     if (!o->registration.empty()) {
-      mesh_from_tracker = read_registration(o->registration).mesh_from_tracker;
+      mesh_from_tracker = registration::read_registration(o->registration).mesh_from_tracker;
     } else {
       const LengthUnit units = o->mesh_units.empty() ? mesh.units : parse_length_unit(o->mesh_units);
       const std::optional<double> metres = metres_per_unit(units);

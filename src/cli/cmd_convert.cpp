@@ -32,14 +32,14 @@ void add_convert_command(CLI::App& app) {
                 "3MF: one colour per triangle (the mean of its corners) instead of one per vertex");
   cmd->callback([options] {
     // Refuse an unknown output format before doing any work.
-    const MeshFormat out_format = format_from_extension(options->output);
-    if (options->triangle_colors && out_format != MeshFormat::threemf)
+    const io::MeshFormat out_format = io::format_from_extension(options->output);
+    if (options->triangle_colors && out_format != io::MeshFormat::threemf)
       throw InvalidInput("--triangle-colors applies to .3mf output only");
     TerminalProgress progress;
-    ReadOptions read_options;
+    io::ReadOptions read_options;
     read_options.progress = &progress;
     read_options.weld = options->weld;
-    Mesh mesh = read_mesh(options->input, read_options);
+    Mesh mesh = io::read_mesh(options->input, read_options);
     if (options->subdivide > 0) {
       Mesh subdivided = subdivide_midpoint(mesh, options->subdivide, &progress);
       // Subdivision keeps the original vertices first, so their shift and exact coordinates still apply.
@@ -47,17 +47,17 @@ void add_convert_command(CLI::App& app) {
       subdivided.source_positions = std::move(mesh.source_positions);
       mesh = std::move(subdivided);
     }
-    WriteOptions write_options;
+    io::WriteOptions write_options;
     write_options.ascii = options->ascii;
     write_options.progress = &progress;
     write_options.print_triangle_colors = options->triangle_colors;
-    write_mesh(mesh, options->output, write_options);
+    io::write_mesh(mesh, options->output, write_options);
     std::cout << "wrote " << options->output << ": " << mesh.vertex_count() << " vertices, " << mesh.face_count()
               << " faces\n";
     // Say what a print format leaves out, so that nobody takes it for a copy of the mesh.
-    if (out_format == MeshFormat::stl) {
+    if (out_format == io::MeshFormat::stl) {
       std::cout << "note: STL keeps the geometry only (no colour, no coefficients, every corner its own vertex)\n";
-    } else if (out_format == MeshFormat::threemf || out_format == MeshFormat::vrml) {
+    } else if (out_format == io::MeshFormat::threemf || out_format == io::MeshFormat::vrml) {
       if (!mesh.has_colors()) std::cout << "note: the mesh has no colours; the print will be uncoloured\n";
       std::cout << "note: " << to_string(out_format)
                 << " is written for printing only (scanpaint does not read it back; the coefficients are not kept)\n";

@@ -109,7 +109,7 @@ void add_emulate_command(CLI::App& app) {
     // CLI11 runs this before emulate's own callback: refuse stray arguments before running for ever.
     if (!emulate->remaining().empty())
       throw InvalidInput("emulate: unexpected argument '" + emulate->remaining().front() + "' before the device");
-    Mesh mesh = read_mesh(o->object);
+    Mesh mesh = io::read_mesh(o->object);
     LengthUnit units = o->mesh_units.empty() ? mesh.units : parse_length_unit(o->mesh_units);
     double inches_per_unit = 0;
     if (auto m = metres_per_unit(units)) {
@@ -122,7 +122,7 @@ void add_emulate_command(CLI::App& app) {
                 << " in per unit)\n";
     }
     const Similarity mesh_from_tracker = o->placement.empty() ? tracking::random_placement(mesh, inches_per_unit, o->seed)
-                                                              : read_registration(o->placement).mesh_from_tracker;
+                                                              : registration::read_registration(o->placement).mesh_from_tracker;
 
     const int sensors = o->reference_sensor ? 2 : 1;
     const tracking::HandScript script = hand_script_from(*o, sensors / o->rate_hz);
@@ -152,7 +152,7 @@ void add_emulate_command(CLI::App& app) {
 
     // The truth goes out before the link appears, so whoever waits for the link can read it.
     if (!o->truth.empty()) {
-      RegistrationRecord truth;
+      registration::RegistrationRecord truth;
       truth.mesh_from_tracker = mesh_from_tracker;
       truth.rms = 0;
       truth.rms_mm = 0;
@@ -162,7 +162,7 @@ void add_emulate_command(CLI::App& app) {
       truth.method = "virtual-fastrak-truth";
       truth.tracker_units = LengthUnit::in;
       truth.mesh_units = units;
-      write_registration(truth, o->truth);
+      registration::write_registration(truth, o->truth);
     }
     tracking::VirtualFastrak device(world, config);
     g_stop_requested = 0;

@@ -114,7 +114,7 @@ void add_emulate_dtrack_command(CLI::App& emulate) {
       throw InvalidInput("--object-body: " + std::to_string(o->object_body) + " is the stylus's body too");
     }
 
-    Mesh mesh = read_mesh(o->object);
+    Mesh mesh = io::read_mesh(o->object);
     const LengthUnit units = o->mesh_units.empty() ? mesh.units : parse_length_unit(o->mesh_units);
     double inches_per_unit = 0;
     if (auto m = metres_per_unit(units)) {
@@ -133,7 +133,7 @@ void add_emulate_dtrack_command(CLI::App& emulate) {
     if (o->placement.empty()) {
       mesh_from_tracker_in = tracking::random_placement(mesh, inches_per_unit, o->seed);
     } else {
-      const RegistrationRecord placement = read_registration(o->placement);
+      const registration::RegistrationRecord placement = registration::read_registration(o->placement);
       const auto file_m = metres_per_unit(placement.tracker_units);
       Similarity file_from_in;
       file_from_in.scale = file_m ? 0.0254 / *file_m : 1.0;
@@ -165,7 +165,7 @@ void add_emulate_dtrack_command(CLI::App& emulate) {
     tracking::DTrackEmulator device(world, config);
 
     if (!o->truth.empty()) {
-      RegistrationRecord truth;
+      registration::RegistrationRecord truth;
       truth.mesh_from_tracker = mesh_from_tracker_in * inches_from_mm;
       truth.rms = 0;
       truth.rms_mm = 0;
@@ -175,7 +175,7 @@ void add_emulate_dtrack_command(CLI::App& emulate) {
       truth.method = "virtual-dtrack-truth";
       truth.tracker_units = LengthUnit::mm;
       truth.mesh_units = units;
-      write_registration(truth, o->truth);
+      registration::write_registration(truth, o->truth);
     }
     g_dtrack_stop_requested = 0;
     std::signal(SIGINT, request_dtrack_stop);

@@ -161,7 +161,7 @@ void add_emulate_openxr_command(CLI::App& emulate) {
       options.extensions = offered;
     }
 
-    Mesh mesh = read_mesh(o->object);
+    Mesh mesh = io::read_mesh(o->object);
     const LengthUnit units = o->mesh_units.empty() ? mesh.units : parse_length_unit(o->mesh_units);
     double inches_per_unit = 0;
     if (auto m = metres_per_unit(units)) {
@@ -180,7 +180,7 @@ void add_emulate_openxr_command(CLI::App& emulate) {
     if (o->placement.empty()) {
       mesh_from_tracker_in = tracking::random_placement(mesh, inches_per_unit, o->seed);
     } else {
-      const RegistrationRecord placement = read_registration(o->placement);
+      const registration::RegistrationRecord placement = registration::read_registration(o->placement);
       const auto file_m = metres_per_unit(placement.tracker_units);
       Similarity file_from_in;
       file_from_in.scale = file_m ? 0.0254 / *file_m : 1.0;
@@ -202,7 +202,7 @@ void add_emulate_openxr_command(CLI::App& emulate) {
     tracking::write_openxr_motion(motion, dir / "motion.txt");
     tracking::write_openxr_runtime_manifest(dir / "runtime.json", o->runtime_library, dir / "motion.txt");
     if (!o->truth.empty()) {
-      RegistrationRecord truth;
+      registration::RegistrationRecord truth;
       truth.mesh_from_tracker = mesh_from_tracker_in * inches_from_m;
       truth.rms = 0;
       truth.rms_mm = 0;
@@ -212,7 +212,7 @@ void add_emulate_openxr_command(CLI::App& emulate) {
       truth.method = "openxr-test-runtime-truth";
       truth.tracker_units = LengthUnit::m;
       truth.mesh_units = units;
-      write_registration(truth, o->truth);
+      registration::write_registration(truth, o->truth);
     }
     const double seconds = motion.frames.empty() ? 0 : motion.frames.back().t_s;
     std::cerr << "openxr runtime: " << motion.frames.size() << " frames (" << seconds << " s) of "

@@ -85,7 +85,7 @@ void add_emulate_vrpn_command(CLI::App& emulate) {
   cmd->callback([o, &emulate] {
     if (!emulate.remaining().empty())
       throw InvalidInput("emulate: unexpected argument '" + emulate.remaining().front() + "' before the device");
-    Mesh mesh = read_mesh(o->object);
+    Mesh mesh = io::read_mesh(o->object);
     const LengthUnit units = o->mesh_units.empty() ? mesh.units : parse_length_unit(o->mesh_units);
     double inches_per_unit = 0;
     if (auto m = metres_per_unit(units)) {
@@ -99,7 +99,7 @@ void add_emulate_vrpn_command(CLI::App& emulate) {
     }
     // The world works in inches, as the Fastrak's does; the server reports metres.
     const Similarity mesh_from_tracker_in = o->placement.empty() ? tracking::random_placement(mesh, inches_per_unit, o->seed)
-                                                                 : read_registration(o->placement).mesh_from_tracker;
+                                                                 : registration::read_registration(o->placement).mesh_from_tracker;
     const tracking::HandScript script = hand_script_from(*o, 2 / o->rate_hz);
     tracking::WorldOptions world_options;
     world_options.move_object = o->move_object;
@@ -126,7 +126,7 @@ void add_emulate_vrpn_command(CLI::App& emulate) {
     if (!o->truth.empty()) {
       Similarity inches_from_metres;
       inches_from_metres.scale = 1.0 / emulate_vrpn::kMetresPerInch;
-      RegistrationRecord truth;
+      registration::RegistrationRecord truth;
       truth.mesh_from_tracker = mesh_from_tracker_in * inches_from_metres;
       truth.rms = 0;
       truth.rms_mm = 0;
@@ -136,7 +136,7 @@ void add_emulate_vrpn_command(CLI::App& emulate) {
       truth.method = "virtual-vrpn-truth";
       truth.tracker_units = LengthUnit::m;
       truth.mesh_units = units;
-      write_registration(truth, o->truth);
+      registration::write_registration(truth, o->truth);
     }
     if (!o->port_file.empty()) {
       std::ofstream out(o->port_file);

@@ -73,10 +73,10 @@ void add_info_command(CLI::App& app) {
   cmd->callback([options] {
     TerminalProgress progress;
     const auto t0 = std::chrono::steady_clock::now();
-    ReadOptions read_options;
+    io::ReadOptions read_options;
     read_options.progress = &progress;
     read_options.weld = options->weld;
-    const Mesh mesh = read_mesh(options->mesh, read_options);
+    const Mesh mesh = io::read_mesh(options->mesh, read_options);
     const auto t1 = std::chrono::steady_clock::now();
     const Topology topology = build_topology(mesh);
     const TopologyReport report = analyze_topology(mesh, topology);

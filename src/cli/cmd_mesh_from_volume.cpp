@@ -34,7 +34,7 @@ void add_mesh_from_volume_command(CLI::App& app) {
   cmd->add_option("--series", options->series, "DICOM: the SeriesInstanceUID to read when the folder holds several");
   cmd->add_flag("--stats", options->stats, "Print topology (closed, genus, components), area and enclosed volume");
   cmd->callback([options] {
-    const MeshFormat out_format = format_from_extension(options->output);  // refuse a bad extension first
+    const io::MeshFormat out_format = io::format_from_extension(options->output);  // refuse a bad extension first
     (void)out_format;
     if (!std::isfinite(options->iso)) throw InvalidInput("--iso must be a finite number");
     TerminalProgress progress;
@@ -50,9 +50,9 @@ void add_mesh_from_volume_command(CLI::App& app) {
     mesh_options.inside_above = !options->below;
     mesh_options.progress = &progress;
     const Mesh mesh = volume::mesh_from_volume(v, mesh_options);
-    WriteOptions write_options;
+    io::WriteOptions write_options;
     write_options.progress = &progress;
-    write_mesh(mesh, options->output, write_options);
+    io::write_mesh(mesh, options->output, write_options);
     const Eigen::Vector3d spacing = v.spacing();
     std::cout << "read " << options->input << ": " << v.nx << " x " << v.ny << " x " << v.nz << " voxels of "
               << spacing.x() << " x " << spacing.y() << " x " << spacing.z() << " mm, values " << range.min << " to "

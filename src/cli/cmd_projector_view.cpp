@@ -32,8 +32,8 @@ void add_projector_view_command(CLI::App& app) {
   cmd->callback([o] {
     const projector::ProjectorRecord projector = projector::read_projector(o->projector);
     const Similarity mesh_from_tracker =
-        o->registration.empty() ? Similarity{} : read_registration(o->registration).mesh_from_tracker;
-    const Mesh mesh = read_mesh(o->mesh);
+        o->registration.empty() ? Similarity{} : registration::read_registration(o->registration).mesh_from_tracker;
+    const Mesh mesh = io::read_mesh(o->mesh);
     const render::ProjectorView view(projector.model);
     render::HeadlessContext context;
     render::GlRenderer renderer({.offscreen = true});

@@ -44,53 +44,53 @@ void add_register_command(CLI::App& app) {
       return std::chrono::duration<double, std::milli>(now() - t).count();
     };
     TerminalProgress progress;
-    ReadOptions read_options;
+    io::ReadOptions read_options;
     read_options.progress = &progress;
-    const Mesh mesh = read_mesh(options->mesh, read_options);
-    const Mesh sample_cloud = read_mesh(options->samples, read_options);
+    const Mesh mesh = io::read_mesh(options->mesh, read_options);
+    const Mesh sample_cloud = io::read_mesh(options->samples, read_options);
     std::vector<Vec3d> samples;
     samples.reserve(sample_cloud.positions.size());
     for (const Vec3f& p : sample_cloud.positions) samples.push_back(p.cast<double>());
 
-    std::vector<CorrespondencePair> pairs;
+    std::vector<registration::CorrespondencePair> pairs;
     if (!options->pairs.empty()) {
-      pairs = read_pairs_csv(options->pairs, mesh);
+      pairs = registration::read_pairs_csv(options->pairs, mesh);
       if (pairs.size() < 3) {
         throw IoError(options->pairs, "found " + std::to_string(pairs.size()) +
                                           " pairs; Horn's method needs at least 3 (well spread, not on one line)");
       }
       // Degenerate pairs are a problem of this file: say so under its name.
       std::vector<Vec3d> tracker, on_mesh;
-      for (const CorrespondencePair& p : pairs) {
+      for (const registration::CorrespondencePair& p : pairs) {
         tracker.push_back(p.tracker);
         on_mesh.push_back(p.mesh);
       }
       try {
-        (void)horn_similarity(tracker, on_mesh);
+        (void)registration::horn_similarity(tracker, on_mesh);
       } catch (const InvalidInput& e) {
         throw IoError(options->pairs, e.what());
       }
     }
 
-    RegisterOptions register_options;
+    registration::RegisterOptions register_options;
     register_options.tracker_units = parse_length_unit(options->tracker_units);
     register_options.mesh_units = options->mesh_units.empty() ? mesh.units : parse_length_unit(options->mesh_units);
     register_options.icp.progress = &progress;
     register_options.coarse.progress = &progress;
 
     const auto index_start = now();
-    const Registrar registrar(mesh);
+    const registration::Registrar registrar(mesh);
     const double index_ms = ms_since(index_start);
     register_options.accept_ambiguous = options->accept_ambiguous;
-    RegistrationRecord record;
+    registration::RegistrationRecord record;
     try {
-      record = register_samples(registrar, samples, pairs, register_options);
-    } catch (const AmbiguousAlignment& e) {
-      throw AmbiguousAlignment(std::string(e.what()) + " (--pairs), or pass --accept-ambiguous to write the best "
+      record = registration::register_samples(registrar, samples, pairs, register_options);
+    } catch (const registration::AmbiguousAlignment& e) {
+      throw registration::AmbiguousAlignment(std::string(e.what()) + " (--pairs), or pass --accept-ambiguous to write the best "
                                "guess; nothing was written");
     }
     record.timings_ms["index"] = index_ms;
-    write_registration(record, options->output);
+    registration::write_registration(record, options->output);
 
     std::cout.precision(4);
     std::cout << "registered " << samples.size() << " samples to " << options->mesh << " (" << record.method

@@ -61,9 +61,9 @@ void add_render_command(CLI::App& app) {
     if (output.extension() != ".png" && output.extension() != ".PNG")
       throw InvalidInput("output " + output.string() + " must end in .png");
     TerminalProgress progress;
-    ReadOptions read_options;
+    io::ReadOptions read_options;
     read_options.progress = &progress;
-    Mesh mesh = read_mesh(options->mesh, read_options);
+    Mesh mesh = io::read_mesh(options->mesh, read_options);
     if (!mesh.has_normals()) compute_vertex_normals(mesh);
     render::HeadlessContext context;
     render::GlRenderer renderer({.offscreen = true});

@@ -168,8 +168,8 @@ std::optional<int> object_station_for(const Options& o, const std::vector<tracki
 }
 
 void check_output_format(const std::string& output) {
-  const MeshFormat format = format_from_extension(output);
-  if (format != MeshFormat::ply && format != MeshFormat::glb)
+  const io::MeshFormat format = io::format_from_extension(output);
+  if (format != io::MeshFormat::ply && format != io::MeshFormat::glb)
     throw InvalidInput("replay writes PLY or GLB (colours per vertex, vertex order kept), not " + output);
 }
 
@@ -177,15 +177,15 @@ void replay_plain(const Options& o) {
   if (o.output.empty()) throw InvalidInput("replay: -o,--output is required (or give --project)");
   check_output_format(o.output);
   TerminalProgress progress;
-  ReadOptions read_options;
+  io::ReadOptions read_options;
   read_options.progress = &progress;
   read_options.weld = o.weld;
-  Mesh mesh = read_mesh(o.mesh, read_options);
+  Mesh mesh = io::read_mesh(o.mesh, read_options);
   const bool had_normals = mesh.has_normals();
   std::vector<std::uint64_t> lines;
   const std::vector<tracking::PoseSample> samples = tracking::read_pose_log(o.poses, &lines);
   Similarity mesh_from_tracker;
-  if (!o.registration.empty()) mesh_from_tracker = read_registration(o.registration).mesh_from_tracker;
+  if (!o.registration.empty()) mesh_from_tracker = registration::read_registration(o.registration).mesh_from_tracker;
   check_tips_fit(o, samples, lines, mesh_from_tracker);
   const std::optional<int> object_station = object_station_for(o, samples);
   const paint::Brush brush = paint::read_brush_file(o.brush, bounds(mesh).diagonal());
@@ -199,10 +199,10 @@ void replay_plain(const Options& o) {
       [&](const paint::BrushPose& pose) -> const paint::ChangeSet& { return canvas.paint(pose); },
       [&] { canvas.end_stroke(); });
 
-  WriteOptions write_options;
+  io::WriteOptions write_options;
   write_options.normals = had_normals;  // the canvas computes normals it needs; do not add them to the file
   write_options.progress = &progress;
-  write_mesh(mesh, o.output, write_options);
+  io::write_mesh(mesh, o.output, write_options);
   if (o.stats) print_stats(r, mesh.vertex_count());
 }
 
@@ -220,12 +220,12 @@ void replay_project(const Options& o) {
   options.recovery = o.discard ? session::Recovery::discard : session::Recovery::replay;
   // Every input is read before anything is written, so that bad input leaves no project behind.
   std::vector<tracking::PoseSample> samples;
-  std::optional<RegistrationRecord> registration;
+  std::optional<registration::RegistrationRecord> registration;
   std::optional<int> object_station;
   if (!o.recover_only) {
     std::vector<std::uint64_t> lines;
     samples = tracking::read_pose_log(o.poses, &lines);
-    if (!o.registration.empty()) registration = read_registration(o.registration);
+    if (!o.registration.empty()) registration = registration::read_registration(o.registration);
     check_tips_fit(o, samples, lines, registration ? registration->mesh_from_tracker : Similarity{});
     object_station = object_station_for(o, samples);
   }
@@ -237,7 +237,7 @@ void replay_project(const Options& o) {
     if (o.mesh.empty())
       throw InvalidInput("replay: --project " + o.project + " does not exist: give --mesh to make it");
     session::Project project = session::new_project(o.mesh);
-    if (o.weld) weld_by_position(project.mesh);  // the project keeps the welded mesh; the source hash stays
+    if (o.weld) io::weld_by_position(project.mesh);  // the project keeps the welded mesh; the source hash stays
     brush = paint::read_brush_file(o.brush, bounds(project.mesh).diagonal());
     s = session::Session::create(std::move(project), o.project, options);
     say << "new project " << o.project << " from " << o.mesh << "\n";
@@ -270,9 +270,9 @@ void replay_project(const Options& o) {
   s->save();
   say << "saved " << o.project << "\n";
   if (!o.output.empty()) {
-    WriteOptions write_options;
+    io::WriteOptions write_options;
     write_options.progress = &progress;
-    write_mesh(s->mesh(), o.output, write_options);
+    io::write_mesh(s->mesh(), o.output, write_options);
     say << "wrote " << o.output << "\n";
   }
 }

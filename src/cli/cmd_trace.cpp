@@ -86,22 +86,22 @@ TraceTally trace_log(const TraceCommandOptions& o, const std::vector<tracking::P
 }
 
 void run_trace(const TraceCommandOptions& o) {
-  if (format_from_extension(o.mesh) == MeshFormat::glb && !o.weld)
+  if (io::format_from_extension(o.mesh) == io::MeshFormat::glb && !o.weld)
     std::cerr << "trace: a GLB splits corners between faces; --weld joins them so that curves can cross faces\n";
-  if (!o.patches.empty() && format_from_extension(o.patches) != MeshFormat::ply)
+  if (!o.patches.empty() && io::format_from_extension(o.patches) != io::MeshFormat::ply)
     throw InvalidInput("trace: --patches writes PLY (the patch label is a face property), not " + o.patches);
   curves::HarmonicWeights weights = curves::HarmonicWeights::cotangent;
   if (o.weights == "uniform") weights = curves::HarmonicWeights::uniform;
 
   // Everything is read and computed before anything is written: bad input leaves no output behind.
-  ReadOptions read_options;
+  io::ReadOptions read_options;
   read_options.weld = o.weld;
-  const Mesh mesh = read_mesh(o.mesh, read_options);
+  const Mesh mesh = io::read_mesh(o.mesh, read_options);
   if (mesh.face_count() == 0) throw InvalidInput("trace: " + o.mesh + " has no faces to trace on");
   const Topology topology = build_topology(mesh);
   const std::vector<tracking::PoseSample> samples = tracking::read_pose_log(o.poses);
   Similarity mesh_from_tracker;
-  if (!o.registration.empty()) mesh_from_tracker = read_registration(o.registration).mesh_from_tracker;
+  if (!o.registration.empty()) mesh_from_tracker = registration::read_registration(o.registration).mesh_from_tracker;
   curves::CurveNetwork loaded =
       o.network.empty() ? curves::CurveNetwork(mesh.vertex_count()) : curves::read_curves_file(o.network, mesh, topology);
   const std::size_t curves_before = loaded.curves().size();
@@ -113,7 +113,7 @@ void run_trace(const TraceCommandOptions& o) {
   if (!(tool_options.trace.max_distance > 0)) throw InvalidInput("trace: --max-distance must be more than 0");
   tool_options.corner_angle = o.corner_angle_deg * 3.14159265358979323846 / 180.0;
 
-  const SurfaceQuery query(mesh);
+  const spatial::SurfaceQuery query(mesh);
   curves::CurveTool tool(mesh, topology, query, tool_options, std::move(loaded));
   const TraceTally tally = trace_log(o, samples, mesh_from_tracker, tool);
   const curves::CurveNetwork& network = tool.network();
@@ -156,10 +156,10 @@ void run_trace(const TraceCommandOptions& o) {
   curves::write_curves_file(network, mesh, graph, summaries, o.output);
   std::cout << "wrote " << o.output << "\n";
   if (!o.patches.empty()) {
-    WriteOptions write_options;
+    io::WriteOptions write_options;
     write_options.face_labels = labels.face_patch;
     write_options.face_label_name = "patch";
-    write_mesh(mesh, o.patches, write_options);
+    io::write_mesh(mesh, o.patches, write_options);
     std::cout << "wrote " << o.patches << "\n";
   }
   if (!o.surfaces.empty()) {

@@ -7,7 +7,7 @@
 
 namespace scanpaint::curves {
 
-CurveTool::CurveTool(const Mesh& mesh, const Topology& topology, const SurfaceQuery& query, CurveToolOptions options,
+CurveTool::CurveTool(const Mesh& mesh, const Topology& topology, const spatial::SurfaceQuery& query, CurveToolOptions options,
                      CurveNetwork network)
     : mesh_(mesh), topology_(topology), query_(query), options_(options), network_(std::move(network)) {
   if (network_.vertex_count() == 0 && network_.empty()) network_ = CurveNetwork(mesh.vertex_count());

@@ -46,7 +46,7 @@ class CurveTool final : public paint::StrokeSink {
   //! Keeps references to mesh, topology and query (of this mesh): keep them alive and unchanged. Starts
   //! from `network` (empty: a new one). Throws InvalidInput for a network of another vertex count or bad
   //! options.
-  CurveTool(const Mesh& mesh, const Topology& topology, const SurfaceQuery& query, CurveToolOptions options,
+  CurveTool(const Mesh& mesh, const Topology& topology, const spatial::SurfaceQuery& query, CurveToolOptions options,
             CurveNetwork network = CurveNetwork());
 
   //! Records the tip; false (not recorded) for a tip that is not finite.
@@ -70,7 +70,7 @@ class CurveTool final : public paint::StrokeSink {
  private:
   const Mesh& mesh_;
   const Topology& topology_;
-  const SurfaceQuery& query_;
+  const spatial::SurfaceQuery& query_;
   CurveToolOptions options_;
   std::vector<std::vector<std::uint32_t>> cut_at_corners(std::vector<std::uint32_t> chain);
 

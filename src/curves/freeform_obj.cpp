@@ -84,7 +84,7 @@ std::string freeform_obj(const Mesh& mesh, const NetworkGraph& graph, std::span<
 
 void write_freeform_obj(const Mesh& mesh, const NetworkGraph& graph, std::span<const NamedSurface> surfaces,
                         const std::filesystem::path& path) {
-  write_file_atomically(path, freeform_obj(mesh, graph, surfaces));
+  io::write_file_atomically(path, freeform_obj(mesh, graph, surfaces));
 }
 
 }  // namespace scanpaint::curves

@@ -61,7 +61,7 @@ std::string curves_json(const CurveNetwork& network, const Mesh& mesh, const Net
 
 void write_curves_file(const CurveNetwork& network, const Mesh& mesh, const NetworkGraph& graph,
                        std::span<const PatchSummary> patches, const std::filesystem::path& path) {
-  write_file_atomically(path, curves_json(network, mesh, graph, patches));
+  io::write_file_atomically(path, curves_json(network, mesh, graph, patches));
 }
 
 CurveNetwork parse_curves_json(std::string_view text, const std::filesystem::path& name, const Mesh& mesh,
@@ -122,7 +122,7 @@ CurveNetwork parse_curves_json(std::string_view text, const std::filesystem::pat
 }
 
 CurveNetwork read_curves_file(const std::filesystem::path& path, const Mesh& mesh, const Topology& topology) {
-  const MappedFile file(path);
+  const io::MappedFile file(path);
   const auto bytes = file.bytes();
   return parse_curves_json(std::string_view(bytes.data(), bytes.size()), path, mesh, topology);
 }

@@ -74,7 +74,7 @@ double mean_edge_length(const Mesh& mesh, const Topology& topology) {
   return count == 0 ? 0.0 : sum / static_cast<double>(count);
 }
 
-std::vector<TracedChain> trace_stroke(const Mesh& mesh, const Topology& topology, const SurfaceQuery& query,
+std::vector<TracedChain> trace_stroke(const Mesh& mesh, const Topology& topology, const spatial::SurfaceQuery& query,
                                       std::span<const Vec3f> samples, const TraceOptions& options) {
   if (!(options.max_distance > 0) || !std::isfinite(options.max_distance))
     throw InvalidInput("trace: the surface tolerance must be positive and finite, not " +
@@ -99,7 +99,7 @@ std::vector<TracedChain> trace_stroke(const Mesh& mesh, const Topology& topology
 
   for (std::size_t i = 0; i < samples.size(); ++i) {
     if (!samples[i].allFinite()) throw InvalidInput("trace: sample " + std::to_string(i) + " is not finite");
-    const std::optional<ClosestPoint> hit = query.closest_point(samples[i], options.max_distance);
+    const std::optional<spatial::ClosestPoint> hit = query.closest_point(samples[i], options.max_distance);
     if (!hit) {
       finish();
       continue;

@@ -46,7 +46,7 @@ double mean_edge_length(const Mesh& mesh, const Topology& topology);
 //! Traces one stroke. `query` is a SurfaceQuery of `mesh`. Chains of a single vertex (a stroke that never
 //! left one vertex) are dropped. Throws InvalidInput for a non-finite sample or a max_distance that is not
 //! positive and finite.
-std::vector<TracedChain> trace_stroke(const Mesh& mesh, const Topology& topology, const SurfaceQuery& query,
+std::vector<TracedChain> trace_stroke(const Mesh& mesh, const Topology& topology, const spatial::SurfaceQuery& query,
                                       std::span<const Vec3f> samples, const TraceOptions& options);
 
 //! Where a chain turns sharply: the indices of the vertices at which the chord `window` (mesh units of arc

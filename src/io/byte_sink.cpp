@@ -10,7 +10,7 @@
 
 #include "core/errors.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 constexpr std::size_t kBufferBytes = 1 << 20;
@@ -115,4 +115,4 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view b
   file.commit();
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -11,7 +11,7 @@
 #include <string_view>
 #include <vector>
 
-namespace scanpaint {
+namespace scanpaint::io {
 
 class ByteSink {
  public:
@@ -62,4 +62,4 @@ class AtomicFile final : public ByteSink {
 //! Writes bytes to path atomically (AtomicFile in one call).
 void write_file_atomically(const std::filesystem::path& path, std::string_view bytes);
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -30,7 +30,7 @@
 #include "io/byte_sink.h"
 #include "io/mesh_io.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 
 Mesh read_ply(std::span<const char> bytes, const std::filesystem::path& name, const ReadOptions& options = {});
 //! `name`: the file being written, whose stem names the texture images (texture_io::texture_file_name).
@@ -64,4 +64,4 @@ void write_vrml(const Mesh& mesh, ByteSink& sink, const WriteOptions& options = 
 Mesh read_glb(std::span<const char> bytes, const std::filesystem::path& name, const ReadOptions& options = {});
 void write_glb(const Mesh& mesh, ByteSink& sink, const WriteOptions& options = {});
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -48,7 +48,7 @@
 #include "io/formats.h"
 #include "io/texture_files.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 using nlohmann::json;
@@ -1129,4 +1129,4 @@ void write_glb(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   report(options.progress, "writing GLB", 1.0);
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -9,7 +9,7 @@
 #include "core/errors.h"
 #include "io/mapped_file.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 
 static_assert(sizeof(Rgba8) == 4, "pixels are copied from stb as packed RGBA8");
 
@@ -43,4 +43,4 @@ ImageRgba8 read_image_file(const std::filesystem::path& path) {
   return decode_image(file.bytes(), path);
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

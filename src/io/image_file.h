@@ -9,7 +9,7 @@
 
 #include "core/mesh.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 
 struct ImageRgba8 {
   int width = 0;
@@ -29,4 +29,4 @@ ImageRgba8 decode_image(std::span<const char> bytes, const std::filesystem::path
 //! Reads and decodes the file; throws as decode_image, and IoError when it cannot be read.
 ImageRgba8 read_image_file(const std::filesystem::path& path);
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -13,7 +13,7 @@
 #include "core/errors.h"
 #include "core/memory.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 
 MappedFile::MappedFile(const std::filesystem::path& path) : path_(path) {
   const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
@@ -74,4 +74,4 @@ MappedFile::~MappedFile() {
   if (owned_) std::free(const_cast<char*>(data_));
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <span>
 
-namespace scanpaint {
+namespace scanpaint::io {
 
 class MappedFile {
  public:
@@ -28,4 +28,4 @@ class MappedFile {
   static constexpr std::size_t kReadThreshold = std::size_t{32} << 20;
 };
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

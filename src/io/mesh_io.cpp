@@ -16,7 +16,7 @@
 #include "io/mapped_file.h"
 #include "io/texture_files.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 
 MeshFormat format_from_extension(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
@@ -191,4 +191,4 @@ void write_mesh(const Mesh& mesh, const std::filesystem::path& path, const Write
   file.commit();
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

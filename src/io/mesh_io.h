@@ -20,7 +20,7 @@
 #include "core/progress.h"
 #include "io/byte_sink.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 
 //! threemf (.3mf) and vrml (.wrl) are written only, for colour printing.
 enum class MeshFormat { ply, obj, off, stl, glb, threemf, vrml };
@@ -87,4 +87,4 @@ void write_mesh(const Mesh& mesh, const std::filesystem::path& path, const Write
 void write_mesh_to_sink(const Mesh& mesh, MeshFormat format, ByteSink& sink, const WriteOptions& options = {},
                         const std::filesystem::path& name = "<memory>");
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -30,7 +30,7 @@
 #include "io/text_io.h"
 #include "io/texture_files.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 struct ObjLineCounts {
@@ -547,4 +547,4 @@ void write_obj(const Mesh& mesh, ByteSink& sink, const WriteOptions& options, co
   report(options.progress, "writing OBJ", 1.0);
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

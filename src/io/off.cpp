@@ -18,7 +18,7 @@
 #include "io/formats.h"
 #include "io/text_io.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 struct OffVariant {
@@ -350,4 +350,4 @@ void write_off(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   report(options.progress, "writing OFF", 1.0);
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

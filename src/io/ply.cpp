@@ -27,7 +27,7 @@
 #include "io/formats.h"
 #include "io/texture_files.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 constexpr bool kHostLittleEndian = std::endian::native == std::endian::little;
@@ -1622,4 +1622,4 @@ void write_ply(const Mesh& mesh, ByteSink& sink, const WriteOptions& options, co
       invalid_face);
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

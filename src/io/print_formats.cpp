@@ -12,7 +12,7 @@
 #include "io/text_io.h"
 #include "io/zip_writer.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 constexpr std::size_t kPrintReportEvery = std::size_t{1} << 18;
@@ -223,4 +223,4 @@ void write_vrml(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   report(options.progress, "writing VRML", 1.0);
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -16,7 +16,7 @@
 #include "io/formats.h"
 #include "io/text_io.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 static_assert(std::endian::native == std::endian::little, "binary STL is little-endian; add byte swapping");
@@ -235,9 +235,9 @@ Mesh read_stl(std::span<const char> bytes, const std::filesystem::path& name, co
   return AsciiStlReader(bytes, name, options).read();
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io
 
-namespace scanpaint {
+namespace scanpaint::io {
 
 void write_stl(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   mesh.validate();
@@ -279,4 +279,4 @@ void write_stl(const Mesh& mesh, ByteSink& sink, const WriteOptions& options) {
   report(options.progress, "writing STL", 1.0);
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -20,7 +20,7 @@
 #include "core/progress.h"
 #include "io/byte_sink.h"
 
-namespace scanpaint::text_io {
+namespace scanpaint::io::text_io {
 
 inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 inline bool is_space(char c) { return is_blank(c) || c == '\n'; }
@@ -314,4 +314,4 @@ inline bool unit_float_to_byte(float value, std::uint8_t& byte) {
   return true;
 }
 
-}  // namespace scanpaint::text_io
+}  // namespace scanpaint::io::text_io

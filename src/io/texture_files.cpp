@@ -10,7 +10,7 @@
 #include "io/image_file.h"
 #include "io/mapped_file.h"
 
-namespace scanpaint::texture_io {
+namespace scanpaint::io::texture_io {
 
 void warn(const ReadOptions& options, const std::string& message) {
   if (options.warning) {
@@ -118,4 +118,4 @@ Texture flipped_rows(const Texture& texture) {
   return out;
 }
 
-}  // namespace scanpaint::texture_io
+}  // namespace scanpaint::io::texture_io

@@ -15,7 +15,7 @@
 #include "core/mesh.h"
 #include "io/mesh_io.h"
 
-namespace scanpaint::texture_io {
+namespace scanpaint::io::texture_io {
 
 //! Bit for bit the same texture coordinate (+0 and -0 differ: files keep what they were given).
 inline bool same_uv(const Vec2f& a, const Vec2f& b) {
@@ -55,4 +55,4 @@ std::string texture_file_name(const std::filesystem::path& mesh_name, std::size_
 //! The texture rows in reverse order (glTF keeps its texture coordinates and flips the image instead).
 Texture flipped_rows(const Texture& texture);
 
-}  // namespace scanpaint::texture_io
+}  // namespace scanpaint::io::texture_io

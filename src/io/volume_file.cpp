@@ -10,7 +10,7 @@
 #include "io/byte_sink.h"
 #include "io/mapped_file.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 static_assert(sizeof(Rgba8) == 4, "voxels are copied as packed RGBA8");
@@ -131,4 +131,4 @@ void write_volume_file(const RgbaVolume& volume, const std::filesystem::path& pa
   file.commit();
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -17,7 +17,7 @@
 
 #include "core/mesh.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 
 struct RgbaVolume {
   int nx = 0, ny = 0, nz = 0;
@@ -44,4 +44,4 @@ std::vector<char> encode_volume(const RgbaVolume& volume);
 //! Writes the volume atomically (no partial file). Throws as encode_volume, and IoError naming the path.
 void write_volume_file(const RgbaVolume& volume, const std::filesystem::path& path);
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -7,7 +7,7 @@
 
 #include "core/errors.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 constexpr std::uint32_t kLocalHeaderSignature = 0x04034b50;
@@ -164,4 +164,4 @@ void ZipWriter::finish() {
   put_u16(0);  // comment length
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -14,7 +14,7 @@
 
 #include "io/byte_sink.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 
 class ZipWriter {
  public:
@@ -49,4 +49,4 @@ class ZipWriter {
   std::unique_ptr<EntrySink> open_;
 };
 
-}  // namespace scanpaint
+}  // namespace scanpaint::io

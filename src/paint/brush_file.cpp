@@ -269,9 +269,9 @@ std::shared_ptr<const ColorSource> parse_texture(const json& t, const std::files
     o.scale = positive(required(t, "scale", name, key), name, key + ".scale");
     if (t.contains("offset")) o.offset = vector_of<3>(t["offset"], name, key + ".offset");
     if (t.contains("wrap")) o.wrap = choice(t["wrap"], name, key + ".wrap", kWraps);
-    std::shared_ptr<const RgbaVolume> volume;
+    std::shared_ptr<const io::RgbaVolume> volume;
     try {
-      volume = std::make_shared<const RgbaVolume>(read_volume_file(o.path));
+      volume = std::make_shared<const io::RgbaVolume>(io::read_volume_file(o.path));
     } catch (const IoError& e) {
       bad_key(name, key + ".path", e.what());
     }
@@ -288,9 +288,9 @@ std::shared_ptr<const ColorSource> parse_texture(const json& t, const std::files
   o.plane.rotation = plane_rotation(plane, name, plane_key);
   o.plane.width = positive(required(plane, "width", name, plane_key), name, plane_key + ".width");
   o.plane.height = positive(required(plane, "height", name, plane_key), name, plane_key + ".height");
-  std::shared_ptr<const ImageRgba8> image;
+  std::shared_ptr<const io::ImageRgba8> image;
   try {
-    image = std::make_shared<const ImageRgba8>(read_image_file(o.path));
+    image = std::make_shared<const io::ImageRgba8>(io::read_image_file(o.path));
   } catch (const IoError& e) {
     bad_key(name, key + ".path", e.what());
   }

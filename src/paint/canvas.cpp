@@ -124,7 +124,7 @@ void Canvas::ensure_voxel_hash() {
 }
 
 void Canvas::ensure_surface_query() {
-  if (!surface_) surface_ = std::make_unique<SurfaceQuery>(mesh_);
+  if (!surface_) surface_ = std::make_unique<spatial::SurfaceQuery>(mesh_);
 }
 
 float Canvas::voxel_size() const { return voxels_->voxel_size(); }
@@ -234,7 +234,7 @@ Vec3f Canvas::glue_point(const Vec3f& p) {
   ensure_surface_query();
   if (surface_->needs_commit())
     if (const std::optional<Vec3f> local = local_closest_point(p)) return *local;
-  if (const std::optional<ClosestPoint> closest = surface().closest_point(p)) return closest->point;
+  if (const std::optional<spatial::ClosestPoint> closest = surface().closest_point(p)) return closest->point;
   return p;
 }
 
@@ -250,8 +250,8 @@ std::optional<Vec3f> Canvas::local_closest_point(const Vec3f& p) {
         if (face_stamp_[f] == generation) continue;
         face_stamp_[f] = generation;
         const Triangle& t = mesh_.triangles[f];
-        const TrianglePoint hit =
-            closest_point_on_triangle(p, mesh_.positions[t[0]], mesh_.positions[t[1]], mesh_.positions[t[2]]);
+        const spatial::TrianglePoint hit =
+            spatial::closest_point_on_triangle(p, mesh_.positions[t[0]], mesh_.positions[t[1]], mesh_.positions[t[2]]);
         if (hit.distance_squared < best_squared) {
           best_squared = hit.distance_squared;
           best = hit.point;
@@ -468,7 +468,7 @@ void Canvas::weigh_paint() {
 }
 
 void Canvas::apply_occlusion() {
-  const SurfaceQuery& query = surface();
+  const spatial::SurfaceQuery& query = surface();
   cast_occlusion_rays(query);
 }
 
@@ -589,7 +589,7 @@ void Canvas::apply_local_occlusion() {
   const Vec3f slack = Vec3f::Constant(1e-5f * near.diagonal() + 1e-30f);
   near.min -= slack;
   near.max += slack;
-  if (!local_occlusion_) local_occlusion_ = std::make_unique<LocalOcclusionIndex>();
+  if (!local_occlusion_) local_occlusion_ = std::make_unique<spatial::LocalOcclusionIndex>();
   local_occlusion_->set_block_size(kLocalOcclusionBlockReaches * volume_->reach());
   const bool grow =
       local_box_.empty() || !occlusion_box_holds(local_box_, near.min) || !occlusion_box_holds(local_box_, near.max);

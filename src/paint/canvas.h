@@ -32,10 +32,12 @@
 
 namespace scanpaint {
 class VoxelHash;
-class SurfaceQuery;
 class EditableTopology;
-class LocalOcclusionIndex;
 }  // namespace scanpaint
+namespace scanpaint::spatial {
+class SurfaceQuery;
+class LocalOcclusionIndex;
+}  // namespace scanpaint::spatial
 
 namespace scanpaint::paint {
 
@@ -147,7 +149,7 @@ class Canvas {
   const EditableTopology& topology() const { return *topology_; }
   const VoxelHash& voxel_hash() const { return *voxels_; }
   //! The ray index brought up to date with the mesh, or nullptr when no brush so far needed one.
-  const SurfaceQuery* ray_index();
+  const spatial::SurfaceQuery* ray_index();
   //! Bytes of index and scratch memory held by the canvas (not the mesh, the undo history or Embree's BVH).
   std::size_t memory_bytes() const;
 
@@ -196,7 +198,7 @@ class Canvas {
   void changes_from_delta(const MeshDelta& delta, bool counts_changed);
   void refresh_geometry(const MeshDelta& delta, bool counts_changed);
   // Geometry (canvas_geometry.cpp).
-  SurfaceQuery& surface();
+  spatial::SurfaceQuery& surface();
   //! The closest point of the mesh to p found through the voxel hash and the topology (exact, as the
   //! longest-edge bound proves no face was missed), or nullopt when p is far from the surface. Lets glue
   //! work while the ray index waits for a commit (displacement changes faces every sample).
@@ -234,11 +236,11 @@ class Canvas {
   //! An upper bound on every edge's length (a running maximum over edits), for the local closest-point
   //! search of glue: a face closer than d to a point has a corner within d + longest_edge_ of it.
   float longest_edge_ = 0;
-  std::unique_ptr<SurfaceQuery> surface_;
+  std::unique_ptr<spatial::SurfaceQuery> surface_;
   // The displacement brush's local occlusion index, kept for one stroke: while local_box_ is not empty, every
   // face of the mesh whose box meets local_box_ is held, at its triangle as of the last catch-up, and
   // local_edits_ lists the faces changed since (moved corners, rewritten, appended).
-  std::unique_ptr<LocalOcclusionIndex> local_occlusion_;
+  std::unique_ptr<spatial::LocalOcclusionIndex> local_occlusion_;
   Aabb local_box_;
   std::vector<std::uint32_t> local_edits_;
   std::vector<std::uint32_t> local_faces_;  // scratch

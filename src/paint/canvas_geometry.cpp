@@ -24,13 +24,13 @@ constexpr float kRefineFloorEdges = 1.0f / 32.0f;
 
 }  // namespace
 
-SurfaceQuery& Canvas::surface() {
+spatial::SurfaceQuery& Canvas::surface() {
   ensure_surface_query();
   if (surface_->needs_commit()) surface_->commit();
   return *surface_;
 }
 
-const SurfaceQuery* Canvas::ray_index() { return surface_ ? &surface() : nullptr; }
+const spatial::SurfaceQuery* Canvas::ray_index() { return surface_ ? &surface() : nullptr; }
 
 void Canvas::grow_scratch() {
   const std::size_t vertices = mesh_.vertex_count(), faces = mesh_.face_count();

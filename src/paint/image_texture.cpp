@@ -10,7 +10,7 @@
 
 namespace scanpaint::paint {
 
-ImageTexture::ImageTexture(std::shared_ptr<const ImageRgba8> image, const ImageTextureOptions& options)
+ImageTexture::ImageTexture(std::shared_ptr<const io::ImageRgba8> image, const ImageTextureOptions& options)
     : image_(std::move(image)), options_(options) {
   if (!image_ || image_->width < 1 || image_->height < 1 ||
       image_->pixels.size() != static_cast<std::size_t>(image_->width) * static_cast<std::size_t>(image_->height))
@@ -40,7 +40,7 @@ float ImageTexture::detail_length() const {
 }
 
 Rgba8 ImageTexture::color_at(std::uint32_t, const Vec3f& position) const {
-  const ImageRgba8& image = *image_;
+  const io::ImageRgba8& image = *image_;
   const Eigen::Vector2f uv = project(position);
   const bool clamp = options_.wrap == TextureWrap::clamp;
   if (clamp && !(uv.x() >= 0.0f && uv.x() <= 1.0f && uv.y() >= 0.0f && uv.y() <= 1.0f)) return {0, 0, 0, 0};

@@ -39,7 +39,7 @@ struct ImageTextureOptions {
 class ImageTexture final : public ColorSource {
  public:
   //! Throws InvalidInput for a missing or empty image or an unusable plane (see TexturePlane).
-  ImageTexture(std::shared_ptr<const ImageRgba8> image, const ImageTextureOptions& options);
+  ImageTexture(std::shared_ptr<const io::ImageRgba8> image, const ImageTextureOptions& options);
   Rgba8 color_at(std::uint32_t vertex, const Vec3f& position) const override;
   //! The smaller of the pixel's width and height on the plane.
   float detail_length() const override;
@@ -47,10 +47,10 @@ class ImageTexture final : public ColorSource {
   //! to 1 (bottom); pixel (x, y) covers [x, x + 1] / width × [y, y + 1] / height.
   Eigen::Vector2f project(const Vec3f& position) const;
   const ImageTextureOptions& options() const { return options_; }
-  const ImageRgba8& image() const { return *image_; }
+  const io::ImageRgba8& image() const { return *image_; }
 
  private:
-  std::shared_ptr<const ImageRgba8> image_;
+  std::shared_ptr<const io::ImageRgba8> image_;
   ImageTextureOptions options_;
   Vec3f u_axis_;  // image right / width
   Vec3f v_axis_;  // image up / height

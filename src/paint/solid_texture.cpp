@@ -142,7 +142,7 @@ float SolidTexture::detail_length() const {
   return options_.scale;
 }
 
-VolumeTexture::VolumeTexture(std::shared_ptr<const RgbaVolume> volume, const VolumeTextureOptions& options)
+VolumeTexture::VolumeTexture(std::shared_ptr<const io::RgbaVolume> volume, const VolumeTextureOptions& options)
     : volume_(std::move(volume)), options_(options) {
   if (!volume_ || volume_->nx < 1 || volume_->ny < 1 || volume_->nz < 1 ||
       volume_->voxels.size() != static_cast<std::size_t>(volume_->nx) * volume_->ny * volume_->nz)
@@ -151,7 +151,7 @@ VolumeTexture::VolumeTexture(std::shared_ptr<const RgbaVolume> volume, const Vol
 }
 
 Rgba8 VolumeTexture::color_at(std::uint32_t, const Vec3f& position) const {
-  const RgbaVolume& v = *volume_;
+  const io::RgbaVolume& v = *volume_;
   const Vec3f q = (position - options_.offset) / options_.scale;
   const int size[3] = {v.nx, v.ny, v.nz};
   int lo[3], hi[3];

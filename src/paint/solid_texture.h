@@ -79,15 +79,15 @@ class VolumeTexture final : public ColorSource {
  public:
   //! Throws InvalidInput for a missing or empty volume, a scale that is not positive and finite or a
   //! non-finite offset.
-  VolumeTexture(std::shared_ptr<const RgbaVolume> volume, const VolumeTextureOptions& options);
+  VolumeTexture(std::shared_ptr<const io::RgbaVolume> volume, const VolumeTextureOptions& options);
   Rgba8 color_at(std::uint32_t vertex, const Vec3f& position) const override;
   //! The voxel size.
   float detail_length() const override { return options_.scale; }
   const VolumeTextureOptions& options() const { return options_; }
-  const RgbaVolume& volume() const { return *volume_; }
+  const io::RgbaVolume& volume() const { return *volume_; }
 
  private:
-  std::shared_ptr<const RgbaVolume> volume_;
+  std::shared_ptr<const io::RgbaVolume> volume_;
   VolumeTextureOptions options_;
 };
 

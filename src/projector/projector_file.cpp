@@ -171,7 +171,7 @@ std::string projector_to_json(const ProjectorRecord& record) {
 }
 
 void write_projector(const ProjectorRecord& record, const std::filesystem::path& path) {
-  write_file_atomically(path, projector_to_json(record));
+  io::write_file_atomically(path, projector_to_json(record));
 }
 
 ProjectorRecord parse_projector_json(std::string_view text, const std::filesystem::path& name) {
@@ -190,7 +190,7 @@ ProjectorRecord parse_projector_json(std::string_view text, const std::filesyste
 }
 
 ProjectorRecord read_projector(const std::filesystem::path& path) {
-  const MappedFile file(path);
+  const io::MappedFile file(path);
   const auto bytes = file.bytes();
   return parse_projector_json(std::string_view(bytes.data(), bytes.size()), path);
 }

@@ -93,7 +93,7 @@ std::vector<Touch> parse_touches_csv(std::string_view text, const std::filesyste
 }
 
 std::vector<Touch> read_touches_csv(const std::filesystem::path& path) {
-  const MappedFile file(path);
+  const io::MappedFile file(path);
   const auto bytes = file.bytes();
   return parse_touches_csv(std::string_view(bytes.data(), bytes.size()), path);
 }
@@ -112,7 +112,7 @@ std::string touches_to_csv(std::span<const Touch> touches) {
 }
 
 void write_touches_csv(std::span<const Touch> touches, const std::filesystem::path& path) {
-  write_file_atomically(path, touches_to_csv(touches));
+  io::write_file_atomically(path, touches_to_csv(touches));
 }
 
 }  // namespace scanpaint::projector

@@ -106,7 +106,7 @@ void add_backdrop(Mesh& scene, const ProjectorModel& projector) {
 VirtualTouches virtual_touches(const Mesh& scene, const ProjectorModel& projector, const TouchOptions& options) {
   if (options.grid_columns <= 0 || options.grid_rows <= 0) throw InvalidInput("the crosshair grid must be positive");
   if (!(options.noise >= 0) || !std::isfinite(options.noise)) throw InvalidInput("the touch noise must be 0 or more");
-  const SurfaceQuery query(scene);
+  const spatial::SurfaceQuery query(scene);
   struct Candidate {
     Eigen::Vector2d pixel;
     Eigen::Vector3d point;
@@ -118,7 +118,7 @@ VirtualTouches virtual_touches(const Mesh& scene, const ProjectorModel& projecto
                                   -0.5 + projector.height * (row + 0.5) / options.grid_rows);
       const std::optional<ProjectorRay> ray = projector.ray(pixel);
       if (!ray) continue;
-      const std::optional<RayHit> hit = query.intersect(ray->origin.cast<float>(), ray->direction.cast<float>());
+      const std::optional<spatial::RayHit> hit = query.intersect(ray->origin.cast<float>(), ray->direction.cast<float>());
       if (!hit) continue;
       const Triangle& tri = scene.triangles[hit->face];
       const Vec3d a = scene.positions[tri[0]].cast<double>();

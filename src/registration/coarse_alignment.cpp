@@ -13,7 +13,7 @@
 #include "core/errors.h"
 #include "core/text.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 struct Candidate {
@@ -257,4 +257,4 @@ CoarseResult coarse_align(const Registrar& registrar, std::span<const Vec3d> all
   return result;
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

@@ -27,7 +27,7 @@
 #include "registration/icp.h"
 #include "registration/sample_screening.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 
 struct CoarseOptions {
   //! Rotations spread over the sphere, on top of the 24 principal-frame starts.
@@ -106,4 +106,4 @@ std::string ambiguity_message(const CoarseResult& result);
 CoarseResult coarse_align(const Registrar& registrar, std::span<const Vec3d> samples_tracker, double scale,
                           const CoarseOptions& options = {});
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

@@ -6,7 +6,7 @@
 
 #include "core/errors.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 struct WeightedSets {
@@ -148,4 +148,4 @@ Similarity rough_alignment(std::span<const Vec3d> from, std::span<const Vec3d> t
   return out;
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

@@ -8,7 +8,7 @@
 #include "core/mesh.h"
 #include "core/transform.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 
 struct HornOptions {
   //! Solve for the scale; when false the result is rigid (scale 1).
@@ -30,4 +30,4 @@ Similarity horn_similarity(std::span<const Vec3d> from, std::span<const Vec3d> t
 Similarity rough_alignment(std::span<const Vec3d> from, std::span<const Vec3d> to, std::span<const double> weights = {},
                            const Eigen::Quaterniond& rotation = Eigen::Quaterniond::Identity());
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

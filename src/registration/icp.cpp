@@ -12,7 +12,7 @@
 #include "registration/horn.h"
 #include "spatial/triangle_distance.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 constexpr std::uint32_t kNoFace = std::numeric_limits<std::uint32_t>::max();
@@ -110,10 +110,10 @@ class CorrespondenceFinder {
     std::vector<float> distances;
   };
 
-  TrianglePoint distance_to(std::uint32_t face, const Vec3f& p) const {
+  spatial::TrianglePoint distance_to(std::uint32_t face, const Vec3f& p) const {
     const Mesh& mesh = registrar_.mesh();
     const Triangle& t = mesh.triangles[face];
-    return closest_point_on_triangle(p, mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]);
+    return spatial::closest_point_on_triangle(p, mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]);
   }
 
   // On an edge or a vertex the face is an arbitrary pick among those meeting there, and its normal is not
@@ -172,13 +172,13 @@ class CorrespondenceFinder {
       const std::uint32_t* faces = &cache_faces_[i * kCacheCapacity];
       const float* origin_distances = &cache_distances_[i * kCacheCapacity];
       std::uint32_t best_face = last_face_[i];
-      TrianglePoint best = distance_to(best_face, p);
+      spatial::TrianglePoint best = distance_to(best_face, p);
       double best_distance = std::sqrt(best.distance_squared);
       for (std::uint8_t k = 0; k < cache_size_[i]; ++k) {
         const double lower = (static_cast<double>(origin_distances[k]) - moved) * (1.0 - 1e-5) - 1e-30;
         if (lower > best_distance) break;
         if (faces[k] == best_face) continue;
-        const TrianglePoint candidate = distance_to(faces[k], p);
+        const spatial::TrianglePoint candidate = distance_to(faces[k], p);
         if (candidate.distance_squared < best.distance_squared) {
           best = candidate;
           best_face = faces[k];
@@ -199,7 +199,7 @@ class CorrespondenceFinder {
       const auto prior = static_cast<float>(std::sqrt(distance_to(prior_face, p).distance_squared));
       bound = std::min(bound, prior * (1.0f + 1e-5f) + 1e-30f);
     }
-    const SurfaceQuery& surface = registrar_.surface();
+    const spatial::SurfaceQuery& surface = registrar_.surface();
     // On a dense mesh (tens of millions of triangles) the faces within d + 2m are far more than a cache
     // holds: gathering them would cost more than the bounded query it was meant to save. The disc of that
     // radius on the surface, over the mean triangle area, estimates their number.
@@ -218,7 +218,7 @@ class CorrespondenceFinder {
         const auto nearest =
             std::min_element(scratch.distances.begin(), scratch.distances.end()) - scratch.distances.begin();
         const std::uint32_t face = scratch.faces[static_cast<std::size_t>(nearest)];
-        const TrianglePoint hit = distance_to(face, p);
+        const spatial::TrianglePoint hit = distance_to(face, p);
         const float distance = static_cast<float>(std::sqrt(hit.distance_squared));
         if (distance <= max_distance_) {
           last_face_[i] = face;
@@ -254,7 +254,7 @@ class CorrespondenceFinder {
         }
       }
     }
-    std::optional<ClosestPoint> hit = surface.closest_point(p, bound);
+    std::optional<spatial::ClosestPoint> hit = surface.closest_point(p, bound);
     if (!hit && bound < max_distance_) hit = surface.closest_point(p, max_distance_);
     if (!hit) {
       c.valid = false;
@@ -411,7 +411,7 @@ std::optional<Similarity> point_to_point_step(const std::vector<Correspondence>&
 
 }  // namespace
 
-std::vector<double> surface_distances(const SurfaceQuery& surface, std::span<const Vec3d> samples_tracker,
+std::vector<double> surface_distances(const spatial::SurfaceQuery& surface, std::span<const Vec3d> samples_tracker,
                                       const Similarity& mesh_from_tracker, double max_distance) {
   std::vector<double> out(samples_tracker.size(), std::numeric_limits<double>::infinity());
   const auto limit = static_cast<float>(std::min(max_distance, 1e30));
@@ -424,7 +424,7 @@ std::vector<double> surface_distances(const SurfaceQuery& surface, std::span<con
 
 Registrar::Registrar(const Mesh& mesh) : mesh_(mesh) {
   compute_surface_data();
-  surface_ = std::make_unique<SurfaceQuery>(mesh_);
+  surface_ = std::make_unique<spatial::SurfaceQuery>(mesh_);
 }
 
 Registrar::~Registrar() = default;
@@ -721,4 +721,4 @@ IcpResult icp(const Mesh& mesh, std::span<const Vec3d> samples, const Similarity
   return registrar.icp(samples, initial, options);
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

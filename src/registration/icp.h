@@ -24,7 +24,7 @@
 #include "registration/point_index.h"
 #include "spatial/surface_query.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 
 //! When to stop iterating. A run that hits max_iterations first reports converged = false.
 struct IcpConvergence {
@@ -79,7 +79,7 @@ struct IcpResult {
 
 //! Per-sample distance from a transformed sample to the surface (mesh units), as used for ICP scoring.
 //! Samples with no surface within max_distance get +infinity.
-std::vector<double> surface_distances(const SurfaceQuery& surface, std::span<const Vec3d> samples_tracker,
+std::vector<double> surface_distances(const spatial::SurfaceQuery& surface, std::span<const Vec3d> samples_tracker,
                                       const Similarity& mesh_from_tracker,
                                       double max_distance = std::numeric_limits<double>::infinity());
 
@@ -120,7 +120,7 @@ class Registrar {
   void refit();
 
   const Mesh& mesh() const { return mesh_; }
-  const SurfaceQuery& surface() const { return *surface_; }
+  const spatial::SurfaceQuery& surface() const { return *surface_; }
   //! Unit normal of each triangle (zero for degenerate ones).
   std::span<const Vec3f> face_normals() const { return face_normals_; }
   float diagonal() const { return diagonal_; }
@@ -142,7 +142,7 @@ class Registrar {
   void compute_surface_data();
 
   const Mesh& mesh_;
-  std::unique_ptr<SurfaceQuery> surface_;
+  std::unique_ptr<spatial::SurfaceQuery> surface_;
   std::vector<Vec3f> face_normals_;
   float diagonal_ = 0;
   Vec3d surface_centroid_ = Vec3d::Zero();
@@ -160,4 +160,4 @@ class Registrar {
 IcpResult icp(const Mesh& mesh, std::span<const Vec3d> samples_tracker, const Similarity& initial,
               const IcpOptions& options = {});
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

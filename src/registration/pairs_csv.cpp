@@ -10,7 +10,7 @@
 #include "core/text.h"
 #include "io/mapped_file.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 std::vector<std::string_view> split_fields(std::string_view line) {
@@ -118,9 +118,9 @@ std::vector<CorrespondencePair> parse_pairs_csv(std::string_view text, const Mes
 }
 
 std::vector<CorrespondencePair> read_pairs_csv(const std::filesystem::path& path, const Mesh& mesh) {
-  const MappedFile file(path);
+  const io::MappedFile file(path);
   const auto bytes = file.bytes();
   return parse_pairs_csv(std::string_view(bytes.data(), bytes.size()), mesh, path);
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

@@ -13,7 +13,7 @@
 
 #include "core/mesh.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 
 struct CorrespondencePair {
   Vec3d mesh = Vec3d::Zero();
@@ -27,4 +27,4 @@ std::vector<CorrespondencePair> read_pairs_csv(const std::filesystem::path& path
 std::vector<CorrespondencePair> parse_pairs_csv(std::string_view text, const Mesh& mesh,
                                                 const std::filesystem::path& name);
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

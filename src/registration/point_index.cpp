@@ -6,7 +6,7 @@
 
 #include "core/errors.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 
 PointIndex::PointIndex(std::span<const Vec3f> points)
     : points_(points.begin(), points.end()), index_(points.size()), axis_(points.size(), 0) {
@@ -69,4 +69,4 @@ PointIndex::Nearest PointIndex::nearest(const Vec3f& p) const {
   return best;
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

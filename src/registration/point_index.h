@@ -9,7 +9,7 @@
 
 #include "core/mesh.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 
 class PointIndex {
  public:
@@ -36,4 +36,4 @@ class PointIndex {
   std::vector<std::uint8_t> axis_;     // split axis of the node at each middle
 };
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

@@ -5,7 +5,7 @@
 
 #include "core/errors.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 
 QualityReport assess_quality(const IcpResult& result, LengthUnit tracker_units, const QualityOptions& options) {
   if (!(options.tracker_noise_mm > 0) || !std::isfinite(options.tracker_noise_mm)) {
@@ -42,4 +42,4 @@ QualityReport assess_quality(const IcpResult& result, LengthUnit tracker_units, 
   return report;
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

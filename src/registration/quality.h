@@ -9,7 +9,7 @@
 #include "core/units.h"
 #include "registration/icp.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 
 struct QualityOptions {
   //! The tracker's noise: the Polhemus Fastrak is accurate to about 0.03 in (paper §4.4).
@@ -30,4 +30,4 @@ struct QualityReport {
 //! Throws InvalidInput for a negative or non-finite noise or factor.
 QualityReport assess_quality(const IcpResult& result, LengthUnit tracker_units, const QualityOptions& options = {});
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

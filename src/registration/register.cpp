@@ -7,7 +7,7 @@
 #include "core/errors.h"
 #include "registration/horn.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 class Stopwatch {
@@ -138,4 +138,4 @@ RegistrationRecord register_samples(const Registrar& registrar, std::span<const 
   return record;
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

@@ -13,7 +13,7 @@
 #include "registration/registration_file.h"
 #include "registration/sample_screening.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 
 struct RegisterOptions {
   LengthUnit tracker_units = LengthUnit::in;
@@ -45,4 +45,4 @@ std::optional<double> scale_from_units(LengthUnit tracker_units, LengthUnit mesh
 RegistrationRecord register_samples(const Registrar& registrar, std::span<const Vec3d> samples_tracker,
                                     std::span<const CorrespondencePair> pairs, const RegisterOptions& options = {});
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

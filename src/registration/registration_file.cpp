@@ -8,7 +8,7 @@
 #include "io/byte_sink.h"
 #include "io/mapped_file.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 using nlohmann::json;
@@ -183,7 +183,7 @@ std::string registration_to_json(const RegistrationRecord& record) {
 }
 
 void write_registration(const RegistrationRecord& record, const std::filesystem::path& path) {
-  write_file_atomically(path, registration_to_json(record));
+  io::write_file_atomically(path, registration_to_json(record));
 }
 
 RegistrationRecord parse_registration_json(std::string_view text, const std::filesystem::path& name) {
@@ -202,9 +202,9 @@ RegistrationRecord parse_registration_json(std::string_view text, const std::fil
 }
 
 RegistrationRecord read_registration(const std::filesystem::path& path) {
-  const MappedFile file(path);
+  const io::MappedFile file(path);
   const auto bytes = file.bytes();
   return parse_registration_json(std::string_view(bytes.data(), bytes.size()), path);
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

@@ -27,7 +27,7 @@
 #include "core/transform.h"
 #include "core/units.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 
 struct RegistrationRecord {
   Similarity mesh_from_tracker;
@@ -60,4 +60,4 @@ RegistrationRecord read_registration(const std::filesystem::path& path);
 //! As read_registration, from text; `name` is used in messages only.
 RegistrationRecord parse_registration_json(std::string_view text, const std::filesystem::path& name);
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

@@ -8,7 +8,7 @@
 #include "core/errors.h"
 #include "core/text.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 double median_of(std::vector<double> values) {
@@ -129,4 +129,4 @@ void require_spread_samples(std::span<const Vec3d> samples, std::size_t min_coun
   }
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

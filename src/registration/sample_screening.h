@@ -17,7 +17,7 @@
 #include "core/mesh.h"
 #include "core/transform.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 
 struct ScreeningOptions {
   //! An empty radial shell wider than this multiple of the median distance to the median separates the
@@ -58,4 +58,4 @@ SampleShape classify_samples(std::span<const Vec3d> samples, double noise, doubl
 void require_spread_samples(std::span<const Vec3d> samples, std::size_t min_count, bool refuse_planar, double noise,
                             const std::string& what, double relative = 0.01);
 
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

@@ -41,13 +41,13 @@ std::vector<char> encode_png(const RgbaImage& image) {
 
 void write_png(const RgbaImage& image, const std::filesystem::path& path) {
   const std::vector<char> bytes = encode_png(image);
-  AtomicFile file(path);
+  io::AtomicFile file(path);
   file.write(bytes.data(), bytes.size());
   file.commit();
 }
 
 RgbaImage read_image(const std::filesystem::path& path) {
-  ImageRgba8 decoded = read_image_file(path);
+  io::ImageRgba8 decoded = io::read_image_file(path);
   RgbaImage image;
   image.width = decoded.width;
   image.height = decoded.height;

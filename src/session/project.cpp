@@ -245,7 +245,7 @@ json settings_to_json(const Project& p) {
   if (!p.brushes.empty() ? p.active_brush >= p.brushes.size() : p.active_brush != 0)
     throw InvalidInput("project: active_brush " + std::to_string(p.active_brush) + " out of range (" +
                        std::to_string(p.brushes.size()) + " brushes)");
-  return {{"registration", p.registration ? json::parse(registration_to_json(*p.registration)) : json(nullptr)},
+  return {{"registration", p.registration ? json::parse(registration::registration_to_json(*p.registration)) : json(nullptr)},
           {"brushes", brushes},
           {"active_brush", p.active_brush},
           {"tracker", tracker_to_json(p.tracker)},
@@ -272,13 +272,13 @@ std::string encode_meta(const Project& p) {
 
 // Reads the settings keys of `object` into a copy of p's settings; p changes only when all are good.
 void settings_from_json(const json& object, const MetaReader& m, Project& p) {
-  std::optional<RegistrationRecord> registration;
+  std::optional<registration::RegistrationRecord> registration;
   std::vector<paint::Brush> brushes;
   const json& reg = m.field(object, "registration", "");
   if (!reg.is_null()) {
     if (!reg.is_object()) m.fail("registration", "must be null or a REG.json object");
     try {
-      registration = parse_registration_json(reg.dump(), m.name());
+      registration = registration::parse_registration_json(reg.dump(), m.name());
     } catch (const IoError& e) {
       m.fail("registration", e.detail());
     }
@@ -429,16 +429,16 @@ Project decode_project(std::span<const char> bytes, const std::filesystem::path&
 }
 
 Project new_project(const std::filesystem::path& mesh_path) {
-  const MeshFormat format = format_from_extension(mesh_path);
-  const MappedFile file(mesh_path);
+  const io::MeshFormat format = io::format_from_extension(mesh_path);
+  const io::MappedFile file(mesh_path);
   Project p;
   p.id = fresh_id();
   p.mesh_source = std::filesystem::absolute(mesh_path);
   p.mesh_source_bytes = file.bytes().size();
   p.mesh_source_hash = hash64(file.bytes().data(), file.bytes().size());
-  ReadOptions options;  // the images and MTL files a textured mesh names are beside it
+  io::ReadOptions options;  // the images and MTL files a textured mesh names are beside it
   options.external_files = mesh_path.parent_path().empty() ? std::filesystem::path(".") : mesh_path.parent_path();
-  p.mesh = read_mesh_from_memory(file.bytes(), format, mesh_path, options);
+  p.mesh = io::read_mesh_from_memory(file.bytes(), format, mesh_path, options);
   check_mesh_fits(p.mesh.vertex_count(), p.mesh.face_count(), mesh_path.string());
   return p;
 }
@@ -473,11 +473,11 @@ void save_project(const Project& project, const std::filesystem::path& path) {
   } catch (const InvalidInput& e) {
     throw IoError(path, std::string("project not saved: ") + e.what());
   }
-  write_file_atomically(path, bytes);
+  io::write_file_atomically(path, bytes);
 }
 
 Project load_project(const std::filesystem::path& path) {
-  const MappedFile file(path);
+  const io::MappedFile file(path);
   return decode_project(file.bytes(), path);
 }
 
@@ -485,7 +485,7 @@ bool source_unchanged(const Project& project) {
   std::error_code error;
   if (!std::filesystem::is_regular_file(project.mesh_source, error)) return false;
   try {
-    const MappedFile file(project.mesh_source);
+    const io::MappedFile file(project.mesh_source);
     return file.bytes().size() == project.mesh_source_bytes &&
            hash64(file.bytes().data(), file.bytes().size()) == project.mesh_source_hash;
   } catch (const IoError&) {

@@ -90,7 +90,7 @@ struct Project {
   std::uint64_t mesh_source_hash = 0;
   //! The painted mesh.
   Mesh mesh;
-  std::optional<RegistrationRecord> registration;
+  std::optional<registration::RegistrationRecord> registration;
   std::vector<paint::Brush> brushes;
   std::size_t active_brush = 0;
   TrackerSettings tracker;

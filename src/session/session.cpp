@@ -51,7 +51,7 @@ std::optional<JournalReplay> inspect_journal(const std::filesystem::path& projec
   const auto path = journal_path(project_path);
   std::error_code error;
   if (!std::filesystem::exists(path, error)) return std::nullopt;
-  const MappedFile file(path);
+  const io::MappedFile file(path);
   return scan_journal(file.bytes(), path);
 }
 
@@ -66,7 +66,7 @@ Session::Session(const std::filesystem::path& project_path, const SessionOptions
     std::optional<JournalReplay> scanned;
     std::string unreadable;
     {
-      const MappedFile file(jpath);
+      const io::MappedFile file(jpath);
       try {
         scanned = scan_journal(file.bytes(), jpath);
       } catch (const IoError& e) {

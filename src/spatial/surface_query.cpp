@@ -14,7 +14,7 @@
 #include "core/errors.h"
 #include "spatial/triangle_distance.h"
 
-namespace scanpaint {
+namespace scanpaint::spatial {
 namespace {
 
 std::string embree_error_name(RTCError error) {
@@ -1025,4 +1025,4 @@ std::size_t SurfaceQuery::overlay_faces() const { return impl_->listed.size(); }
 void SurfaceQuery::refit() { impl_->refit(); }
 void SurfaceQuery::rebuild() { impl_->rebuild(); }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::spatial

@@ -17,7 +17,7 @@
 
 #include "core/mesh.h"
 
-namespace scanpaint {
+namespace scanpaint::spatial {
 
 struct ClosestPoint {
   Vec3f point;                 //!< closest point on the surface
@@ -176,4 +176,4 @@ class LocalOcclusionIndex {
   float block_size_ = 0;  // 0: one block per add
 };
 
-}  // namespace scanpaint
+}  // namespace scanpaint::spatial

@@ -7,7 +7,7 @@
 
 #include "core/mesh.h"
 
-namespace scanpaint {
+namespace scanpaint::spatial {
 
 struct TrianglePoint {
   Vec3f point;         //!< closest point, = a + u (b - a) + v (c - a)
@@ -79,4 +79,4 @@ inline TrianglePoint closest_point_on_triangle(const Vec3f& pf, const Vec3f& af,
   return out;
 }
 
-}  // namespace scanpaint
+}  // namespace scanpaint::spatial

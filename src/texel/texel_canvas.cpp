@@ -212,8 +212,8 @@ paint::BrushPose TexelCanvas::glued(const paint::BrushPose& sensor_pose) {
   paint::BrushPose pose = sensor_pose;
   pose.orientation.normalize();
   if (brush_.glue) {
-    if (!surface_) surface_ = std::make_unique<SurfaceQuery>(mesh_);
-    if (const std::optional<ClosestPoint> closest = surface_->closest_point(pose.tip)) pose.tip = closest->point;
+    if (!surface_) surface_ = std::make_unique<spatial::SurfaceQuery>(mesh_);
+    if (const std::optional<spatial::ClosestPoint> closest = surface_->closest_point(pose.tip)) pose.tip = closest->point;
   }
   return pose;
 }
@@ -493,8 +493,8 @@ void TexelCanvas::weigh_paint() {
 }
 
 void TexelCanvas::apply_occlusion() {
-  if (!surface_) surface_ = std::make_unique<SurfaceQuery>(mesh_);
-  const SurfaceQuery& query = *surface_;
+  if (!surface_) surface_ = std::make_unique<spatial::SurfaceQuery>(mesh_);
+  const spatial::SurfaceQuery& query = *surface_;
   const std::size_t n = pending_.size();
   blocked_.assign(n, 0);
   const std::vector<TexelTile>& tiles = map_.tiles();

@@ -49,7 +49,7 @@
 #include "paint/sweep.h"
 #include "texel/texel_map.h"
 
-namespace scanpaint {
+namespace scanpaint::spatial {
 class SurfaceQuery;
 }
 
@@ -178,7 +178,7 @@ class TexelCanvas {
   float size_factor_ = 1.0f;
   paint::Filter sample_filter_;
   paint::BrushSweep sweep_;
-  std::unique_ptr<SurfaceQuery> surface_;
+  std::unique_ptr<spatial::SurfaceQuery> surface_;
   float occlusion_epsilon_ = 0;
   // Faces sharing an edge (CSR), built when a flood fill first needs it.
   std::vector<std::uint32_t> adjacency_offsets_, adjacency_;

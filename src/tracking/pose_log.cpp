@@ -211,7 +211,7 @@ std::vector<PoseSample> parse_pose_log(std::string_view text, const std::filesys
 }
 
 std::vector<PoseSample> read_pose_log(const std::filesystem::path& path, std::vector<std::uint64_t>* lines) {
-  const MappedFile file(path);
+  const io::MappedFile file(path);
   const auto bytes = file.bytes();
   return parse_pose_log(std::string_view(bytes.data(), bytes.size()), path, lines);
 }
@@ -242,12 +242,12 @@ std::string format_pose_log(std::span<const PoseSample> samples, const PoseLogWr
 void write_pose_log(std::span<const PoseSample> samples, const std::filesystem::path& path,
                     const PoseLogWriteOptions& options) {
   const std::string text = format_pose_log(samples, options);
-  write_file_atomically(path, text);
+  io::write_file_atomically(path, text);
 }
 
 PoseLogRecorder::PoseLogRecorder(const std::filesystem::path& path, bool with_station_column,
                                  OptionalColumn force_column)
-    : file_(std::make_unique<AtomicFile>(path)),
+    : file_(std::make_unique<io::AtomicFile>(path)),
       with_station_column_(with_station_column),
       force_column_(force_column),
       with_force_column_(force_column == OptionalColumn::always) {}

@@ -80,7 +80,7 @@ class PoseLogRecorder {
   void commit();
 
  private:
-  std::unique_ptr<AtomicFile> file_;
+  std::unique_ptr<io::AtomicFile> file_;
   bool with_station_column_;
   OptionalColumn force_column_;
   bool with_force_column_ = false;

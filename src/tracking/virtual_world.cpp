@@ -102,7 +102,7 @@ std::vector<std::vector<Eigen::Vector3d>> parse_strokes_csv(std::string_view tex
 }
 
 std::vector<std::vector<Eigen::Vector3d>> read_strokes_csv(const std::filesystem::path& path) {
-  const MappedFile file(path);
+  const io::MappedFile file(path);
   return parse_strokes_csv(std::string_view(file.bytes().data(), file.bytes().size()), path);
 }
 

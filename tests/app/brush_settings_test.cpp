@@ -223,10 +223,10 @@ TEST_F(PainterBrushTest, DraftSettingsWithoutAFileKeepTheBrushAndSayWhy) {
   EXPECT_NE(painter_.messages().last_error()->text.find("missing.vol"), std::string::npos);
 
   // A one-voxel tiled volume paints its colour everywhere it reaches.
-  RgbaVolume volume;
+  io::RgbaVolume volume;
   volume.nx = volume.ny = volume.nz = 1;
   volume.voxels = {kInk};
-  write_volume_file(volume, dir_ / "ink.vol");
+  io::write_volume_file(volume, dir_ / "ink.vol");
   ASSERT_TRUE(painter_.brushes().load_texture(SourceKind::volume_texture, dir_ / "ink.vol"));
   s = painter_.brushes().brush_settings();
   s.volume_options.wrap = paint::TextureWrap::tile;

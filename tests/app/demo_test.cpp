@@ -87,17 +87,17 @@ TEST(Demo, HeadlessSessionRegistersPaintsAndWrites) {
   EXPECT_GT(report.vertices_painted, 500u);
   EXPECT_GT(report.samples_painted, 50u);
   // The lazy redraw sent a small share of the mesh per sample.
-  const Mesh painted = read_mesh(dir / "out" / "bunny-painted.ply");
+  const Mesh painted = io::read_mesh(dir / "out" / "bunny-painted.ply");
   const std::uint64_t full = painted.vertex_count() * 30 + painted.face_count() * 12;
   EXPECT_LT(report.partial_upload_bytes / std::max<std::size_t>(report.samples_painted, 1), full / 50);
 
   // The files it lists exist; the PLY and GLB hold the same paint. The displacement's splits appended
   // vertices after the original ones.
-  const Mesh original = read_mesh(test::glmark2_bunny_path());
+  const Mesh original = io::read_mesh(test::glmark2_bunny_path());
   ASSERT_GT(painted.vertex_count(), original.vertex_count());
   EXPECT_EQ(painted.vertex_count() - original.vertex_count(), report.vertices_added);
   EXPECT_GT(painted.face_count(), original.face_count());
-  const Mesh glb = read_mesh(dir / "out" / "bunny-painted.glb");
+  const Mesh glb = io::read_mesh(dir / "out" / "bunny-painted.glb");
   EXPECT_EQ(glb.colors, painted.colors);
   EXPECT_EQ(glb.vertex_count(), painted.vertex_count());
 

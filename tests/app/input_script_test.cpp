@@ -164,10 +164,10 @@ TEST_F(ScriptPlayTest, TrackerDragPaintsWhatTheSamplesSentDirectlyPaint) {
   mesh_from_tracker.scale = 2;
   mesh_from_tracker.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Vec3d(1, 2, 3).normalized()));
   mesh_from_tracker.translation = Vec3d(0.3, -0.2, 5);
-  RegistrationRecord record;
+  registration::RegistrationRecord record;
   record.mesh_from_tracker = mesh_from_tracker;
   record.method = "test";
-  write_registration(record, dir_ / "REG.json");
+  registration::write_registration(record, dir_ / "REG.json");
 
   Painter scripted(renderer_a_);
   open(scripted);

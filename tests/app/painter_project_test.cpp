@@ -93,7 +93,7 @@ std::size_t count(const Mesh& mesh, Rgba8 colour) {
 // Paints two strokes (the second unfinished: the "crash" comes mid-stroke) into a new project made from
 // grid.ply and drops the painter without saving; returns the mesh as it was on screen.
 Mesh paint_and_crash(const test::TempDir& dir) {
-  write_mesh(facing_grid(), dir / "grid.ply");
+  io::write_mesh(facing_grid(), dir / "grid.ply");
   Scene scene;
   EXPECT_TRUE(scene.painter.document().open(dir / "grid.ply"));
   EXPECT_EQ(scene.painter.document().path(), dir / "grid.scanpaint");
@@ -162,7 +162,7 @@ TEST(PainterProject, SetAsideKeepsTheSavedProjectAndTheJournalFile) {
 
 TEST(PainterProject, ControlSSavesTheProjectAndClearsTheJournal) {
   test::TempDir dir;
-  write_mesh(facing_grid(), dir / "grid.ply");
+  io::write_mesh(facing_grid(), dir / "grid.ply");
   Mesh painted;
   {
     Scene scene;
@@ -191,7 +191,7 @@ TEST(PainterProject, ControlSSavesTheProjectAndClearsTheJournal) {
 
 TEST(PainterProject, OpeningTheOpenProjectAgainKeepsItsSession) {
   test::TempDir dir;
-  write_mesh(facing_grid(), dir / "grid.ply");
+  io::write_mesh(facing_grid(), dir / "grid.ply");
   Scene scene;
   ASSERT_TRUE(scene.painter.document().open(dir / "grid.ply"));
   scene.aim();
@@ -208,18 +208,18 @@ TEST(PainterProject, OpeningTheOpenProjectAgainKeepsItsSession) {
 
 TEST(PainterProject, RegistrationAndTrackerSettingsAreJournaledAndRecovered) {
   test::TempDir dir;
-  write_mesh(facing_grid(), dir / "grid.ply");
+  io::write_mesh(facing_grid(), dir / "grid.ply");
   Similarity placed;
   placed.scale = 0.05;
   placed.translation = Vec3d(0.25, -0.5, 0.125);
   {
     Scene scene;
     ASSERT_TRUE(scene.painter.document().open(dir / "grid.ply"));
-    RegistrationRecord record;
+    registration::RegistrationRecord record;
     record.mesh_from_tracker = placed;
     record.method = "horn";
     record.tracker_units = LengthUnit::cm;
-    write_registration(record, dir / "reg.json");
+    registration::write_registration(record, dir / "reg.json");
     ASSERT_TRUE(scene.painter.document().wizard_load(dir / "reg.json"));
     session::TrackerSettings tracker = *scene.painter.document().project_tracker();
     tracker.source = "opentrack";
@@ -245,7 +245,7 @@ TEST(PainterProject, RegistrationAndTrackerSettingsAreJournaledAndRecovered) {
 
 TEST(PainterProject, TheUpAxisIsKeptInTheProjectAndRecoveredFromTheJournal) {
   test::TempDir dir;
-  write_mesh(facing_grid(), dir / "grid.ply");
+  io::write_mesh(facing_grid(), dir / "grid.ply");
   {
     Scene scene;
     ASSERT_TRUE(scene.painter.document().open(dir / "grid.ply"));
@@ -286,7 +286,7 @@ TEST(PainterProject, AnOldProjectOpensWithYUp) {
 
 TEST(PainterProject, ASaveIntoADirectoryThatBecameReadOnlyShowsAnErrorAndLosesNothing) {
   test::TempDir dir;
-  write_mesh(facing_grid(), dir / "grid.ply");
+  io::write_mesh(facing_grid(), dir / "grid.ply");
   const std::filesystem::path expected = dir / "expected.colours";
   // The child paints, loses the right to write the directory (root ignores permissions, so it becomes
   // nobody; the journal is open already) and tries to save.
@@ -338,7 +338,7 @@ TEST(PainterProject, ASaveIntoADirectoryThatBecameReadOnlyShowsAnErrorAndLosesNo
 TEST(PainterProject, AMeshInAnUnwritableDirectoryGetsItsProjectInTheStateDirectory) {
   test::TempDir dir;
   std::filesystem::create_directories(dir / "scans");
-  write_mesh(facing_grid(), dir / "scans" / "grid.ply");
+  io::write_mesh(facing_grid(), dir / "scans" / "grid.ply");
   std::filesystem::create_directories(dir / "state");
   chmod((dir / "state").c_str(), 0777);
   chmod(dir.path().c_str(), 0755);

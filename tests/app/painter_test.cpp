@@ -138,7 +138,7 @@ TEST_F(PainterTest, ExportAsPlyAndGlbKeepsTheColours) {
   drag(130, 150, 170, 150, 4);
   for (const char* name : {"out.ply", "out.glb"}) {
     ASSERT_TRUE(painter_.document().export_mesh(dir_ / name)) << name;
-    const Mesh back = read_mesh(dir_ / name);
+    const Mesh back = io::read_mesh(dir_ / name);
     EXPECT_EQ(back.colors, painter_.document().mesh().colors) << name;
   }
   EXPECT_TRUE(painter_.document().modified()) << "an export is not a save of the project";
@@ -157,7 +157,7 @@ TEST_F(PainterTest, ExportAsPlyAndGlbKeepsTheColours) {
 }
 
 TEST_F(PainterTest, AnObjOpensAsAProjectBesideIt) {
-  write_mesh(facing_grid(), dir_ / "scan.obj");
+  io::write_mesh(facing_grid(), dir_ / "scan.obj");
   ASSERT_TRUE(painter_.document().open(dir_ / "scan.obj"));
   EXPECT_EQ(painter_.document().path(), dir_ / "scan.scanpaint");
   EXPECT_TRUE(std::filesystem::exists(dir_ / "scan.scanpaint"));
@@ -179,7 +179,7 @@ TEST_F(PainterTest, OpenErrorsAreMessagesAndKeepTheDocument) {
   points.positions = {{0, 0, 0}, {1, 0, 0}};
   EXPECT_FALSE(painter_.document().set_mesh(points, "points.ply"));
   // Dropping a file opens it.
-  write_mesh(test::icosphere(2), dir_ / "ball.ply");
+  io::write_mesh(test::icosphere(2), dir_ / "ball.ply");
   const std::vector<std::filesystem::path> dropped = {dir_ / "ball.ply"};
   EXPECT_TRUE(painter_.document().drop_files(dropped));
   EXPECT_EQ(painter_.document().mesh().vertex_count(), test::icosphere(2).vertex_count());

@@ -181,7 +181,7 @@ TEST(WizardAmbiguity, AmbiguousAutoIsRefusedUntilAccepted) {
   try {
     wizard.run_auto(hidden_truth().scale);
     ADD_FAILURE() << "applied an ambiguous alignment";
-  } catch (const AmbiguousAlignment& e) {
+  } catch (const registration::AmbiguousAlignment& e) {
     EXPECT_NE(std::string(e.what()).find("ambiguous"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("pairs"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("accept"), std::string::npos) << e.what();

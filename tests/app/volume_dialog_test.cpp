@@ -59,7 +59,7 @@ TEST_F(VolumeDialogTest, MakesTheMeshBesideTheVolumeAndHandsItBack) {
   EXPECT_LT(iso, 200);
   EXPECT_EQ(*opened_, volume::mesh_path_for_volume(nrrd, iso));
   EXPECT_FALSE(dialog_.is_open());
-  const volume::SurfaceSummary s = volume::summarize_surface(read_mesh(*opened_));
+  const volume::SurfaceSummary s = volume::summarize_surface(io::read_mesh(*opened_));
   EXPECT_TRUE(s.closed);
   EXPECT_EQ(s.genus, 0);
 }

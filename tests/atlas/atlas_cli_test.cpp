@@ -22,13 +22,13 @@ TEST(CliAtlas, WritesTheMeshWithTheSameVerticesAndReportsTheAtlas) {
   test::TempDir dir;
   Mesh sphere = test::icosphere(2);
   test::randomize_colors(sphere, 3);
-  write_mesh(sphere, dir / "in.ply");
+  io::write_mesh(sphere, dir / "in.ply");
   const auto r = run({cli_path(), "atlas", (dir / "in.ply").string(), (dir / "out.ply").string(), "--texel-size", "0.02"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("charts in"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("L2 stretch"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("baked the vertex colours"), std::string::npos) << r.out;
-  const Mesh out = read_mesh(dir / "out.ply");
+  const Mesh out = io::read_mesh(dir / "out.ply");
   EXPECT_EQ(out.positions, sphere.positions);
   EXPECT_EQ(out.triangles, sphere.triangles);
   EXPECT_EQ(out.colors, sphere.colors);
@@ -49,14 +49,14 @@ TEST(CliAtlas, MovesAnInputTextureToTheNewAtlas) {
   test::TempDir dir;
   Mesh sphere = test::icosphere(2);
   test::randomize_colors(sphere, 4);
-  write_mesh(sphere, dir / "in.ply");
+  io::write_mesh(sphere, dir / "in.ply");
   ASSERT_EQ(run({cli_path(), "atlas", (dir / "in.ply").string(), (dir / "a.obj").string(), "--texel-size", "0.02"}).exit_code, 0);
   // a.obj has a texture and no vertex colours that OBJ's reader would prefer: re-atlas it at another size.
   const auto r = run({cli_path(), "atlas", (dir / "a.obj").string(), (dir / "b.glb").string(), "--texel-size", "0.015",
                       "--gutter", "3"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("baked the input's texture"), std::string::npos) << r.out;
-  const Mesh b = read_mesh(dir / "b.glb");
+  const Mesh b = io::read_mesh(dir / "b.glb");
   ASSERT_TRUE(b.has_textures());
   ASSERT_EQ(b.vertex_count(), sphere.vertex_count());
   const std::vector<Rgba8> back = atlas::vertex_colors_from_texture(b);
@@ -71,7 +71,7 @@ TEST(CliAtlas, MovesAnInputTextureToTheNewAtlas) {
 
 TEST(CliAtlas, RefusesBadTexelSizesAndLeavesNoOutput) {
   test::TempDir dir;
-  write_mesh(test::icosphere(1), dir / "in.ply");
+  io::write_mesh(test::icosphere(1), dir / "in.ply");
   for (const std::string bad : {"0", "-1", "nan", "1e-9"}) {
     const auto r = run({cli_path(), "atlas", (dir / "in.ply").string(), (dir / "out.obj").string(), "--texel-size", bad});
     EXPECT_EQ(r.exit_code, 1) << bad;

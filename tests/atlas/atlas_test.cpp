@@ -239,7 +239,7 @@ TEST(Atlas, ApplyReplacesUvsAndDropsOldTextures) {
 }
 
 TEST(AtlasOnScan, GlmarkBunny) {
-  const Mesh bunny = read_mesh(scanpaint::test::glmark2_bunny_path());
+  const Mesh bunny = io::read_mesh(scanpaint::test::glmark2_bunny_path());
   ASSERT_EQ(bunny.face_count(), 69666u);
   AtlasOptions options;
   // About a 2048 x 2048 texture.

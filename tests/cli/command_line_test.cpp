@@ -22,7 +22,7 @@ using test::run;
 // The README's rule: every error, a usage error included, exits 1; --help and --version exit 0.
 TEST(CliExitCodes, UsageErrorsExitOne) {
   test::TempDir dir;
-  write_mesh(test::tetrahedron(), dir / "t.ply");
+  io::write_mesh(test::tetrahedron(), dir / "t.ply");
   const std::string mesh = (dir / "t.ply").string();
 
   const auto unknown_option = run({cli_path(), "info", mesh, "--no-such-option"});
@@ -64,7 +64,7 @@ TEST(CliExitCodes, HelpAndVersionExitZero) {
 class ReplayTipMessages : public ::testing::Test {
  protected:
   void SetUp() override {
-    write_mesh(test::tetrahedron(), dir / "t.ply");
+    io::write_mesh(test::tetrahedron(), dir / "t.ply");
     std::ofstream(dir / "brush.json") << R"({"radius": 0.5})";
   }
   void write_poses(const std::string& far_row) {

@@ -54,8 +54,8 @@ TEST(CliConvert, SubdividesAndKeepsOriginalVerticesFirst) {
   const auto out = (dir / "b.ply").string();
   const auto r = run({cli_path(), "convert", test::glmark2_bunny_path().string(), out, "--subdivide", "1"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const Mesh original = read_mesh(test::glmark2_bunny_path());
-  const Mesh converted = read_mesh(out);
+  const Mesh original = io::read_mesh(test::glmark2_bunny_path());
+  const Mesh converted = io::read_mesh(out);
   EXPECT_EQ(converted.face_count(), 4 * original.face_count());
   for (std::size_t v = 0; v < original.vertex_count(); ++v) ASSERT_EQ(converted.positions[v], original.positions[v]);
 }
@@ -80,7 +80,7 @@ TEST(CliConvert, WritesThePrintFormats) {
     EXPECT_GT(std::filesystem::file_size(out), 84u);
   }
   // STL comes back as the same triangle.
-  const Mesh stl = read_mesh(dir / "c.stl");
+  const Mesh stl = io::read_mesh(dir / "c.stl");
   EXPECT_EQ(stl.face_count(), 1u);
   EXPECT_EQ(stl.positions[stl.triangles[0][1]], Vec3f(1, 0, 0));
   auto r = run({cli_path(), "convert", in, (dir / "t.3mf").string(), "--triangle-colors"});
@@ -115,7 +115,7 @@ TEST(CliInfo, ReportsTheGlobalShiftAndConvertWritesItBack) {
     const auto out = (dir / "out.ply").string();
     r = std::string(extra).empty() ? run({cli_path(), "convert", in, out}) : run({cli_path(), "convert", in, out, extra, "1"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    const Mesh back = read_mesh(out);
+    const Mesh back = io::read_mesh(out);
     ASSERT_GE(back.source_positions.size(), 3u);
     EXPECT_EQ(back.source_positions[1], Vec3d(500000.13, 4500000.34, 100.5)) << extra;
   }
@@ -135,12 +135,12 @@ TEST(CliConvert, WeldMergesSplitCorners) {
   const auto out = (dir / "welded.ply").string();
   r = run({cli_path(), "convert", in, out, "--weld"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const Mesh welded = read_mesh(out);
+  const Mesh welded = io::read_mesh(out);
   EXPECT_EQ(welded.vertex_count(), 4u);
   EXPECT_EQ(welded.triangles, (std::vector<Triangle>{{0, 1, 2}, {1, 3, 2}}));
   r = run({cli_path(), "convert", in, out});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(read_mesh(out).vertex_count(), 6u);
+  EXPECT_EQ(io::read_mesh(out).vertex_count(), 6u);
 }
 
 TEST(CliErrors, MalformedInputExitsNonZeroAndWritesNothing) {
@@ -180,7 +180,7 @@ namespace {
 // square diagonals are not.
 TEST(CliInfo, ReportsTextureCoordinatesSeamsAndTextures) {
   test::TempDir dir;
-  write_mesh(test::textured_cube(), dir / "cube.obj");
+  io::write_mesh(test::textured_cube(), dir / "cube.obj");
   const auto r = test::run({test::cli_path(), "info", (dir / "cube.obj").string(), "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
@@ -206,11 +206,11 @@ TEST(CliInfo, ReportsTextureCoordinatesSeamsAndTextures) {
 TEST(CliConvert, KeepsTexturesThroughGlbAndPly) {
   test::TempDir dir;
   const Mesh cube = test::textured_cube();
-  write_mesh(cube, dir / "cube.obj");
+  io::write_mesh(cube, dir / "cube.obj");
   for (const char* target : {"cube.glb", "cube.ply"}) {
     const auto r = test::run({test::cli_path(), "convert", (dir / "cube.obj").string(), (dir / target).string()});
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    const Mesh back = read_mesh(dir / target);
+    const Mesh back = io::read_mesh(dir / target);
     ASSERT_EQ(back.vertex_count(), 8u);
     ASSERT_EQ(back.textures.size(), 2u) << target;
     EXPECT_TRUE(back.textures[1].texels == cube.textures[1].texels) << target;

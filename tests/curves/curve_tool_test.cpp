@@ -15,7 +15,7 @@ namespace {
 struct ToolScene {
   Mesh mesh = test::grid_plane(30, 30, 0.1f);
   Topology topology = build_topology(mesh);
-  SurfaceQuery query{mesh};
+  spatial::SurfaceQuery query{mesh};
   static std::uint32_t at(int i, int j) { return static_cast<std::uint32_t>(j * 31 + i); }
   CurveTool tool{mesh, topology, query, [] {
                    CurveToolOptions o;
@@ -152,7 +152,7 @@ TEST(CurveTool, AStrokeOffTheSurfaceAddsNothing) {
 TEST(CurveTool, BadOptionsAndNetworksAreRefused) {
   const Mesh mesh = test::grid_plane(4, 4, 1.0f);
   const Topology topology = build_topology(mesh);
-  const SurfaceQuery query(mesh);
+  const spatial::SurfaceQuery query(mesh);
   CurveToolOptions options;
   EXPECT_THROW(CurveTool(mesh, topology, query, options), InvalidInput);  // no surface tolerance
   options.trace.max_distance = 0.1f;

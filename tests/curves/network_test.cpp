@@ -26,7 +26,7 @@ using ::testing::HasSubstr;
 struct GridScene {
   Mesh mesh = test::grid_plane(30, 30, 0.1f);
   Topology topology = build_topology(mesh);
-  SurfaceQuery query{mesh};
+  spatial::SurfaceQuery query{mesh};
   CurveNetwork network{mesh.vertex_count()};
 
   static std::uint32_t at(int i, int j) { return static_cast<std::uint32_t>(j * 31 + i); }

@@ -97,7 +97,7 @@ std::vector<std::uint32_t> read_patch_labels(const std::filesystem::path& path, 
 TEST(TraceCli, FourStrokesMakeAQuadrilateralPatchAndItsSurface) {
   test::TempDir dir;
   const Mesh mesh = cli_mesh();
-  write_mesh(mesh, dir / "grid.ply");
+  io::write_mesh(mesh, dir / "grid.ply");
   const CliPlacement placement;
   write_registration(dir / "reg.json", placement);
   write_strokes(dir / "poses.csv",
@@ -124,7 +124,7 @@ TEST(TraceCli, FourStrokesMakeAQuadrilateralPatchAndItsSurface) {
     }
   EXPECT_EQ(quads, 1);
 
-  const Mesh patches = read_mesh(dir / "patches.ply");
+  const Mesh patches = io::read_mesh(dir / "patches.ply");
   EXPECT_EQ(patches.positions, mesh.positions);
   EXPECT_EQ(patches.triangles, mesh.triangles);
   const std::vector<std::uint32_t> labels = read_patch_labels(dir / "patches.ply", mesh.vertex_count(), mesh.face_count());
@@ -156,7 +156,7 @@ TEST(TraceCli, FourStrokesMakeAQuadrilateralPatchAndItsSurface) {
 
 TEST(TraceCli, AnOutlineInOneStrokeIsCutAtItsCorners) {
   test::TempDir dir;
-  write_mesh(cli_mesh(), dir / "grid.ply");
+  io::write_mesh(cli_mesh(), dir / "grid.ply");
   const CliPlacement placement;
   // One stroke round the square (a pressed run with no release between the sides), starting mid-side.
   write_strokes(dir / "outline.csv",
@@ -183,7 +183,7 @@ TEST(TraceCli, AnOutlineInOneStrokeIsCutAtItsCorners) {
 
 TEST(TraceCli, BadInputWritesNothing) {
   test::TempDir dir;
-  write_mesh(cli_mesh(), dir / "grid.ply");
+  io::write_mesh(cli_mesh(), dir / "grid.ply");
   const CliPlacement placement;
   write_strokes(dir / "poses.csv", {{{1.0, 1.0}, {2.0, 1.0}}}, placement);
   std::ofstream(dir / "bad.json") << "{\"format\": \"scanpaint-curves\",\n \"version\": }";

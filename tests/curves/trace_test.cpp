@@ -46,7 +46,7 @@ struct Traced {
 // above or below the surface).
 void trace_truth(Traced& t, const std::vector<Vec3d>& truth, std::size_t stride, double lift, TraceOptions options) {
   t.topology = build_topology(t.mesh);
-  const SurfaceQuery query(t.mesh);
+  const spatial::SurfaceQuery query(t.mesh);
   std::vector<Vec3f> samples;
   for (std::size_t i = 0; i < truth.size(); i += stride) samples.push_back((lift * truth[i]).cast<float>());
   t.chains = trace_stroke(t.mesh, t.topology, query, samples, options);
@@ -108,7 +108,7 @@ TEST(Trace, HelixOnACylinder) {
   TraceOptions options;
   options.max_distance = 0.05f;
   t.topology = build_topology(t.mesh);
-  const SurfaceQuery query(t.mesh);
+  const spatial::SurfaceQuery query(t.mesh);
   std::vector<Vec3f> samples;
   for (std::size_t i = 0; i < truth.size(); i += 25)
     samples.push_back(Vec3f(1.01f * static_cast<float>(truth[i].x()), 1.01f * static_cast<float>(truth[i].y()),
@@ -120,7 +120,7 @@ TEST(Trace, HelixOnACylinder) {
 TEST(Trace, SamplesOffTheSurfaceEndTheChain) {
   Traced t{test::icosphere(3), {}, {}};
   t.topology = build_topology(t.mesh);
-  const SurfaceQuery query(t.mesh);
+  const spatial::SurfaceQuery query(t.mesh);
   std::vector<Vec3f> samples;
   for (int i = 0; i < 30; ++i) {
     const double a = 0.05 * i;
@@ -141,7 +141,7 @@ TEST(Trace, SamplesOffTheSurfaceEndTheChain) {
 TEST(Trace, AWobbleBackOverThePathLeavesNoLoop) {
   Traced t{test::grid_plane(20, 20, 0.1f), {}, {}};
   t.topology = build_topology(t.mesh);
-  const SurfaceQuery query(t.mesh);
+  const spatial::SurfaceQuery query(t.mesh);
   // Along y = 1 from x = 0.2 to 1.8, stepping back 0.2 once halfway.
   std::vector<Vec3f> samples;
   for (float x = 0.2f; x < 1.01f; x += 0.1f) samples.emplace_back(x, 1.0f, 0.01f);
@@ -159,7 +159,7 @@ TEST(Trace, AWobbleBackOverThePathLeavesNoLoop) {
 TEST(Trace, BadInputIsRefused) {
   const Mesh mesh = test::icosphere(1);
   const Topology topology = build_topology(mesh);
-  const SurfaceQuery query(mesh);
+  const spatial::SurfaceQuery query(mesh);
   const std::vector<Vec3f> samples{Vec3f(1, 0, 0), Vec3f(std::nanf(""), 0, 0)};
   TraceOptions options;
   EXPECT_THROW(trace_stroke(mesh, topology, query, samples, options), InvalidInput);  // no tolerance

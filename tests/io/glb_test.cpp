@@ -18,7 +18,7 @@
 #include "io/mesh_io.h"
 #include "support/test_meshes.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 using nlohmann::json;
@@ -497,4 +497,4 @@ TEST(GlbErrors, UnsupportedContent) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -10,7 +10,7 @@
 #include "expect_io_error.h"
 #include "support/temp_dir.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 void append(void* context, void* data, int size) {
@@ -94,4 +94,4 @@ TEST(ImageFile, HugeImagesAreRefusedFromTheHeader) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -16,7 +16,7 @@
 #include "support/temp_dir.h"
 #include "support/test_meshes.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 Mesh colourful_sphere() {
@@ -267,4 +267,4 @@ TEST(MeshIo, HeaderCountsAreCheckedAgainstMemory) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -14,7 +14,7 @@
 #include "io/formats.h"
 #include "support/test_meshes.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 Mesh obj_parse(std::string_view text, const std::filesystem::path& name = "test.obj") {
@@ -277,4 +277,4 @@ TEST(Obj, StanfordBunnyWhenPresent) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::io

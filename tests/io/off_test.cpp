@@ -9,7 +9,7 @@
 #include "io/formats.h"
 #include "support/test_meshes.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 Mesh off_parse(std::string_view text, const std::filesystem::path& name = "test.off") {
@@ -226,4 +226,4 @@ TEST(OffErrors, UnsupportedVariants) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -19,7 +19,7 @@
 #include "support/temp_dir.h"
 #include "support/test_meshes.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 using ::testing::HasSubstr;
@@ -771,4 +771,4 @@ TEST(PlyErrors, WritingAnInvalidMeshThrows) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::io

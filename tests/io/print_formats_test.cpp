@@ -23,7 +23,7 @@
 // ours: LeakSanitizer traces it into libzip.so.4 under lib3mf_reader_readfromfileutf8).
 extern "C" const char* __lsan_default_suppressions() { return "leak:libzip.so.4\n"; }
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 std::string file_bytes(const std::filesystem::path& path) {
@@ -285,4 +285,4 @@ TEST(PrintFormats, AreWrittenOnly) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::io

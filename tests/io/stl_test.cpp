@@ -13,7 +13,7 @@
 #include "io/formats.h"
 #include "support/test_meshes.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 Mesh stl_parse(const std::string& bytes, const std::filesystem::path& name = "test.stl") {
@@ -186,4 +186,4 @@ TEST(StlErrors, MalformedAscii) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::io

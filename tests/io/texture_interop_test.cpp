@@ -16,7 +16,7 @@
 #include "support/temp_dir.h"
 #include "support/textured_meshes.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 // Debian's python3 (where python3-open3d installs), not whichever python3 comes first on PATH.
@@ -120,4 +120,4 @@ TEST(TextureInterop, BlenderImportsTheGlbAndObj) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -22,7 +22,7 @@
 #include "support/temp_dir.h"
 #include "support/textured_meshes.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 using test::corner_uv;
@@ -401,4 +401,4 @@ TEST(TexturedGlb, ReadsAnEmbeddedTextureOthersWrite) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -10,7 +10,7 @@
 #include "expect_io_error.h"
 #include "support/temp_dir.h"
 
-namespace scanpaint {
+namespace scanpaint::io {
 namespace {
 
 RgbaVolume random_volume(int nx, int ny, int nz, std::uint32_t seed) {
@@ -125,4 +125,4 @@ TEST(VolumeFile, MissingFileAndBadVolumes) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::io

@@ -141,11 +141,11 @@ TEST(BrushFile, ReadsFiles) {
 class BrushFileTextures : public ::testing::Test {
  protected:
   void SetUp() override {
-    RgbaVolume v;
+    io::RgbaVolume v;
     v.nx = 2;
     v.ny = v.nz = 1;
     v.voxels = {{10, 20, 30, 255}, {200, 100, 0, 255}};
-    write_volume_file(v, dir / "stone.vol");
+    io::write_volume_file(v, dir / "stone.vol");
     // A 2 x 1 PNG: red, then half-transparent blue.
     const std::uint8_t pixels[] = {255, 0, 0, 255, 0, 0, 255, 128};
     std::vector<char> png;
@@ -276,7 +276,7 @@ TEST_F(BrushFileTextures, EveryExpressibleBrushRoundTrips) {
   }
   // A texture made in code without a file has no BRUSH.json form.
   Brush b;
-  b.source = std::make_shared<VolumeTexture>(std::make_shared<RgbaVolume>(read_volume_file(dir / "stone.vol")),
+  b.source = std::make_shared<VolumeTexture>(std::make_shared<io::RgbaVolume>(io::read_volume_file(dir / "stone.vol")),
                                              VolumeTextureOptions{});
   EXPECT_THROW(brush_to_json(b), InvalidInput);
 }

@@ -34,7 +34,7 @@ Mesh prepared(Mesh m) {
 }
 
 const Mesh& bunny() {
-  static const Mesh mesh = prepared(read_mesh(scanpaint::test::glmark2_bunny_path()));
+  static const Mesh mesh = prepared(io::read_mesh(scanpaint::test::glmark2_bunny_path()));
   return mesh;
 }
 

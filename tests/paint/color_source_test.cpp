@@ -101,16 +101,16 @@ TEST(Channels, PaintedCoefficientsSurvivePlyAndGlb) {
                  {false, true, false}, std::make_shared<SolidTexture>(o));
   scanpaint::test::TempDir dir;
   for (const char* file : {"painted.ply", "painted.glb"}) {
-    write_mesh(painted, dir / file);
-    const Mesh back = read_mesh(dir / file);
+    io::write_mesh(painted, dir / file);
+    const Mesh back = io::read_mesh(dir / file);
     ASSERT_TRUE(back.has_materials()) << file;
     EXPECT_EQ(back.materials, painted.materials) << file;
     EXPECT_EQ(back.colors, painted.colors) << file;
   }
-  WriteOptions ascii;
+  io::WriteOptions ascii;
   ascii.ascii = true;
-  write_mesh(painted, dir / "ascii.ply", ascii);
-  EXPECT_EQ(read_mesh(dir / "ascii.ply").materials, painted.materials);
+  io::write_mesh(painted, dir / "ascii.ply", ascii);
+  EXPECT_EQ(io::read_mesh(dir / "ascii.ply").materials, painted.materials);
 }
 
 TEST(Channels, UndoRestoresTheCoefficients) {

@@ -275,7 +275,7 @@ TEST(Displace, GlueFindsTheTrueClosestPointOfTheDisplacedMesh) {
     double best = std::numeric_limits<double>::infinity();
     for (const Triangle& t : mesh.triangles)
       best =
-          std::min(best, closest_point_on_triangle(p, mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]])
+          std::min(best, spatial::closest_point_on_triangle(p, mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]])
                              .distance_squared);
     const Vec3f q = canvas.glue_point(p);
     EXPECT_NEAR((q - p).norm(), std::sqrt(best), 1e-5) << "point " << k;
@@ -289,7 +289,7 @@ TEST(Displace, GlueFindsTheTrueClosestPointOfTheDisplacedMesh) {
 // the canvas; see ReplayCli.RepeatedDisplacementWithSplittingKeepsTheHeap). The canvas's index must match a
 // rebuilt one, the topology keep its shape, and undo restore the input bit for bit.
 TEST(Displace, RepeatedPullsAtOnePointOfTheBunnyKeepTheHeapAndIndexSound) {
-  Mesh mesh = read_mesh(scanpaint::test::glmark2_bunny_path());
+  Mesh mesh = io::read_mesh(scanpaint::test::glmark2_bunny_path());
   if (!mesh.has_normals()) compute_vertex_normals(mesh);
   const auto mean_edge = static_cast<float>(test::mean_edge_length(mesh));
   const float radius = 0.03f * bounds(mesh).diagonal();

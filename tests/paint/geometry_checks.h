@@ -91,9 +91,9 @@ inline void expect_index_matches_rebuilt(Canvas& canvas, std::uint32_t seed, boo
   }
 
   if (!check_rays) return;
-  const SurfaceQuery* incremental = canvas.ray_index();
+  const spatial::SurfaceQuery* incremental = canvas.ray_index();
   ASSERT_NE(incremental, nullptr);
-  const SurfaceQuery rebuilt(mesh);
+  const spatial::SurfaceQuery rebuilt(mesh);
   for (int q = 0; q < 300; ++q) {
     const Vec3f origin = random_point() + Vec3f::Constant(0.5f * diagonal) * (unit(rng) - 0.5f);
     const Vec3f target = random_point();

@@ -22,8 +22,8 @@ Rgba8 pixel(int x, int y) {
           static_cast<std::uint8_t>(20 * (x + y)), 255};
 }
 
-std::shared_ptr<ImageRgba8> test_image() {
-  auto image = std::make_shared<ImageRgba8>();
+std::shared_ptr<io::ImageRgba8> test_image() {
+  auto image = std::make_shared<io::ImageRgba8>();
   image->width = kW;
   image->height = kH;
   for (int y = 0; y < kH; ++y)
@@ -163,7 +163,7 @@ TEST(ImageTexture, ClampPaintsNothingOutsideTileRepeats) {
 
 TEST(ImageTexture, RefusesUnusablePlanesAndImages) {
   EXPECT_THROW(ImageTexture(nullptr, {}), InvalidInput);
-  auto empty = std::make_shared<ImageRgba8>();
+  auto empty = std::make_shared<io::ImageRgba8>();
   EXPECT_THROW(ImageTexture(empty, {}), InvalidInput);
   ImageTextureOptions o;
   o.plane.rotation = Quat(0, 0, 0, 0);
@@ -208,7 +208,7 @@ TEST(ImageTexture, CanvasPaintsEachVertexItsPixel) {
 TEST(ImageTexture, TheImageAlphaScalesThePaint) {
   // One opaque, one half-transparent and one transparent pixel over the bottom row of a 3 x 2 grid (the top
   // row lies outside the image).
-  auto image = std::make_shared<ImageRgba8>();
+  auto image = std::make_shared<io::ImageRgba8>();
   image->width = 3;
   image->height = 1;
   image->pixels = {{0, 0, 255, 255}, {0, 0, 255, 128}, {0, 0, 255, 0}};

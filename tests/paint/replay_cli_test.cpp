@@ -107,13 +107,13 @@ class ReplayCli : public ::testing::Test {
  protected:
   void SetUp() override {
     input = scanpaint::test::icosphere(4);
-    write_mesh(input, dir / "sphere.ply");
+    io::write_mesh(input, dir / "sphere.ply");
     std::ofstream(dir / "BRUSH.json") << R"({"shape": "sphere", "radius": 0.15, "color": [0, 0, 255, 255]})";
     compute_vertex_normals(input);  // what the canvas does for a mesh without normals
   }
 
   void expect_painted_as_brute_force(const std::filesystem::path& output) {
-    const Mesh out = read_mesh(output);
+    const Mesh out = io::read_mesh(output);
     ASSERT_EQ(out.vertex_count(), input.vertex_count());
     ASSERT_EQ(out.positions, input.positions);  // same vertices, same order
     ASSERT_EQ(out.triangles, input.triangles);
@@ -205,7 +205,7 @@ TEST_F(ReplayCli, BadInputFailsWithAMessageAndNoOutput) {
 // the third stroke, exit 134; a heap-buffer-overflow under ASan).
 TEST(ReplayCliDisplacement, RepeatedDisplacementWithSplittingKeepsTheHeap) {
   scanpaint::test::TempDir dir;
-  Mesh bunny = read_mesh(scanpaint::test::glmark2_bunny_path());
+  Mesh bunny = io::read_mesh(scanpaint::test::glmark2_bunny_path());
   if (!bunny.has_normals()) compute_vertex_normals(bunny);
   const double mean_edge = test::mean_edge_length(bunny);
   const double radius = 0.03 * bounds(bunny).diagonal();
@@ -229,7 +229,7 @@ TEST(ReplayCliDisplacement, RepeatedDisplacementWithSplittingKeepsTheHeap) {
                                        (dir / "POSES.csv").string(), "--brush", (dir / "BRUSH.json").string(), "-o",
                                        (dir / "out.ply").string(), "--stats"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const Mesh out = read_mesh(dir / "out.ply");
+  const Mesh out = io::read_mesh(dir / "out.ply");
   EXPECT_GT(out.vertex_count(), bunny.vertex_count() + 20) << "the strokes must split edges";
   const nlohmann::json stats = nlohmann::json::parse(r.out);
   EXPECT_EQ(stats["strokes"], 10);

@@ -19,7 +19,7 @@ namespace {
 class ReplayObjectStation : public ::testing::Test {
  protected:
   void SetUp() override {
-    write_mesh(scanpaint::test::icosphere(4), dir / "sphere.ply");
+    io::write_mesh(scanpaint::test::icosphere(4), dir / "sphere.ply");
     std::ofstream(dir / "BRUSH.json") << R"({"shape": "sphere", "radius": 0.15, "color": [0, 0, 255, 255]})";
   }
 
@@ -43,7 +43,7 @@ class ReplayObjectStation : public ::testing::Test {
     return scanpaint::test::run(argv);
   }
 
-  std::vector<Rgba8> colors(const std::string& output) { return read_mesh(dir / output).colors; }
+  std::vector<Rgba8> colors(const std::string& output) { return io::read_mesh(dir / output).colors; }
 
   static std::size_t blue_count(const std::vector<Rgba8>& c) {
     return static_cast<std::size_t>(std::count(c.begin(), c.end(), Rgba8{0, 0, 255, 255}));

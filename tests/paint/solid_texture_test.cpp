@@ -224,9 +224,9 @@ TEST(SolidTexture, MarbleHasBandsAndStaysInRange) {
             0.5 * M_PI * (1 + 3 * 8.5 * std::sqrt(3.0)) + 0.01);
 }
 
-RgbaVolume two_by_two() {
+io::RgbaVolume two_by_two() {
   // Voxel (x, y, z) = (100x + 50, 100y + 50, 100z + 50, 255).
-  RgbaVolume v;
+  io::RgbaVolume v;
   v.nx = v.ny = v.nz = 2;
   for (int z = 0; z < 2; ++z)
     for (int y = 0; y < 2; ++y)
@@ -240,7 +240,7 @@ TEST(VolumeTexture, TrilinearBetweenVoxelCentres) {
   VolumeTextureOptions o;
   o.offset = {1.0f, 2.0f, 3.0f};
   o.scale = 0.5f;
-  const VolumeTexture t(std::make_shared<RgbaVolume>(two_by_two()), o);
+  const VolumeTexture t(std::make_shared<io::RgbaVolume>(two_by_two()), o);
   EXPECT_EQ(t.detail_length(), 0.5f);
   EXPECT_EQ(t.color_at(0, {1.0f, 2.0f, 3.0f}), (Rgba8{50, 50, 50, 255}));
   EXPECT_EQ(t.color_at(0, {1.5f, 2.0f, 3.5f}), (Rgba8{150, 50, 150, 255}));
@@ -260,7 +260,7 @@ TEST(VolumeTexture, TrilinearBetweenVoxelCentres) {
 TEST(VolumeTexture, ClampPaintsNothingOutsideAndTileRepeats) {
   VolumeTextureOptions o;
   o.scale = 1.0f;
-  auto volume = std::make_shared<RgbaVolume>(two_by_two());
+  auto volume = std::make_shared<io::RgbaVolume>(two_by_two());
   const VolumeTexture clamped(volume, o);
   // The volume's box is [-0.5, 1.5]³: its outer half voxel shows the edge voxels.
   EXPECT_EQ(clamped.color_at(0, {-0.4f, 0.0f, 0.0f}), (Rgba8{50, 50, 50, 255}));
@@ -281,16 +281,16 @@ TEST(VolumeTexture, ClampPaintsNothingOutsideAndTileRepeats) {
 }
 
 TEST(VolumeTexture, TransparentVoxelsDoNotDarkenTheirNeighbours) {
-  RgbaVolume v;
+  io::RgbaVolume v;
   v.nx = 2;
   v.ny = v.nz = 1;
   v.voxels = {{255, 0, 0, 255}, {0, 0, 0, 0}};
-  const VolumeTexture t(std::make_shared<RgbaVolume>(v), {});
+  const VolumeTexture t(std::make_shared<io::RgbaVolume>(v), {});
   EXPECT_EQ(t.color_at(0, {0.5f, 0.0f, 0.0f}), (Rgba8{255, 0, 0, 128}));
   EXPECT_EQ(t.color_at(0, {1.0f, 0.0f, 0.0f}), (Rgba8{0, 0, 0, 0}));
   EXPECT_THROW(VolumeTexture(nullptr, {}), InvalidInput);
   v.voxels.pop_back();
-  EXPECT_THROW(VolumeTexture(std::make_shared<RgbaVolume>(v), {}), InvalidInput);
+  EXPECT_THROW(VolumeTexture(std::make_shared<io::RgbaVolume>(v), {}), InvalidInput);
 }
 
 // A grid in z = 0 and one sample of a sphere brush over it, pointing down.

@@ -32,7 +32,7 @@ std::filesystem::path write_object(const test::TempDir& dir) {
   test::append_mesh(m, test::icosphere(1), Vec3f(0.08f, 0.06f, 0.1f), Vec3f(0.18f, -0.12f, 0.1f));
   m.units = LengthUnit::m;
   const auto path = dir / "object.ply";
-  write_mesh(m, path);
+  io::write_mesh(m, path);
   return path;
 }
 

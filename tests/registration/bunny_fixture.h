@@ -13,8 +13,8 @@ inline const Mesh& registration_bunny() {
   return mesh;
 }
 
-inline const Registrar& registration_bunny_registrar() {
-  static const Registrar registrar(registration_bunny());
+inline const registration::Registrar& registration_bunny_registrar() {
+  static const registration::Registrar registrar(registration_bunny());
   return registrar;
 }
 

@@ -13,7 +13,7 @@
 #include "support/test_meshes.h"
 #include "synthetic_case.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 using test::cli_path;
@@ -24,13 +24,13 @@ class CliRegister : public ::testing::Test {
   void SetUp() override {
     mesh_ = test::glmark2_bunny_in_metres(test::glmark2_bunny_path());
     case_ = test::make_synthetic_case(mesh_, test::random_rotation(901), 901);
-    write_mesh(mesh_, dir_ / "bunny.ply");  // carries "comment units m"
+    io::write_mesh(mesh_, dir_ / "bunny.ply");  // carries "comment units m"
     Mesh no_units = mesh_;
     no_units.units = LengthUnit::unknown;
-    write_mesh(no_units, dir_ / "bunny.obj");
+    io::write_mesh(no_units, dir_ / "bunny.obj");
     Mesh cloud;
     for (const Vec3d& p : case_.samples_tracker) cloud.positions.push_back(p.cast<float>());
-    write_mesh(cloud, dir_ / "samples.ply");
+    io::write_mesh(cloud, dir_ / "samples.ply");
     std::ofstream vertex_pairs(dir_ / "pairs.csv");
     vertex_pairs.precision(10);
     vertex_pairs << "vertex,tx,ty,tz\n";
@@ -162,7 +162,7 @@ TEST_F(CliRegister, BadArgumentsAndFilesFail) {
 // A cylinder has no one orientation: without pairs the command refuses, says why and what to do, and
 // writes nothing; --accept-ambiguous writes the best guess, marked ambiguous with its confidence.
 TEST_F(CliRegister, SymmetricObjectIsRefusedUnlessAccepted) {
-  write_mesh(test::closed_cylinder(96, 24, 0.05f, 0.15f), dir_ / "cylinder.ply");
+  io::write_mesh(test::closed_cylinder(96, 24, 0.05f, 0.15f), dir_ / "cylinder.ply");
   const Mesh cylinder = test::closed_cylinder(96, 24, 0.05f, 0.15f);
   Similarity tracker_from_mesh;
   tracker_from_mesh.scale = 1.0 / 0.0254;
@@ -171,7 +171,7 @@ TEST_F(CliRegister, SymmetricObjectIsRefusedUnlessAccepted) {
   Mesh cloud;
   for (const SurfacePoint& p : sample_surface(cylinder, 2000, 62))
     cloud.positions.push_back(tracker_from_mesh.apply(p.position).cast<float>());
-  write_mesh(cloud, dir_ / "cylinder_samples.ply");
+  io::write_mesh(cloud, dir_ / "cylinder_samples.ply");
   const auto refused = run({cli_path(), "register", "--mesh", path("cylinder.ply"), "--samples",
                             path("cylinder_samples.ply"), "-o", path("CYL.json")});
   EXPECT_NE(refused.exit_code, 0) << refused.out;
@@ -194,7 +194,7 @@ TEST_F(CliRegister, WildSampleIsLeftOutAndCounted) {
   Mesh cloud;
   for (const Vec3d& p : case_.samples_tracker) cloud.positions.push_back(p.cast<float>());
   cloud.positions.insert(cloud.positions.begin() + 1000, Vec3f(1e30f, -1e30f, 1e30f));
-  write_mesh(cloud, dir_ / "wild.ply");
+  io::write_mesh(cloud, dir_ / "wild.ply");
   const auto r = run({cli_path(), "register", "--mesh", path("bunny.ply"), "--samples", path("wild.ply"), "--pairs",
                       path("pairs.csv"), "-o", path("WILD.json")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -208,7 +208,7 @@ TEST_F(CliRegister, WildSampleIsLeftOutAndCounted) {
 TEST_F(CliRegister, CollinearSamplesAreAnError) {
   Mesh cloud;
   for (int i = 0; i < 100; ++i) cloud.positions.push_back(Vec3f(1, 2, 3) + 0.05f * static_cast<float>(i) * Vec3f(1, 0, 0));
-  write_mesh(cloud, dir_ / "line.ply");
+  io::write_mesh(cloud, dir_ / "line.ply");
   const auto r = run({cli_path(), "register", "--mesh", path("bunny.ply"), "--samples", path("line.ply"), "-o",
                       path("LINE.json")});
   EXPECT_EQ(r.exit_code, 1);
@@ -217,4 +217,4 @@ TEST_F(CliRegister, CollinearSamplesAreAnError) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

@@ -10,7 +10,7 @@
 #include "bunny_fixture.h"
 #include "synthetic_case.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 constexpr double kMetresToInches = 1.0 / 0.0254;
@@ -222,4 +222,4 @@ TEST(CoarseAlignment, NonFiniteSamplesAreLeftOutNotThrown) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

@@ -8,7 +8,7 @@
 
 #include "core/errors.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 struct PointSets {
@@ -157,4 +157,4 @@ TEST(RoughAlignment, ScaleFromSpreadAndCentroidsAligned) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

@@ -11,7 +11,7 @@
 #include "support/test_meshes.h"
 #include "synthetic_case.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 Similarity from_pairs(const test::SyntheticCase& c) {
@@ -280,4 +280,4 @@ TEST(Icp, NoiseConventionOfTheSyntheticCase) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

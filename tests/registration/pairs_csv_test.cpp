@@ -6,7 +6,7 @@
 #include "support/temp_dir.h"
 #include "support/test_meshes.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 void expect_error_at_line(const std::string& text, std::uint64_t line, const std::string& needle) {
@@ -71,4 +71,4 @@ TEST(PairsCsv, ReadsFromFile) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

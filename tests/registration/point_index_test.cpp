@@ -9,7 +9,7 @@
 #include "spatial/triangle_distance.h"
 #include "support/test_meshes.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 // Against brute force, on clustered, duplicated and flat point sets.
@@ -81,4 +81,4 @@ TEST(SurfaceSummary, IcpOnTheSummaryConverges) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

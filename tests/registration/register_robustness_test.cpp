@@ -12,7 +12,7 @@
 #include "bunny_fixture.h"
 #include "synthetic_case.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 RegisterOptions units_known() {
@@ -201,4 +201,4 @@ TEST(RegisterRobustness, FlatPatchWithPairsRegisters) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

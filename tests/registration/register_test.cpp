@@ -7,7 +7,7 @@
 #include "support/test_meshes.h"
 #include "synthetic_case.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 TEST(RegisterSamples, WithPairs) {
@@ -106,4 +106,4 @@ TEST(Quality, WarnsWhenTheResidualIsWellAboveTrackerNoise) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

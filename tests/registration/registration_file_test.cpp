@@ -10,7 +10,7 @@
 #include "core/mesh.h"
 #include "support/temp_dir.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 RegistrationRecord sample_record() {
@@ -228,4 +228,4 @@ TEST(RegistrationFile, WriteIsAtomicAndFailsCleanly) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

@@ -12,7 +12,7 @@
 #include "support/test_meshes.h"
 #include "synthetic_case.h"
 
-namespace scanpaint {
+namespace scanpaint::registration {
 namespace {
 
 const test::SyntheticCase& bunny_case() {
@@ -170,4 +170,4 @@ TEST(SampleScreening, DegenerateSamplesAreRefusedByName) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::registration

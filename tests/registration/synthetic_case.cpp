@@ -10,7 +10,7 @@
 namespace scanpaint::test {
 
 Mesh glmark2_bunny_in_metres(const std::filesystem::path& path) {
-  Mesh mesh = read_mesh(path);
+  Mesh mesh = io::read_mesh(path);
   const Vec3f extent = bounds(mesh).extent();
   // glmark2-data's bunny.obj spans x in [-1, 1]; anything else is not the file this test was written for.
   if (!(std::abs(extent.x() - 2.0f) < 0.02f && extent.y() > 1.9f && extent.z() > 1.5f)) {
@@ -99,7 +99,7 @@ SyntheticCase make_synthetic_case(const Mesh& mesh, const Eigen::Quaterniond& ro
   const Vec3d plane_normal = (pb - pa).cross(pc - pa).normalized();
   const std::size_t d = argmax([&](const Vec3d& p) { return std::abs((p - pa).dot(plane_normal)); });
   for (const std::size_t index : {a, b, cc, d}) {
-    CorrespondencePair pair;
+    registration::CorrespondencePair pair;
     pair.mesh = v[index].cast<double>();
     const Vec3d error = Vec3d(normal(rng), normal(rng), normal(rng)).normalized() * options.pair_error_in;
     pair.tracker = tracker_from_mesh.apply(pair.mesh) + error;

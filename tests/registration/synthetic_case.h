@@ -26,7 +26,7 @@ struct SyntheticCase {
   std::vector<Vec3d> surface_points_tracker;  //!< the same samples before noise and lifting
   std::vector<Vec3d> surface_normals_mesh;    //!< the surface normal at each, mesh frame
   std::vector<bool> lifted;                   //!< samples moved off the surface
-  std::vector<CorrespondencePair> pairs;
+  std::vector<registration::CorrespondencePair> pairs;
   std::vector<std::uint32_t> pair_vertices;  //!< the mesh vertex of each pair
   double mesh_diagonal = 0;                  //!< metres
 };

@@ -65,7 +65,7 @@ struct Truth {
 
 //! Each pixel's ray through the model, cast at the mesh in tracker coordinates.
 Truth ground_truth(const projector::ProjectorModel& model, const Mesh& tracker_mesh) {
-  const SurfaceQuery query(tracker_mesh);
+  const spatial::SurfaceQuery query(tracker_mesh);
   Truth t;
   for (int v = 0; v < model.height; ++v) {
     for (int u = 0; u < model.width; ++u) {
@@ -122,7 +122,7 @@ TEST_F(ProjectorViewTest, MatchesTheGroundTruthProjectionPixelForPixel) {
   Mesh tracker_mesh = mesh;
   const Similarity tracker_from_mesh = mesh_from_tracker.inverse();
   for (Vec3f& p : tracker_mesh.positions) p = tracker_from_mesh.apply(p.cast<double>()).cast<float>();
-  const auto hit = SurfaceQuery(tracker_mesh).intersect(ray->origin.cast<float>(), ray->direction.cast<float>());
+  const auto hit = spatial::SurfaceQuery(tracker_mesh).intersect(ray->origin.cast<float>(), ray->direction.cast<float>());
   ASSERT_TRUE(hit);
   for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
     if ((tracker_mesh.positions[v] - hit->point).norm() < 0.3f) mesh.colors[v] = tracker_mesh.colors[v] = Rgba8{230, 20, 20, 255};

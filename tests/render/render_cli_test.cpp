@@ -28,7 +28,7 @@ TEST(RenderCommand, WritesAnImageOfTheMesh) {
   mesh.ensure_colors();
   for (std::size_t v = 0; v < mesh.vertex_count(); ++v)
     if (mesh.positions[v].y() > 0) mesh.colors[v] = {0, 0, 255, 255};
-  write_mesh(mesh, dir / "ball.ply");
+  io::write_mesh(mesh, dir / "ball.ply");
   const int status = run("render " + (dir / "ball.ply").string() + " -o " + (dir / "ball.png").string() +
                          " --width 120 --height 90 --elevation 0");
   if (status != 0) {
@@ -49,7 +49,7 @@ TEST(RenderCommand, WritesAnImageOfTheMesh) {
 
 TEST(RenderCommand, TurntableWritesNumberedFrames) {
   test::TempDir dir;
-  write_mesh(test::icosphere(1), dir / "ball.ply");
+  io::write_mesh(test::icosphere(1), dir / "ball.ply");
   ASSERT_EQ(run("render " + (dir / "ball.ply").string() + " -o " + (dir / "t.png").string() +
                 " --width 32 --height 32 --turntable 3"),
             0);
@@ -61,7 +61,7 @@ TEST(RenderCommand, BadInputExitsNonZeroWithoutOutput) {
   test::TempDir dir;
   EXPECT_NE(run("render " + (dir / "missing.ply").string() + " -o " + (dir / "x.png").string()), 0);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
-  write_mesh(test::icosphere(1), dir / "ball.ply");
+  io::write_mesh(test::icosphere(1), dir / "ball.ply");
   EXPECT_NE(run("render " + (dir / "ball.ply").string() + " -o " + (dir / "x.jpg").string()), 0);
   EXPECT_NE(run("render " + (dir / "ball.ply").string() + " -o " + (dir / "x.png").string() + " --width 0"), 0);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
@@ -87,7 +87,7 @@ TEST(RenderCommand, UpAxisStandsAZUpMeshUpright) {
   test::TempDir dir;
   Mesh post = test::icosphere(2);
   for (Vec3f& p : post.positions) p = Vec3f(0.2f * p.x(), 0.2f * p.y(), p.z());
-  write_mesh(post, dir / "post.ply");
+  io::write_mesh(post, dir / "post.ply");
   const auto render_with = [&](const std::vector<std::string>& extra, const std::string& name) {
     std::vector<std::string> argv = {test::cli_path(),  "render",    (dir / "post.ply").string(), "-o",
                                      (dir / name).string(), "--width", "120", "--height", "120",
@@ -115,7 +115,7 @@ TEST(RenderCommand, UpAxisStandsAZUpMeshUpright) {
 // write a blank PNG with exit 0.
 TEST(RenderCommand, NonFiniteViewParametersAreRefusedByName) {
   test::TempDir dir;
-  write_mesh(test::icosphere(1), dir / "ball.ply");
+  io::write_mesh(test::icosphere(1), dir / "ball.ply");
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"--azimuth", "nan"}, {"--azimuth", "inf"},   {"--azimuth", "1e300"}, {"--elevation", "nan"},
       {"--elevation", "-inf"}, {"--scale", "nan"}, {"--scale", "inf"}};

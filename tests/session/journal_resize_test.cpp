@@ -45,7 +45,7 @@ std::uintmax_t full_snapshot_bytes(const Mesh& m) {
 
 TEST(JournalResize, DisplacementIsJournaledCompactlyAndRecoveredBitForBit) {
   scanpaint::test::TempDir dir;
-  write_mesh(scanpaint::test::icosphere(4), dir / "ball.ply");
+  io::write_mesh(scanpaint::test::icosphere(4), dir / "ball.ply");
   Session::create(dir / "ball.ply", dir / "ball.scanpaint", test::fast_session_options());
   const auto project = dir / "ball.scanpaint";
 
@@ -86,7 +86,7 @@ TEST(JournalResize, DisplacementIsJournaledCompactlyAndRecoveredBitForBit) {
 
 TEST(JournalResize, ATornResizeRecordIsDroppedAndTheRestRecovers) {
   scanpaint::test::TempDir dir;
-  write_mesh(scanpaint::test::icosphere(3), dir / "ball.ply");
+  io::write_mesh(scanpaint::test::icosphere(3), dir / "ball.ply");
   Session::create(dir / "ball.ply", dir / "ball.scanpaint", test::fast_session_options());
   const auto project = dir / "ball.scanpaint";
   Mesh after_first_stroke;

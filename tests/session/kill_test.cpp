@@ -143,7 +143,7 @@ class KillDriver : public ::testing::TestWithParam<Pace> {};
 TEST_P(KillDriver, RecoveryAfterSigkillMatchesTheUninterruptedRun) {
   const Pace pace = GetParam();
   scanpaint::test::TempDir dir;
-  write_mesh(test::script_mesh(), dir / "ball.ply");
+  io::write_mesh(test::script_mesh(), dir / "ball.ply");
   SessionOptions fast;
   fast.journal.sync = false;
   Session::create(dir / "ball.ply", dir / "reference.scanpaint", fast);
@@ -277,7 +277,7 @@ class KillReplay : public ::testing::TestWithParam<ReplayPace> {};
 TEST_P(KillReplay, RecoveredProjectMatchesTheUninterruptedReplay) {
   const ReplayPace pace = GetParam();
   scanpaint::test::TempDir dir;
-  write_mesh(test::script_mesh(), dir / "ball.ply");
+  io::write_mesh(test::script_mesh(), dir / "ball.ply");
   paint::Brush brush = test::script_brush(1);
   test::write_bytes(dir / "brush.json", paint::brush_to_json(brush));
   const auto log = replay_log(pace.period_ms / 1000, pace.burst, pace.pause_ms / 1000);

@@ -34,7 +34,7 @@ Project sample_project() {
   p.mesh.colors.push_back({1, 2, 3, 4});
   p.mesh.materials.push_back({5, 6});
   p.mesh.units = LengthUnit::mm;
-  RegistrationRecord reg;
+  registration::RegistrationRecord reg;
   reg.mesh_from_tracker.scale = 25.4;
   reg.mesh_from_tracker.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()));
   reg.mesh_from_tracker.translation = Eigen::Vector3d(1, 2, 3);
@@ -112,7 +112,7 @@ TEST(Project, KeepsTheMeshGlobalShift) {
 TEST(Project, NewProjectRecordsTheSourceAndItsHash) {
   scanpaint::test::TempDir dir;
   Mesh mesh = scanpaint::test::icosphere(1);
-  write_mesh(mesh, dir / "ball.ply");
+  io::write_mesh(mesh, dir / "ball.ply");
   const Project p = new_project(dir / "ball.ply");
   const std::string bytes = test::read_bytes(dir / "ball.ply");
   EXPECT_EQ(p.mesh_source_hash, hash64(bytes.data(), bytes.size()));
@@ -120,7 +120,7 @@ TEST(Project, NewProjectRecordsTheSourceAndItsHash) {
   EXPECT_EQ(p.mesh.vertex_count(), mesh.vertex_count());
   EXPECT_TRUE(source_unchanged(p));
   mesh.positions[0].x() += 0.5f;
-  write_mesh(mesh, dir / "ball.ply");
+  io::write_mesh(mesh, dir / "ball.ply");
   EXPECT_FALSE(source_unchanged(p));
   EXPECT_NE(new_project(dir / "ball.ply").id, p.id);
 }

@@ -18,7 +18,7 @@ namespace {
 class ReplayProject : public ::testing::Test {
  protected:
   void SetUp() override {
-    write_mesh(test::script_mesh(), dir_ / "ball.ply");
+    io::write_mesh(test::script_mesh(), dir_ / "ball.ply");
     test::write_bytes(dir_ / "brush.json", paint::brush_to_json(test::script_brush(1)));
     std::vector<tracking::PoseSample> samples;
     for (int i = 0; i < 30; ++i) {
@@ -51,8 +51,8 @@ TEST_F(ReplayProject, MakesSavesAndSetsAsideAnInterruptedRun) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("new project"), std::string::npos) << r.out;
   const Mesh painted = load_project(project()).mesh;
-  EXPECT_NE(painted.colors, read_mesh(dir_ / "ball.ply").colors);
-  EXPECT_EQ(read_mesh(dir_ / "out.ply").colors, painted.colors);
+  EXPECT_NE(painted.colors, io::read_mesh(dir_ / "ball.ply").colors);
+  EXPECT_EQ(io::read_mesh(dir_ / "out.ply").colors, painted.colors);
   EXPECT_EQ(inspect_journal(project())->change_records, 0u);
 
   r = replay({"--recover"});

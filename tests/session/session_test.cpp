@@ -15,7 +15,7 @@ namespace {
 using test::identical;
 
 std::filesystem::path make_project(const scanpaint::test::TempDir& dir) {
-  write_mesh(test::script_mesh(), dir / "ball.ply");
+  io::write_mesh(test::script_mesh(), dir / "ball.ply");
   Session::create(dir / "ball.ply", dir / "ball.scanpaint", test::fast_session_options());
   return dir / "ball.scanpaint";
 }

@@ -39,7 +39,7 @@ TEST(TexturedSession, ProjectKeepsUvsSeamsAndTexturesBitForBit) {
 TEST(TexturedSession, NewProjectReadsTheImagesBesideTheMesh) {
   scanpaint::test::TempDir dir;
   const Mesh cube = scanpaint::test::textured_cube();
-  write_mesh(cube, dir / "cube.obj");
+  io::write_mesh(cube, dir / "cube.obj");
   const Project p = new_project(dir / "cube.obj");
   ASSERT_EQ(p.mesh.textures.size(), 2u);
   EXPECT_TRUE(p.mesh.textures[1].texels == cube.textures[1].texels);

@@ -13,7 +13,7 @@
 #include "io/mesh_io.h"
 #include "support/test_meshes.h"
 
-namespace scanpaint {
+namespace scanpaint::spatial {
 namespace {
 
 // Independent of spatial/triangle_distance.h: project onto the plane, accept the projection when its
@@ -98,7 +98,7 @@ Mesh random_soup(std::mt19937& rng, int triangles) {
   return m;
 }
 
-Mesh load_glmark2_bunny() { return read_mesh(test::glmark2_bunny_path()); }
+Mesh load_glmark2_bunny() { return io::read_mesh(test::glmark2_bunny_path()); }
 
 void expect_closest_matches_brute_force(const Mesh& mesh, const SurfaceQuery& query, const std::vector<Vec3f>& points,
                                         double scale) {
@@ -593,4 +593,4 @@ TEST(SurfaceQueryThreads, ConcurrentQueriesAgreeWithSequentialOnes) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::spatial

@@ -4,7 +4,7 @@
 
 #include <random>
 
-namespace scanpaint {
+namespace scanpaint::spatial {
 namespace {
 
 // Dense sampling of the triangle is the independent truth: the true minimum is never above the sampled one,
@@ -65,4 +65,4 @@ TEST(TriangleDistance, VertexEdgeAndFaceRegions) {
 }
 
 }  // namespace
-}  // namespace scanpaint
+}  // namespace scanpaint::spatial

@@ -39,7 +39,7 @@ std::shared_ptr<const paint::ColorSource> noise_source() {
 }
 
 std::shared_ptr<const paint::ColorSource> image_source() {
-  auto image = std::make_shared<ImageRgba8>();
+  auto image = std::make_shared<io::ImageRgba8>();
   image->width = 4;
   image->height = 3;
   for (int i = 0; i < 12; ++i)

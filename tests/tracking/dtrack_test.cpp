@@ -760,7 +760,7 @@ TEST(DTrackEmulator, APausedSenderStallsTheSourceWhichRecovers) {
 // surface), mapped through the truth file it wrote (room millimetres -> mesh), lie on the ball.
 TEST(DTrackEmulator, TheEmulateCommandSendsAScanThatItsTruthPutsOnTheMesh) {
   scanpaint::test::TempDir dir;
-  write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
+  io::write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
   DTrackConfig receiver = loopback_config();
   receiver.stylus_kind = DTrackStylusKind::flystick;
   receiver.stylus_id = 1;

@@ -74,7 +74,7 @@ class Child {
 
 TEST(TrackingCli, EmulateThenRecordThenCalibrateTip) {
   scanpaint::test::TempDir dir;
-  write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
+  io::write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
   const auto link = dir / "fastrak";
   Child emulator({scanpaint::test::cli_path(),
                   "emulate",
@@ -203,7 +203,7 @@ TEST(TrackingCli, RecordRefusesBadSourcesAndWritesNothingWithoutSamples) {
 
 TEST(TrackingCli, RecordTheVirtualFastrakWithItsObjectSensor) {
   scanpaint::test::TempDir dir;
-  write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
+  io::write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
   const auto link = dir / "fastrak";
   Child emulator({scanpaint::test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(), "--link",
                   link.string(), "--reference-sensor", "--rate", "240", "--baud", "0", "--duration", "60"});
@@ -228,7 +228,7 @@ TEST(TrackingCli, RecordTheVirtualFastrakWithItsObjectSensor) {
 // picks, `record --source vrpn:...` connects straight to it (tcp://) and writes both stations and the button.
 TEST(TrackingCli, RecordTheEmulatedVrpnServer) {
   scanpaint::test::TempDir dir;
-  write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
+  io::write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
   {
     std::ofstream strokes(dir / "strokes.csv");
     strokes << "stroke,x,y,z\n1,0,0,1\n1,0.3,0,0.95\n";
@@ -262,7 +262,7 @@ TEST(TrackingCli, RecordTheEmulatedVrpnServer) {
 // `record --source openxr?...` reads it through the Khronos loader (XR_RUNTIME_JSON) into POSES.csv.
 TEST(TrackingCli, RecordTheMxInkThroughTheEmulatedOpenXrRuntime) {
   scanpaint::test::TempDir dir;
-  write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
+  io::write_mesh(scanpaint::test::icosphere(2), dir / "ball.ply");
   {
     std::ofstream strokes(dir / "strokes.csv");
     strokes << "stroke,x,y,z\n1,0,0,1\n1,0.3,0,0.95\n";
@@ -341,7 +341,7 @@ TEST(TrackingCli, CalibrateTipErrorsNameTheFileAndLine) {
 
 TEST(TrackingCli, EmulateRejectsBadArgumentsWithoutLeavingALink) {
   scanpaint::test::TempDir dir;
-  write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
+  io::write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
   const auto link = dir / "fastrak";
   const auto bad_fault = scanpaint::test::run({scanpaint::test::cli_path(), "emulate", "fastrak", "--object", (dir / "ball.ply").string(),
                                     "--link", link.string(), "--faults", "sparks=1"});
@@ -363,7 +363,7 @@ TEST(TrackingCli, EmulateRejectsBadArgumentsWithoutLeavingALink) {
 // failed later with a message that did not name the option.
 TEST(TrackingCli, EmulateRefusesOutOfRangeOptionsByName) {
   scanpaint::test::TempDir dir;
-  write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
+  io::write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
   const auto link = dir / "fastrak";
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"--rate", "0"},      {"--rate", "nan"},    {"--duration", "0"},
@@ -380,7 +380,7 @@ TEST(TrackingCli, EmulateRefusesOutOfRangeOptionsByName) {
 
 TEST(TrackingCli, EmulateUnknownDeviceListsTheKnownOnes) {
   scanpaint::test::TempDir dir;
-  write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
+  io::write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
   const auto unknown = scanpaint::test::run({scanpaint::test::cli_path(), "emulate", "polaris", "--object", (dir / "ball.ply").string(),
                                   "--link", (dir / "link").string()});
   EXPECT_EQ(unknown.exit_code, 1) << unknown.err;
@@ -393,7 +393,7 @@ TEST(TrackingCli, EmulateUnknownDeviceListsTheKnownOnes) {
 
 TEST(TrackingCli, EmulateExitsWhenTheScriptIsDone) {
   scanpaint::test::TempDir dir;
-  write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
+  io::write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
   {
     std::ofstream strokes(dir / "strokes.csv");
     strokes << "stroke,x,y,z\n1,0,0,1\n1,0.2,0,0.98\n2,1,0,0\n2,0.98,0.2,0\n";

@@ -911,7 +911,7 @@ TEST(VrpnFuzzSeeds, TheCommittedSeedsAreTheEncodersOutput) {
 
 TEST(VrpnCli, EmulateVrpnServesTheStrokesAndWritesTheTruthInMetres) {
   scanpaint::test::TempDir dir;
-  write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
+  io::write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
   {
     std::ofstream strokes(dir / "strokes.csv");
     strokes << "stroke,x,y,z\n1,0,0,1\n1,0.2,0,0.98\n";
@@ -983,7 +983,7 @@ TEST(VrpnCli, EmulateListsVrpnAmongTheDevices) {
   EXPECT_EQ(none.exit_code, 1);
   EXPECT_THAT(none.err, HasSubstr("vrpn"));
   scanpaint::test::TempDir dir;
-  write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
+  io::write_mesh(scanpaint::test::icosphere(1), dir / "ball.ply");
   const auto bad = scanpaint::test::run({scanpaint::test::cli_path(), "emulate", "vrpn", "--object", (dir / "ball.ply").string(),
                                           "--port", "0", "--faults", "garbage=2", "--duration", "1"});
   EXPECT_EQ(bad.exit_code, 1);

@@ -36,7 +36,7 @@ TEST(MeshFromVolumeCli, NrrdBallToPly) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("closed: yes"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("genus: 0"), std::string::npos) << r.out;
-  const Mesh mesh = read_mesh(dir / "ball.ply");
+  const Mesh mesh = io::read_mesh(dir / "ball.ply");
   const SurfaceSummary s = summarize_surface(mesh);
   EXPECT_TRUE(s.closed);
   EXPECT_EQ(s.genus, 0);
