@@ -11,6 +11,7 @@ scanpaint_add_library(render
   SOURCES
     camera.cpp
     gl_renderer.cpp
+    gpu_layout.cpp
     headless_context.cpp
     image.cpp
     lazy_redraw.cpp

@@ -9,6 +9,7 @@
 
 #include "core/errors.h"
 #include "render/gl_error.h"
+#include "render/gpu_layout.h"
 #include "render/lazy_redraw.h"
 #include "render/null_renderer.h"
 
@@ -24,18 +25,28 @@ layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec4 a_color;
 layout(location = 3) in vec2 a_material;
+layout(location = 4) in vec2 a_uv;
 uniform mat4 u_model_view;
 uniform mat4 u_projection;
 uniform float u_ambient;
 uniform int u_flat;
 uniform vec4 u_flat_color;
+uniform int u_textured;
 out vec4 v_color;
+// A textured mesh: the vertex colour, the light (diffuse factor) and the specular term go to the fragments
+// apart, which multiply the texture by the first two and add the third.
+out vec2 v_uv;
+out float v_light;
+out vec3 v_specular;
 // A lazy frame redraws triangles over the kept frame and must rasterise them exactly as the full frame did.
 invariant gl_Position;
 const vec3 kLight = normalize(vec3(0.3, 0.45, 1.0));
 void main() {
   vec4 eye_position = u_model_view * vec4(a_position, 1.0);
   gl_Position = u_projection * eye_position;
+  v_uv = a_uv;
+  v_light = 1.0;
+  v_specular = vec3(0.0);
   if (u_flat != 0) { v_color = u_flat_color; return; }
   vec3 to_eye = normalize(-eye_position.xyz);
   vec3 n = mat3(u_model_view) * a_normal;
@@ -47,6 +58,12 @@ void main() {
   vec3 halfway = normalize(kLight + to_eye);
   float exponent = max(1.0, a_material.y * 255.0);
   float specular = diffuse > 0.0 ? a_material.x * pow(max(dot(n, halfway), 0.0), exponent) : 0.0;
+  if (u_textured != 0) {
+    v_color = a_color;
+    v_light = u_ambient + (1.0 - u_ambient) * diffuse;
+    v_specular = vec3(specular);
+    return;
+  }
   v_color = vec4(a_color.rgb * (u_ambient + (1.0 - u_ambient) * diffuse) + vec3(specular), a_color.a);
 }
 )";
@@ -58,23 +75,37 @@ void main() { frag_color = v_color; }
 )";
 
 // The mesh's fragments. Into the kept framebuffer (u_pass 1) each pixel also records the triangle that won it
-// (face index + 1, 0 for the background). A lazy pass (u_pass 2) draws a subset of the faces, whose indices
-// come from u_face_ids, and writes only the pixels its triangle won in the kept frame: with the same depth,
-// LEQUAL alone would let a touched triangle take a pixel an untouched one won on a depth tie.
+// (face index in drawing order + 1, 0 for the background). A lazy pass (u_pass 2) draws a subset of the
+// faces, whose indices come from u_face_ids, and writes only the pixels its triangle won in the kept frame:
+// with the same depth, LEQUAL alone would let a touched triangle take a pixel an untouched one won on a
+// depth tie. A textured mesh is drawn one texture at a time; u_id_base is the first face of each draw call
+// (gl_PrimitiveID starts at 0 in each). The texture's t runs up from the image's last row: Texture rows are
+// stored top first, and v = 1 is the top.
 constexpr const char* kMeshFragmentShader = R"(#version 330 core
 in vec4 v_color;
+in vec2 v_uv;
+in float v_light;
+in vec3 v_specular;
 uniform int u_pass;
+uniform int u_id_base;
+uniform int u_textured;
 uniform usamplerBuffer u_face_ids;
 uniform usampler2D u_kept_ids;
+uniform sampler2D u_texture;
 layout(location = 0) out vec4 frag_color;
 layout(location = 1) out uint frag_id;
 void main() {
-  uint id = uint(gl_PrimitiveID);
+  uint id = uint(u_id_base + gl_PrimitiveID);
   if (u_pass == 2) {
-    id = texelFetch(u_face_ids, gl_PrimitiveID).r;
+    id = texelFetch(u_face_ids, u_id_base + gl_PrimitiveID).r;
     if (texelFetch(u_kept_ids, ivec2(gl_FragCoord.xy), 0).r != id + 1u) discard;
   }
-  frag_color = v_color;
+  if (u_textured != 0) {
+    vec3 texel = texture(u_texture, vec2(v_uv.x, 1.0 - v_uv.y)).rgb;
+    frag_color = vec4(texel * v_color.rgb * v_light + v_specular, v_color.a);
+  } else {
+    frag_color = v_color;
+  }
   frag_id = id + 1u;
 }
 )";
@@ -153,9 +184,16 @@ struct GlRenderer::Impl {
   UploadCounters counters;
   GLuint mesh_program = 0, overlay_program = 0;
   GLint u_model_view = -1, u_projection = -1, u_ambient = -1, u_flat = -1, u_flat_color = -1;
-  GLint u_overlay_mvp = -1;
+  GLint u_overlay_mvp = -1, u_textured = -1, u_id_base = -1;
   GLuint mesh_vao = 0, overlay_vao = 0;
   GLuint position_buffer = 0, normal_buffer = 0, color_buffer = 0, material_buffer = 0, index_buffer = 0;
+  // A textured mesh: its UVs (one per GPU vertex), its layout (split seam vertices, faces by texture), one
+  // GL texture per mesh texture and their sizes; lazy frames' touched faces in drawing order.
+  GLuint uv_buffer = 0;
+  GpuMeshLayout layout;
+  std::vector<GLuint> textures;
+  std::vector<std::pair<int, int>> texture_sizes;
+  std::vector<std::uint32_t> lazy_faces, lazy_indices;
   GLuint overlay_buffer = 0;
   std::size_t overlay_capacity = 0;
   std::size_t vertex_count = 0;
@@ -275,6 +313,39 @@ struct GlRenderer::Impl {
     counters.mesh_bytes += static_cast<std::uint64_t>(size);
     ++counters.range_uploads;
   }
+
+  // Sends the seam copies `copies` (GPU vertices past the mesh's, gpu_layout.h) of one attribute, each the
+  // value of its mesh vertex.
+  template <typename T>
+  void copies_data(GLuint buffer, const std::vector<T>& source, T fallback, std::size_t bytes_per_vertex,
+                   VertexRange copies) {
+    std::vector<T> values(copies.count, fallback);
+    if (!source.empty())
+      for (std::uint32_t i = 0; i < copies.count; ++i)
+        values[i] = source[layout.extra_vertex[copies.first - layout.mesh_vertices + i]];
+    glBindBuffer(GL_ARRAY_BUFFER, buffer);
+    const GLintptr offset = static_cast<GLintptr>(copies.first) * static_cast<GLintptr>(bytes_per_vertex);
+    const GLsizeiptr size = static_cast<GLsizeiptr>(copies.count) * static_cast<GLsizeiptr>(bytes_per_vertex);
+    glBufferSubData(GL_ARRAY_BUFFER, offset, size, values.data());
+    counters.mesh_bytes += static_cast<std::uint64_t>(size);
+    ++counters.range_uploads;
+  }
+
+  // One value per GPU vertex of the textured layout: the mesh's (or the fallback) and then each copy's.
+  template <typename T>
+  std::vector<T> expanded(const std::vector<T>& source, T fallback) const {
+    std::vector<T> out(layout.gpu_vertex_count(), fallback);
+    if (source.empty()) return out;
+    std::copy(source.begin(), source.end(), out.begin());
+    for (std::size_t e = 0; e < layout.extra_count(); ++e) out[layout.mesh_vertices + e] = source[layout.extra_vertex[e]];
+    return out;
+  }
+
+  void delete_textures() {
+    if (!textures.empty()) glDeleteTextures(static_cast<GLsizei>(textures.size()), textures.data());
+    textures.clear();
+    texture_sizes.clear();
+  }
 };
 
 GlRenderer::GlRenderer(GlRendererOptions options) : impl_(std::make_unique<Impl>()) {
@@ -292,9 +363,12 @@ GlRenderer::GlRenderer(GlRendererOptions options) : impl_(std::make_unique<Impl>
   g.u_flat_color = glGetUniformLocation(g.mesh_program, "u_flat_color");
   g.u_overlay_mvp = glGetUniformLocation(g.overlay_program, "u_model_view_projection");
   g.u_pass = glGetUniformLocation(g.mesh_program, "u_pass");
+  g.u_textured = glGetUniformLocation(g.mesh_program, "u_textured");
+  g.u_id_base = glGetUniformLocation(g.mesh_program, "u_id_base");
   glUseProgram(g.mesh_program);
   glUniform1i(glGetUniformLocation(g.mesh_program, "u_face_ids"), 0);
   glUniform1i(glGetUniformLocation(g.mesh_program, "u_kept_ids"), 1);
+  glUniform1i(glGetUniformLocation(g.mesh_program, "u_texture"), 2);
   glUseProgram(0);
   glGenBuffers(1, &g.lazy_index_buffer);
   glGenBuffers(1, &g.face_id_buffer);
@@ -312,6 +386,7 @@ GlRenderer::GlRenderer(GlRendererOptions options) : impl_(std::make_unique<Impl>
   glGenBuffers(1, &g.color_buffer);
   glGenBuffers(1, &g.material_buffer);
   glGenBuffers(1, &g.index_buffer);
+  glGenBuffers(1, &g.uv_buffer);
   glBindVertexArray(g.mesh_vao);
   glBindBuffer(GL_ARRAY_BUFFER, g.position_buffer);
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, kPositionBytes, nullptr);
@@ -325,6 +400,9 @@ GlRenderer::GlRenderer(GlRendererOptions options) : impl_(std::make_unique<Impl>
   glBindBuffer(GL_ARRAY_BUFFER, g.material_buffer);
   glVertexAttribPointer(3, 2, GL_UNSIGNED_BYTE, GL_TRUE, kMaterialBytes, nullptr);
   glEnableVertexAttribArray(3);
+  // UVs: enabled only while a textured mesh is uploaded.
+  glBindBuffer(GL_ARRAY_BUFFER, g.uv_buffer);
+  glVertexAttribPointer(4, 2, GL_FLOAT, GL_FALSE, kUvBytes, nullptr);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.index_buffer);
   glBindVertexArray(0);
 
@@ -347,6 +425,8 @@ GlRenderer::~GlRenderer() {
   const GLuint buffers[] = {g.position_buffer, g.normal_buffer, g.color_buffer,
                             g.material_buffer, g.index_buffer,  g.overlay_buffer};
   glDeleteBuffers(6, buffers);
+  glDeleteBuffers(1, &g.uv_buffer);
+  g.delete_textures();
   glDeleteBuffers(1, &g.lazy_index_buffer);
   glDeleteBuffers(1, &g.face_id_buffer);
   glDeleteTextures(1, &g.face_id_texture);
@@ -365,40 +445,93 @@ GlRenderer::~GlRenderer() {
 void GlRenderer::upload_mesh(const Mesh& mesh) {
   Impl& g = *impl_;
   mesh.validate();
-  const std::size_t n = mesh.vertex_count();
+  GpuMeshLayout layout = build_gpu_layout(mesh);
+  if (layout.textured) {
+    // Refused before anything is sent: a texture this GPU cannot hold.
+    GLint max_size = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
+    for (std::size_t t = 0; t < mesh.textures.size(); ++t) {
+      const Texture& texture = mesh.textures[t];
+      if (texture.width > max_size || texture.height > max_size)
+        throw InvalidInput("texture " + std::to_string(t) + " (" + texture.name + ") is " +
+                           std::to_string(texture.width) + "x" + std::to_string(texture.height) +
+                           ", larger than this GPU's limit of " + std::to_string(max_size) + " texels a side");
+    }
+  }
+  g.layout = std::move(layout);
+  const bool textured = g.layout.textured;
+  const std::size_t n = textured ? g.layout.gpu_vertex_count() : mesh.vertex_count();
   auto full = [&](GLuint buffer, std::size_t bytes_per_vertex, const void* data) {
     glBindBuffer(GL_ARRAY_BUFFER, buffer);
     glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n * bytes_per_vertex), data, GL_DYNAMIC_DRAW);
   };
-  full(g.position_buffer, kPositionBytes, mesh.positions.data());
-  if (mesh.has_normals()) {
-    full(g.normal_buffer, kNormalBytes, mesh.normals.data());
+  if (textured) {
+    full(g.position_buffer, kPositionBytes, g.expanded(mesh.positions, Vec3f(Vec3f::Zero())).data());
+    full(g.normal_buffer, kNormalBytes, g.expanded(mesh.normals, Vec3f(Vec3f::Zero())).data());
+    full(g.color_buffer, kColorBytes, g.expanded(mesh.colors, kDefaultColor).data());
+    full(g.material_buffer, kMaterialBytes, g.expanded(mesh.materials, kDefaultMaterial).data());
+    full(g.uv_buffer, kUvBytes, g.layout.uvs.data());
   } else {
-    const std::vector<Vec3f> zero(n, Vec3f::Zero());
-    full(g.normal_buffer, kNormalBytes, zero.data());
-  }
-  if (mesh.has_colors()) {
-    full(g.color_buffer, kColorBytes, mesh.colors.data());
-  } else {
-    const std::vector<Rgba8> white(n, kDefaultColor);
-    full(g.color_buffer, kColorBytes, white.data());
-  }
-  if (mesh.has_materials()) {
-    full(g.material_buffer, kMaterialBytes, mesh.materials.data());
-  } else {
-    const std::vector<Material> defaults(n, kDefaultMaterial);
-    full(g.material_buffer, kMaterialBytes, defaults.data());
+    full(g.position_buffer, kPositionBytes, mesh.positions.data());
+    if (mesh.has_normals()) {
+      full(g.normal_buffer, kNormalBytes, mesh.normals.data());
+    } else {
+      const std::vector<Vec3f> zero(n, Vec3f::Zero());
+      full(g.normal_buffer, kNormalBytes, zero.data());
+    }
+    if (mesh.has_colors()) {
+      full(g.color_buffer, kColorBytes, mesh.colors.data());
+    } else {
+      const std::vector<Rgba8> white(n, kDefaultColor);
+      full(g.color_buffer, kColorBytes, white.data());
+    }
+    if (mesh.has_materials()) {
+      full(g.material_buffer, kMaterialBytes, mesh.materials.data());
+    } else {
+      const std::vector<Material> defaults(n, kDefaultMaterial);
+      full(g.material_buffer, kMaterialBytes, defaults.data());
+    }
   }
   glBindVertexArray(g.mesh_vao);
+  if (textured) {
+    glEnableVertexAttribArray(4);
+  } else {
+    glDisableVertexAttribArray(4);
+  }
   glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.face_count() * kIndexBytesPerTriangle),
-               mesh.triangles.data(), GL_DYNAMIC_DRAW);
+               textured ? g.layout.triangles.data() : mesh.triangles.data(), GL_DYNAMIC_DRAW);
   glBindVertexArray(0);
+
+  // The textures, whole: bilinear, wrapping (as OBJ and glTF define UVs outside [0, 1]), no mipmaps (texel
+  // paint updates rectangles of level 0 only).
+  g.delete_textures();
+  if (textured) {
+    g.textures.resize(mesh.textures.size());
+    glGenTextures(static_cast<GLsizei>(g.textures.size()), g.textures.data());
+    glActiveTexture(GL_TEXTURE2);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    for (std::size_t t = 0; t < mesh.textures.size(); ++t) {
+      const Texture& texture = mesh.textures[t];
+      glBindTexture(GL_TEXTURE_2D, g.textures[t]);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+      glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, texture.width, texture.height, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                   texture.texels.empty() ? nullptr : texture.texels.data());
+      g.texture_sizes.emplace_back(texture.width, texture.height);
+    }
+    glBindTexture(GL_TEXTURE_2D, 0);
+    glActiveTexture(GL_TEXTURE0);
+  }
   check_gl("uploading the mesh");
-  g.vertex_count = n;
+  g.vertex_count = mesh.vertex_count();
   g.index_count = 3 * mesh.face_count();
   g.uploaded = true;
   if (g.options.lazy_redraw) g.lazy.mesh_uploaded(mesh);
-  g.counters.mesh_bytes += full_upload_bytes(mesh);
+  g.counters.mesh_bytes += full_upload_bytes(mesh, g.layout);
+  g.counters.texture_bytes += full_texture_bytes(mesh);
   ++g.counters.full_uploads;
 }
 
@@ -408,17 +541,56 @@ void GlRenderer::upload_ranges(const Mesh& mesh, std::span<const VertexRange> ra
   check_ranges(mesh, g.vertex_count, ranges);
   for (const VertexRange& r : ranges) {
     if (r.count == 0) continue;
-    if (attributes & attribute::kPositions)
+    // A textured mesh's seam copies of these vertices (one more contiguous range, gpu_layout.h).
+    const VertexRange copies = g.layout.copies_of(r);
+    if (attributes & attribute::kPositions) {
       g.sub_data(g.position_buffer, mesh.positions, Vec3f(Vec3f::Zero()), kPositionBytes, r.first, r.count);
-    if (attributes & attribute::kNormals)
+      if (copies.count) g.copies_data(g.position_buffer, mesh.positions, Vec3f(Vec3f::Zero()), kPositionBytes, copies);
+    }
+    if (attributes & attribute::kNormals) {
       g.sub_data(g.normal_buffer, mesh.normals, Vec3f(Vec3f::Zero()), kNormalBytes, r.first, r.count);
-    if (attributes & attribute::kColors)
+      if (copies.count) g.copies_data(g.normal_buffer, mesh.normals, Vec3f(Vec3f::Zero()), kNormalBytes, copies);
+    }
+    if (attributes & attribute::kColors) {
       g.sub_data(g.color_buffer, mesh.colors, kDefaultColor, kColorBytes, r.first, r.count);
-    if (attributes & attribute::kMaterials)
+      if (copies.count) g.copies_data(g.color_buffer, mesh.colors, kDefaultColor, kColorBytes, copies);
+    }
+    if (attributes & attribute::kMaterials) {
       g.sub_data(g.material_buffer, mesh.materials, kDefaultMaterial, kMaterialBytes, r.first, r.count);
+      if (copies.count) g.copies_data(g.material_buffer, mesh.materials, kDefaultMaterial, kMaterialBytes, copies);
+    }
   }
   check_gl("uploading changed vertex ranges");
   if (g.options.lazy_redraw) g.lazy.ranges_uploaded(mesh, ranges, attributes);
+}
+
+void GlRenderer::upload_texels(const Mesh& mesh, std::uint32_t texture, std::span<const TexelRect> rects) {
+  Impl& g = *impl_;
+  if (!g.uploaded) throw InvalidInput("texel upload before the mesh was uploaded");
+  check_texel_rects(mesh, texture, g.texture_sizes, rects);
+  const Texture& t = mesh.textures[texture];
+  glActiveTexture(GL_TEXTURE2);
+  glBindTexture(GL_TEXTURE_2D, g.textures[texture]);
+  // Each rectangle straight from the texture's rows: the row length is the texture's width.
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  glPixelStorei(GL_UNPACK_ROW_LENGTH, t.width);
+  bool any = false;
+  for (const TexelRect& r : rects) {
+    if (r.width == 0 || r.height == 0) continue;
+    glPixelStorei(GL_UNPACK_SKIP_PIXELS, r.x);
+    glPixelStorei(GL_UNPACK_SKIP_ROWS, r.y);
+    glTexSubImage2D(GL_TEXTURE_2D, 0, r.x, r.y, r.width, r.height, GL_RGBA, GL_UNSIGNED_BYTE, t.texels.data());
+    g.counters.texture_bytes += static_cast<std::uint64_t>(r.width) * static_cast<std::uint64_t>(r.height) * sizeof(Rgba8);
+    ++g.counters.texel_rects;
+    any = true;
+  }
+  glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+  glPixelStorei(GL_UNPACK_SKIP_PIXELS, 0);
+  glPixelStorei(GL_UNPACK_SKIP_ROWS, 0);
+  glBindTexture(GL_TEXTURE_2D, 0);
+  glActiveTexture(GL_TEXTURE0);
+  check_gl("uploading changed texels");
+  if (any && g.options.lazy_redraw) g.lazy.texels_uploaded();
 }
 
 void GlRenderer::draw(const FrameDesc& frame, const Overlay& overlay) {
@@ -467,24 +639,65 @@ void GlRenderer::draw(const FrameDesc& frame, const Overlay& overlay) {
     glUniformMatrix4fv(g.u_projection, 1, GL_FALSE, frame.projection.data());
     glUniform1f(g.u_ambient, frame.ambient);
     glUniform1i(g.u_flat, 0);
+    const bool textured = g.layout.textured;
+    glUniform1i(g.u_textured, textured ? 1 : 0);
+    glUniform1i(g.u_id_base, 0);
     glBindVertexArray(g.mesh_vao);
     glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+    // Draws faces [first, first + count) of the bound index buffer with texture `texture` (textured meshes);
+    // their ids in the face id buffer or the kept frame start at first.
+    const auto draw_faces = [&](std::size_t first, std::size_t count, std::uint32_t texture) {
+      if (count == 0) return;
+      if (textured) {
+        glActiveTexture(GL_TEXTURE2);
+        glBindTexture(GL_TEXTURE_2D, g.textures[texture]);
+        glActiveTexture(GL_TEXTURE0);
+      }
+      glUniform1i(g.u_id_base, static_cast<GLint>(first));
+      glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(3 * count), GL_UNSIGNED_INT,
+                     reinterpret_cast<const void*>(first * kIndexBytesPerTriangle));
+    };
     if (lazy) {
       // The touched faces over the kept frame; the kept depth is the full frame's, so it is not written.
       glUniform1i(g.u_pass, 2);
-      Impl::stream(GL_ELEMENT_ARRAY_BUFFER, g.lazy_index_buffer, g.lazy_index_capacity, plan.indices.data(),
-                   plan.indices.size_bytes());
-      const std::size_t id_bytes = plan.faces.size_bytes();
+      std::span<const std::uint32_t> ids = plan.faces, indices = plan.indices;
+      if (textured) {
+        // In drawing order (so by texture), with the layout's split vertices.
+        g.lazy_faces.clear();
+        for (const std::uint32_t f : plan.faces) g.lazy_faces.push_back(g.layout.position[f]);
+        std::sort(g.lazy_faces.begin(), g.lazy_faces.end());
+        g.lazy_indices.clear();
+        for (const std::uint32_t i : g.lazy_faces) {
+          const Triangle& t = g.layout.triangles[i];
+          g.lazy_indices.insert(g.lazy_indices.end(), {t[0], t[1], t[2]});
+        }
+        ids = g.lazy_faces;
+        indices = g.lazy_indices;
+      }
+      Impl::stream(GL_ELEMENT_ARRAY_BUFFER, g.lazy_index_buffer, g.lazy_index_capacity, indices.data(),
+                   indices.size_bytes());
+      const std::size_t id_bytes = ids.size_bytes();
       const std::size_t id_capacity = g.face_id_capacity;
-      Impl::stream(GL_TEXTURE_BUFFER, g.face_id_buffer, g.face_id_capacity, plan.faces.data(), id_bytes);
+      Impl::stream(GL_TEXTURE_BUFFER, g.face_id_buffer, g.face_id_capacity, ids.data(), id_bytes);
       glActiveTexture(GL_TEXTURE0);
       glBindTexture(GL_TEXTURE_BUFFER, g.face_id_texture);
       if (g.face_id_capacity != id_capacity) glTexBuffer(GL_TEXTURE_BUFFER, GL_R32UI, g.face_id_buffer);
       glActiveTexture(GL_TEXTURE1);
       glBindTexture(GL_TEXTURE_2D, g.kept_ids);
+      glActiveTexture(GL_TEXTURE0);
       glDepthMask(GL_FALSE);
-      glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(plan.indices.size()), GL_UNSIGNED_INT, nullptr);
+      if (textured) {
+        for (const GpuMeshLayout::Group& group : g.layout.groups) {
+          const auto begin = std::lower_bound(g.lazy_faces.begin(), g.lazy_faces.end(), group.first_face);
+          const auto end = std::lower_bound(begin, g.lazy_faces.end(), group.first_face + group.face_count);
+          draw_faces(static_cast<std::size_t>(begin - g.lazy_faces.begin()), static_cast<std::size_t>(end - begin),
+                     group.texture);
+        }
+      } else {
+        draw_faces(0, plan.faces.size(), 0);
+      }
       glDepthMask(GL_TRUE);
+      glActiveTexture(GL_TEXTURE1);
       glBindTexture(GL_TEXTURE_2D, 0);
       glActiveTexture(GL_TEXTURE0);
       glBindTexture(GL_TEXTURE_BUFFER, 0);
@@ -497,16 +710,27 @@ void GlRenderer::draw(const FrameDesc& frame, const Overlay& overlay) {
         glEnable(GL_POLYGON_OFFSET_FILL);
         glPolygonOffset(1.0f, 1.0f);
       }
-      glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(g.index_count), GL_UNSIGNED_INT, nullptr);
+      if (textured) {
+        for (const GpuMeshLayout::Group& group : g.layout.groups) draw_faces(group.first_face, group.face_count, group.texture);
+      } else {
+        draw_faces(0, g.index_count / 3, 0);
+      }
       triangles = g.index_count / 3;
       if (frame.wireframe) {
         glDisable(GL_POLYGON_OFFSET_FILL);
+        glUniform1i(g.u_textured, 0);
+        glUniform1i(g.u_id_base, 0);
         glUniform1i(g.u_flat, 1);
         set_color_uniform(g.u_flat_color, frame.wireframe_color);
         glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
         glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(g.index_count), GL_UNSIGNED_INT, nullptr);
         glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
       }
+    }
+    if (textured) {
+      glActiveTexture(GL_TEXTURE2);
+      glBindTexture(GL_TEXTURE_2D, 0);
+      glActiveTexture(GL_TEXTURE0);
     }
     glBindVertexArray(0);
   }

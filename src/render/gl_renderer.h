@@ -4,7 +4,10 @@
 // exponent = max(1, shininess)), and interpolated across triangles. The light is a directional headlight.
 //
 // Each attribute has its own buffer, so painting colour sends four bytes per touched vertex and nothing
-// else. Needs a current GL 3.3 core context (a GLFW window or HeadlessContext) for its whole life.
+// else. A textured mesh (renderer.h) is laid out with one GPU vertex per distinct (position, UV) pair
+// (render/gpu_layout.h; a partial upload reaches every copy) and drawn one texture at a time; the texture
+// is sampled per pixel (bilinear, wrapping, no mipmaps) and multiplied by the interpolated vertex colour and
+// light, plus the interpolated specular term. Needs a current GL 3.3 core context (a GLFW window or HeadlessContext) for its whole life.
 
 #include <memory>
 
@@ -30,9 +33,13 @@ class GlRenderer final : public Renderer {
   GlRenderer(const GlRenderer&) = delete;
   GlRenderer& operator=(const GlRenderer&) = delete;
 
-  //! Throws InvalidInput for an invalid mesh, GlError if GL runs out of memory.
+  //! Throws InvalidInput for an invalid mesh or a texture larger than GL_MAX_TEXTURE_SIZE (before sending
+  //! anything), GlError if GL runs out of memory.
   void upload_mesh(const Mesh& mesh) override;
   void upload_ranges(const Mesh& mesh, std::span<const VertexRange> ranges, std::uint32_t attributes) override;
+  //! glTexSubImage2D per rectangle, straight from the texture's rows (GL_UNPACK_ROW_LENGTH, SKIP_PIXELS,
+  //! SKIP_ROWS); the next frame is drawn in full.
+  void upload_texels(const Mesh& mesh, std::uint32_t texture, std::span<const TexelRect> rects) override;
   //! Throws InvalidInput for a non-positive size, GlError on a GL error.
   void draw(const FrameDesc& frame, const Overlay& overlay) override;
   //! Reads the framebuffer drawn last (the back buffer of a window before it is swapped).

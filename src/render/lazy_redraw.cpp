@@ -11,6 +11,7 @@ const char* to_string(FullReason reason) {
     case FullReason::frame_changed: return "camera or view changed";
     case FullReason::geometry: return "geometry changed";
     case FullReason::too_many_touched: return "too many triangles touched";
+    case FullReason::texture: return "texture changed";
     case FullReason::not_lazy_state: return "wireframe or no mesh";
     case FullReason::disabled: return "lazy redraw off";
   }
@@ -91,6 +92,8 @@ RedrawPlan LazyRedraw::plan(const FrameDesc& frame) {
     p.reason = FullReason::geometry;
   } else if (!same_frame(frame, kept_frame_)) {
     p.reason = FullReason::frame_changed;
+  } else if (texture_changed_) {
+    p.reason = FullReason::texture;
   } else if (too_many_) {
     p.reason = FullReason::too_many_touched;
   } else {
@@ -114,6 +117,7 @@ void LazyRedraw::frame_drawn(const FrameDesc& frame, bool kept) {
   kept_ = kept;
   kept_frame_ = frame;
   geometry_changed_ = false;
+  texture_changed_ = false;
   forget_touched();
 }
 

@@ -7,7 +7,7 @@
 //
 // A frame is lazy only when everything but vertex colours and materials is exactly as in the kept frame:
 // the same FrameDesc (size, matrices, background, ambient, mesh shown, no wireframe), no upload_mesh() and
-// no position or normal upload since, and at most `max_touched_fraction` of the triangles touched. Anything
+// no position or normal upload and no texel upload since, and at most `max_touched_fraction` of the triangles touched. Anything
 // else is drawn in full (and kept for the next frame).
 
 #include <cstdint>
@@ -27,6 +27,7 @@ enum class FullReason : std::uint8_t {
   frame_changed,    //!< camera, viewport size or another FrameDesc field differs from the kept frame
   geometry,         //!< upload_mesh() or positions/normals uploaded since the kept frame
   too_many_touched, //!< more triangles touched than the threshold
+  texture,          //!< texels uploaded since the kept frame (upload_texels)
   not_lazy_state,   //!< a frame that is never drawn lazily (wireframe, mesh hidden, nothing uploaded)
   disabled,         //!< lazy redraw is switched off in the renderer
 };
@@ -53,6 +54,8 @@ class LazyRedraw {
   //! The touched faces are collected here, with their vertex indices from `mesh`, so that no copy of the
   //! triangles is kept.
   void ranges_uploaded(const Mesh& mesh, std::span<const VertexRange> ranges, std::uint32_t attributes);
+  //! Texels of a texture were uploaded: the next frame is full (the faces they show are not followed).
+  void texels_uploaded() { texture_changed_ = true; }
   //! The next frame is full (e.g. the kept buffers were lost).
   void invalidate() { kept_ = false; }
 
@@ -69,6 +72,7 @@ class LazyRedraw {
   Csr vertex_faces_;
   bool kept_ = false;
   bool geometry_changed_ = false;
+  bool texture_changed_ = false;
   FrameDesc kept_frame_;
   void forget_touched();
 

@@ -37,9 +37,17 @@ void MeshSync::mark_vertices(std::span<const std::uint32_t> vertices, std::uint3
   dirty_attributes_ |= attributes;
 }
 
+void MeshSync::mark_texels(std::uint32_t texture, std::span<const TexelRect> rects) {
+  if (rects.empty()) return;
+  if (dirty_texels_.size() <= texture) dirty_texels_.resize(static_cast<std::size_t>(texture) + 1);
+  dirty_texels_[texture].insert(dirty_texels_[texture].end(), rects.begin(), rects.end());
+  texels_pending_ = true;
+}
+
 FrameUpload MeshSync::flush(Renderer& renderer, const Mesh& mesh) {
   FrameUpload result;
   const std::uint64_t before = renderer.counters().mesh_bytes;
+  const std::uint64_t texture_before = renderer.counters().texture_bytes;
   if (full_pending_) {
     renderer.upload_mesh(mesh);
     result.full = true;
@@ -52,10 +60,21 @@ FrameUpload MeshSync::flush(Renderer& renderer, const Mesh& mesh) {
     result.ranges = ranges.size();
     if (!ranges.empty()) renderer.upload_ranges(mesh, ranges, dirty_attributes_);
   }
+  if (!result.full && texels_pending_) {
+    // Textures beyond the mesh's can only be of a mesh since replaced (and then a full upload is pending).
+    for (std::size_t t = 0; t < dirty_texels_.size() && t < mesh.textures.size(); ++t) {
+      if (dirty_texels_[t].empty()) continue;
+      renderer.upload_texels(mesh, static_cast<std::uint32_t>(t), dirty_texels_[t]);
+      result.texel_rects += dirty_texels_[t].size();
+    }
+  }
+  for (std::vector<TexelRect>& rects : dirty_texels_) rects.clear();
+  texels_pending_ = false;
   full_pending_ = false;
   dirty_.clear();
   dirty_attributes_ = 0;
   result.bytes = renderer.counters().mesh_bytes - before;
+  result.texture_bytes = renderer.counters().texture_bytes - texture_before;
   return result;
 }
 

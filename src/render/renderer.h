@@ -6,6 +6,13 @@
 // The mesh lives in GPU buffers, one per attribute. upload_mesh() sends everything (on load and after a
 // topology change); upload_ranges() sends only the given vertex ranges of the given attributes, which is
 // how the painter's lazy redraw (paper §4.2) reaches the GPU. Every byte sent is counted in UploadCounters.
+//
+// Textured meshes (texture coordinates and at least one texture) are drawn textured: the colour shown is the
+// texture's (bilinear, wrapping, sampled per pixel) times the vertex colour, Gouraud-lit like untextured
+// meshes (the light and the specular term interpolated from the vertices). Vertex colours start white, so
+// an unpainted textured mesh shows its texture; vertex paint tints it (as glTF's COLOR_0 multiplies its
+// baseColorTexture); texel paint changes the texture itself and reaches the GPU through upload_texels().
+// The texture's alpha is not shown. upload_mesh() sends the textures whole.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -43,6 +50,16 @@ struct VertexRange {
   std::uint32_t count = 0;
   friend bool operator==(const VertexRange&, const VertexRange&) = default;
 };
+
+//! Texels [x, x + width) × [y, y + height) of a texture, row 0 at the top as in core's Texture (the same
+//! fields as texel::DirtyRect, without its texture index).
+struct TexelRect {
+  int x = 0, y = 0, width = 0, height = 0;
+  friend bool operator==(const TexelRect&, const TexelRect&) = default;
+};
+
+//! Bytes a GPU vertex of a textured mesh holds besides the attributes: its UV (two floats).
+inline constexpr std::size_t kUvBytes = 2 * sizeof(float);
 
 //! An unlit coloured vertex of the overlay (brush volume, stylus, sensor crosses, registration pairs).
 struct OverlayVertex {
@@ -89,7 +106,9 @@ enum class FrameKind : std::uint8_t { full, lazy };
 //! Running totals of what was sent to the GPU. The painter reads them around each frame to show bytes
 //! uploaded per frame.
 struct UploadCounters {
-  std::uint64_t mesh_bytes = 0;      //!< vertex attributes and indices, full and partial uploads
+  std::uint64_t mesh_bytes = 0;      //!< vertex attributes (UVs and seam copies included) and indices
+  std::uint64_t texture_bytes = 0;   //!< texels, whole textures by upload_mesh() and rectangles by upload_texels()
+  std::uint64_t texel_rects = 0;     //!< rectangles sent by upload_texels()
   std::uint64_t overlay_bytes = 0;   //!< overlay vertices
   std::uint64_t full_uploads = 0;    //!< upload_mesh() calls
   std::uint64_t range_uploads = 0;   //!< individual (range, attribute) buffer updates
@@ -110,6 +129,15 @@ class Renderer {
   //! Sends the named attributes of the vertices in `ranges` (each within the uploaded vertex count, else
   //! InvalidInput). The mesh must have the same vertex count as the one last uploaded.
   virtual void upload_ranges(const Mesh& mesh, std::span<const VertexRange> ranges, std::uint32_t attributes) = 0;
+  //! Sends the texels in `rects` of mesh.textures[texture] (texel painting: only the touched tiles), which
+  //! upload_mesh() sent before with the same size. Rectangles of no area are skipped. Throws InvalidInput
+  //! for a texture the GPU does not hold at that size or a rectangle outside it, and sends nothing then.
+  //! The default does nothing: for backends that draw no textures.
+  virtual void upload_texels(const Mesh& mesh, std::uint32_t texture, std::span<const TexelRect> rects) {
+    (void)mesh;
+    (void)texture;
+    (void)rects;
+  }
   //! Draws the mesh and the overlay into the current target.
   virtual void draw(const FrameDesc& frame, const Overlay& overlay) = 0;
   //! The pixels of the last frame drawn, top row first.

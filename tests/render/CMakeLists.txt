@@ -8,6 +8,7 @@ scanpaint_add_test(render
     null_renderer_test.cpp
     overlay_shapes_test.cpp
     render_cli_test.cpp
+    textured_render_test.cpp
   DEPS scanpaint::render scanpaint::io)
 if(TARGET scanpaint)
   add_dependencies(test_render scanpaint)
