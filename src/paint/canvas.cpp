@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "core/editable_topology.h"
@@ -30,6 +31,8 @@ constexpr float kVoxelsPerReach = 3.0f;
 constexpr float kOcclusionEpsilonEdges = 0.25f;
 // Below this many rays the occlusion test runs on the calling thread.
 constexpr std::size_t kParallelRays = 128;
+// Rays against the local occlusion index choose its blocks once per run of this many.
+constexpr std::size_t kRayRun = 32;
 
 bool needs_surface_query(const Brush& brush) { return brush.glue || brush.occlusion == Occlusion::visible; }
 
@@ -631,9 +634,36 @@ void Canvas::cast_occlusion_rays(const Query& query) {
   const float epsilon = kOcclusionEpsilonEdges * mean_edge_length_;
   const std::vector<Vec3f>& positions = mesh_.positions;
   const auto test = [&](std::size_t begin, std::size_t end) {
-    for (std::size_t i = begin; i < end; ++i) {
-      const InsideVertex& c = inside_[pending_[i].slot];
-      blocked_[i] = query.occluded(sweep_.tip_at(c.s), positions[c.vertex], epsilon) ? 1 : 0;
+    if constexpr (std::is_same_v<Query, spatial::LocalOcclusionIndex>) {
+      // Runs of neighbouring rays (the brush's vertices come voxel by voxel, so a run's segments fan out from
+      // the tip to a small patch) choose the local index's blocks once: each ray then tests the few blocks
+      // meeting its run's box instead of every block focused for the sample. The same blocks a ray could meet
+      // are visited in the same order, so the answers are occluded()'s.
+      std::vector<std::uint32_t> blocks(query.focused_blocks());
+      for (std::size_t start = begin; start < end; start += kRayRun) {
+        const std::size_t stop = std::min(end, start + kRayRun);
+        Aabb box;
+        for (std::size_t i = start; i < stop; ++i) {
+          const InsideVertex& c = inside_[pending_[i].slot];
+          box.extend(sweep_.tip_at(c.s));
+          box.extend(positions[c.vertex]);
+        }
+        // The part of a segment a ray tests lies in the box of its ends up to rounding: a margin far above it.
+        const float magnitude = box.min.cwiseAbs().cwiseMax(box.max.cwiseAbs()).maxCoeff();
+        const Vec3f slack = Vec3f::Constant(1e-5f * (box.diagonal() + magnitude) + 1e-30f);
+        box.min -= slack;
+        box.max += slack;
+        const std::span<const std::uint32_t> chosen(blocks.data(), query.select(box, blocks));
+        for (std::size_t i = start; i < stop; ++i) {
+          const InsideVertex& c = inside_[pending_[i].slot];
+          blocked_[i] = query.occluded(sweep_.tip_at(c.s), positions[c.vertex], epsilon, chosen) ? 1 : 0;
+        }
+      }
+    } else {
+      for (std::size_t i = begin; i < end; ++i) {
+        const InsideVertex& c = inside_[pending_[i].slot];
+        blocked_[i] = query.occluded(sweep_.tip_at(c.s), positions[c.vertex], epsilon) ? 1 : 0;
+      }
     }
   };
   if (n < kParallelRays) {

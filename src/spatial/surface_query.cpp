@@ -569,15 +569,14 @@ void SurfaceQuery::occluded_many(const Vec3f& from, std::span<const Vec3f> targe
 
 namespace {
 
-// Local occlusion blocks are small: a one-thread device (no parallel start-up per build), kept for the process.
+// The local index's blocks live on the process's default Embree device (SurfaceQuery's), kept for the process.
+// Not on a device of their own made with "threads=1": with Embree's TBB tasking such a device sets a process-wide
+// tbb::global_control of one thread whenever no other device is alive, so once a canvas with visible displacement
+// was gone every parallel loop of the program ran on one thread (test LocalOcclusionIndex.LeavesTheProcessParallelismAlone).
+// Either way Embree commits a scene inside its device's own task arena, which held both threads in the canvas
+// (its SurfaceQuery's default device came first), so the blocks' builds and refits are as before.
 RTCDevice local_occlusion_device() {
-  static const std::shared_ptr<RTCDeviceTy> device = [] {
-    RTCDevice raw = rtcNewDevice("threads=1");
-    if (!raw) {
-      throw std::runtime_error("Embree could not create a device: " + embree_error_name(rtcGetDeviceError(nullptr)));
-    }
-    return std::shared_ptr<RTCDeviceTy>(raw, [](RTCDevice d) { rtcReleaseDevice(d); });
-  }();
+  static const std::shared_ptr<RTCDeviceTy> device = shared_device();
   return device.get();
 }
 
@@ -864,7 +863,9 @@ bool ray_may_meet(const Aabb& reach, const Vec3f& origin, const Vec3f& direction
 
 }  // namespace
 
-bool LocalOcclusionIndex::occluded(const Vec3f& a, const Vec3f& b, float epsilon) const {
+template <class BlockAt>
+bool LocalOcclusionIndex::occluded_among(const Vec3f& a, const Vec3f& b, float epsilon, std::size_t count,
+                                         BlockAt block_at) const {
   require_finite(a, "occlusion segment start");
   require_finite(b, "occlusion segment end");
   if (!(epsilon >= 0.0f)) throw InvalidInput("LocalOcclusionIndex: occlusion epsilon must be >= 0 (and not NaN)");
@@ -877,7 +878,8 @@ bool LocalOcclusionIndex::occluded(const Vec3f& a, const Vec3f& b, float epsilon
   const Vec3f p = a + near * direction, q = a + far * direction;
   const Vec3f lo = p.cwiseMin(q), hi = p.cwiseMax(q);
   const Vec3f inverse = direction.cwiseInverse();
-  for (const Block* block : focused_) {
+  for (std::size_t i = 0; i < count; ++i) {
+    const Block* block = block_at(i);
     if (!ray_may_meet(block->reach, a, direction, inverse, near, far, lo, hi)) continue;
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
@@ -886,6 +888,30 @@ bool LocalOcclusionIndex::occluded(const Vec3f& a, const Vec3f& b, float epsilon
     if (ray.tfar < 0.0f) return true;
   }
   return false;
+}
+
+bool LocalOcclusionIndex::occluded(const Vec3f& a, const Vec3f& b, float epsilon) const {
+  return occluded_among(a, b, epsilon, focused_.size(), [&](std::size_t i) { return focused_[i]; });
+}
+
+bool LocalOcclusionIndex::occluded(const Vec3f& a, const Vec3f& b, float epsilon,
+                                   std::span<const std::uint32_t> selected) const {
+  for (const std::uint32_t i : selected)
+    if (i >= focused_.size()) throw InvalidInput("LocalOcclusionIndex: a selected block is not focused");
+  return occluded_among(a, b, epsilon, selected.size(), [&](std::size_t i) { return focused_[selected[i]]; });
+}
+
+std::size_t LocalOcclusionIndex::select(const Aabb& box, std::span<std::uint32_t> blocks) const {
+  SCANPAINT_CHECK(!dirty_ && focused_current_, "LocalOcclusionIndex: queried before commit() and focus()");
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < focused_.size(); ++i) {
+    const Aabb& reach = focused_[i]->reach;
+    if ((reach.min.array() > box.max.array()).any() || (reach.max.array() < box.min.array()).any()) continue;
+    if (count == blocks.size())
+      throw InvalidInput("LocalOcclusionIndex: select needs room for " + std::to_string(focused_.size()) + " blocks");
+    blocks[count++] = static_cast<std::uint32_t>(i);
+  }
+  return count;
 }
 
 void LocalOcclusionIndex::begin_batch() { batch_.clear(); }

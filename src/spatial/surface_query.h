@@ -120,6 +120,15 @@ class LocalOcclusionIndex {
   void focus(const Aabb& box);
   //! As SurfaceQuery::occluded, against the held faces only. Thread-safe between changes.
   bool occluded(const Vec3f& a, const Vec3f& b, float epsilon) const;
+  //! For a run of segments in a box smaller than focus()'s (neighbouring rays of a sample): writes to `blocks` the
+  //! indices of the focused blocks whose inflated bounds meet `box` (at most focused_blocks() of them, in the order
+  //! occluded() visits them) and returns how many. Throws InvalidInput when `blocks` is too small. Thread-safe
+  //! between changes.
+  std::size_t select(const Aabb& box, std::span<std::uint32_t> blocks) const;
+  std::size_t focused_blocks() const { return focused_.size(); }
+  //! occluded(a, b, epsilon) for a segment that lies in the box given to select(), visiting only the blocks it
+  //! chose: the others miss the box, so occluded() would skip them too and the answer is the same.
+  bool occluded(const Vec3f& a, const Vec3f& b, float epsilon, std::span<const std::uint32_t> selected) const;
   //! A batch of segments for occluded_batch(): begin_batch() empties it, add_segment() appends one. Kept
   //! between calls, so a stroke's samples allocate nothing once it has grown.
   void begin_batch();
@@ -144,6 +153,9 @@ class LocalOcclusionIndex {
   void add_block(std::unique_ptr<Block> block);
   void release_block(std::size_t index);
   void hold(std::uint32_t face, std::uint32_t holder, std::uint32_t primitive);
+  // occluded() over the blocks block_at(0), ..., block_at(count - 1).
+  template <class BlockAt>
+  bool occluded_among(const Vec3f& a, const Vec3f& b, float epsilon, std::size_t count, BlockAt block_at) const;
 
   struct Segment {
     Vec3f a, b;

@@ -3,6 +3,8 @@
 // index against one rebuilt from scratch.
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
 
 #include <cmath>
 #include <cstring>
@@ -459,6 +461,27 @@ TEST(Displace, VisibleOcclusionStrokeLeavingTheIndexedBoxEqualsTheWholeMeshIndex
   ASSERT_TRUE(twins.same());
   EXPECT_TRUE(lower_plane_untouched(twins.local_mesh(), start));
   test::expect_index_matches_rebuilt(twins.local(), 3, /*check_rays=*/true);
+}
+
+// A visible displacement must leave the program's parallelism alone: the local occlusion index's Embree device once
+// had its own "threads=1", which with Embree's TBB tasking sets a process-wide tbb::global_control of one thread
+// whenever no other Embree device is alive, so once the canvas (and its ray index) was gone every parallel loop of
+// the program ran on one thread.
+TEST(Displace, VisibleOcclusionLeavesTheProcessParallelismAlone) {
+  const auto hardware = static_cast<std::size_t>(tbb::info::default_concurrency());
+  if (hardware < 2) GTEST_SKIP() << "one hardware thread: nothing to limit";
+  const auto allowed = [] { return tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism); };
+  Mesh mesh = stacked_planes(24, 0.05f, 0.08f);
+  {
+    Brush brush = displace_brush(0.25f, 0.003f, 1, 0.07f);
+    brush.occlusion = Occlusion::visible;
+    Canvas canvas(mesh, brush);
+    for (int i = 0; i < 4; ++i)
+      canvas.paint(BrushPose::pointing(Vec3f(0.4f + 0.02f * static_cast<float>(i), 0.6f, 0.15f), Vec3f(0, 0, -1)));
+    ASSERT_GT(canvas.last_stats().occlusion_faces, 0u);  // the local index served the rays
+    EXPECT_GE(allowed(), hardware) << "while the canvas lives";
+  }
+  EXPECT_GE(allowed(), hardware) << "after the canvas is gone";
 }
 
 // A split limit below the plane's edge length: the stroke splits hundreds of edges, whose appended faces go to

@@ -1,6 +1,8 @@
 #include "spatial/surface_query.h"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
 
 #include <algorithm>
 #include <cmath>
@@ -543,6 +545,93 @@ TEST(LocalOcclusionIndex, BatchEqualsOneRayAtATimeThroughMovesAndSplits) {
   local.begin_batch();
   local.add_segment(Vec3f::Zero(), Vec3f::Ones());
   EXPECT_THROW(local.occluded_batch(0.01f, one), std::logic_error);
+}
+
+// select() narrows the blocks a run of segments may meet; occluded() through that choice must answer as occluded()
+// over every focused block (and so as the whole mesh's index) for each segment inside the run's box: runs of
+// segments from one tip to the vertices of a patch (as the displacement brush casts them) and random short ones.
+TEST(LocalOcclusionIndex, SelectedBlocksAnswerAsEveryFocusedBlock) {
+  Mesh mesh = test::icosphere(3);
+  std::mt19937 rng(29);
+  std::uniform_real_distribution<float> bump(-0.1f, 0.1f), unit(0.0f, 1.0f);
+  for (Vec3f& p : mesh.positions) p *= 1.0f + bump(rng);
+  LocalOcclusionIndex local;
+  local.set_block_size(0.3f);
+  std::vector<std::uint32_t> all(mesh.face_count());
+  for (std::uint32_t f = 0; f < all.size(); ++f) all[f] = f;
+  local.add_blocks(mesh, all);
+  local.commit(mesh);
+  Aabb everywhere;
+  everywhere.extend(Vec3f::Constant(-2.0f));
+  everywhere.extend(Vec3f::Constant(2.0f));
+  local.focus(everywhere);
+  const SurfaceQuery whole(mesh);
+  ASSERT_GT(local.focused_blocks(), 20u);
+  std::vector<std::uint32_t> blocks(local.focused_blocks());
+  std::size_t blocked = 0, open = 0, chosen_total = 0, runs = 0;
+  for (int run = 0; run < 300; ++run) {
+    std::vector<std::pair<Vec3f, Vec3f>> segments;
+    const auto v = static_cast<std::size_t>(unit(rng) * static_cast<float>(mesh.vertex_count() - 1));
+    const Vec3f tip = mesh.positions[v] * (run % 3 == 0 ? 0.9f : 1.15f);  // inside (many blocked) or above
+    for (int i = 0; i < 32; ++i) {
+      const auto w = static_cast<std::size_t>(unit(rng) * static_cast<float>(mesh.vertex_count() - 1));
+      const Vec3f target = i % 4 == 0 ? Vec3f(tip + Vec3f(bump(rng), bump(rng), bump(rng)))
+                                      : Vec3f(mesh.positions[v] + 0.4f * (mesh.positions[w] - mesh.positions[v]));
+      segments.emplace_back(tip, target);
+    }
+    Aabb box;
+    for (const auto& [a, b] : segments) {
+      box.extend(a);
+      box.extend(b);
+    }
+    const std::size_t count = local.select(box, blocks);
+    ASSERT_LE(count, local.focused_blocks());
+    const std::span<const std::uint32_t> chosen(blocks.data(), count);
+    chosen_total += count;
+    ++runs;
+    for (const auto& [a, b] : segments) {
+      const bool expected = whole.occluded(a, b, 0.01f);
+      ASSERT_EQ(local.occluded(a, b, 0.01f), expected) << "run " << run;
+      ASSERT_EQ(local.occluded(a, b, 0.01f, chosen), expected) << "run " << run;
+      (expected ? blocked : open) += 1;
+    }
+  }
+  EXPECT_GT(blocked, 1000u);
+  EXPECT_GT(open, 1000u);
+  // The point of it: a run visits far fewer blocks than the sample focused.
+  EXPECT_LT(static_cast<double>(chosen_total) / static_cast<double>(runs), 0.6 * static_cast<double>(local.focused_blocks()));
+  // Refusals: too little room, a block index that is not focused.
+  std::vector<std::uint32_t> small(1);
+  EXPECT_THROW((void)local.select(everywhere, small), InvalidInput);
+  const std::uint32_t missing[] = {static_cast<std::uint32_t>(local.focused_blocks())};
+  EXPECT_THROW((void)local.occluded(Vec3f::Zero(), Vec3f::Ones(), 0.01f, missing), InvalidInput);
+}
+
+// The index's Embree objects must not limit the process's TBB parallelism. Its blocks once lived on a device made
+// with "threads=1", which (Embree's TBB tasking) sets a process-wide tbb::global_control of one thread whenever no
+// other Embree device is alive: with no SurfaceQuery around, every parallel loop of the program ran on one thread.
+TEST(LocalOcclusionIndex, LeavesTheProcessParallelismAlone) {
+  const auto hardware = static_cast<std::size_t>(tbb::info::default_concurrency());
+  if (hardware < 2) GTEST_SKIP() << "one hardware thread: nothing to limit";
+  const auto allowed = [] { return tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism); };
+  const Mesh mesh = test::icosphere(2);
+  std::vector<std::uint32_t> all(mesh.face_count());
+  for (std::uint32_t f = 0; f < all.size(); ++f) all[f] = f;
+  Aabb everywhere;
+  everywhere.extend(Vec3f::Constant(-2.0f));
+  everywhere.extend(Vec3f::Constant(2.0f));
+  {
+    LocalOcclusionIndex local;
+    local.set_block_size(0.5f);
+    local.add_blocks(mesh, all);
+    local.commit(mesh);
+    local.focus(everywhere);
+    EXPECT_TRUE(local.occluded(Vec3f(0, 0, -2), Vec3f(0, 0, 2), 0.0f));
+    EXPECT_GE(allowed(), hardware) << "a local index alone";
+    { const SurfaceQuery whole(mesh); }
+    EXPECT_GE(allowed(), hardware) << "after a SurfaceQuery came and went";
+  }
+  EXPECT_GE(allowed(), hardware) << "after the index is gone";
 }
 
 TEST(SurfaceQueryErrors, EmptyMeshesAndBadInput) {
