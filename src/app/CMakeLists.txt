@@ -18,6 +18,7 @@ scanpaint_add_library(app_logic
     document.cpp
     input_script.cpp
     painter.cpp
+    projector_output.cpp
     registration_wizard.cpp
     stylus_input.cpp
     tool_controller.cpp
@@ -31,6 +32,7 @@ set_target_properties(scanpaint_app_logic PROPERTIES SCANPAINT_MODULE app)
 scanpaint_add_library(app
   SOURCES
     gui.cpp
+    projector_window.cpp
     volume_dialog.cpp
     window.cpp
   DEPS scanpaint::app_logic scanpaint::volume

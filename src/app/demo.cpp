@@ -1,5 +1,7 @@
 #include "app/demo.h"
 
+#include <chrono>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -9,12 +11,17 @@
 
 #include "core/errors.h"
 #include "io/mesh_io.h"
+#include "app/projector_output.h"
 #include "paint/solid_texture.h"
+#include "projector/calibration.h"
+#include "projector/projector_file.h"
+#include "projector/virtual_projector.h"
 #include "render/gl_error.h"
 #include "render/gl_renderer.h"
 #include "render/headless_context.h"
 #include "render/image.h"
 #include "render/null_renderer.h"
+#include "render/projector_renderer.h"
 #include "render/snapshot.h"
 #include "spatial/surface_query.h"
 
@@ -32,6 +39,64 @@ paint::Brush solid_brush(paint::BrushShapeKind kind, float r, Rgba8 color) {
   b.shape.height = 3 * r;
   b.source = std::make_shared<paint::SolidColor>(color);
   return b;
+}
+
+// The projector of the headless demo: a virtual one (hidden intrinsics, distortion and pose, 1280×720) aimed
+// at the object where it now is, calibrated from its crosshairs' virtual touches (40, Fastrak noise) as a
+// user would with the stylus, draws the paint (paint only) through the GPU pass: <stem>-projector.png, and its
+// calibration <stem>-projector.json.
+void write_demo_projector(Painter& painter, const DemoOptions& options, std::ostream& out, DemoReport& report) {
+  // The projector has its own renderer, in the same headless context.
+  ProjectorOutput output(painter.document(), painter.stylus(), painter.messages());
+  output.predict = false;
+  const std::optional<ProjectorPlacement> placed = output.placement(std::chrono::steady_clock::now());
+  if (!placed) {
+    out << "projector: the object's pose is unknown (no registration or no object sensor sample): no projector image\n";
+    return;
+  }
+  const Mesh& mesh = painter.document().mesh();
+  const Similarity tracker_from_mesh = placed->mesh_from_tracker.inverse();
+  Mesh scene;
+  scene.positions.reserve(mesh.vertex_count());
+  for (const Vec3f& p : mesh.positions) scene.positions.push_back(tracker_from_mesh.apply(p.cast<double>()).cast<float>());
+  scene.triangles = mesh.triangles;
+  projector::VirtualProjectorOptions hidden_options;
+  hidden_options.width = 1280;
+  hidden_options.height = 720;
+  hidden_options.seed = options.seed;
+  const projector::ProjectorModel hidden = projector::random_projector(scene, hidden_options);
+  projector::add_backdrop(scene, hidden);
+  projector::TouchOptions touch_options;
+  touch_options.count = 40;
+  touch_options.seed = options.seed;
+  const projector::VirtualTouches touches = projector::virtual_touches(scene, hidden, touch_options);
+  projector::CalibrationOptions calibration_options;
+  calibration_options.tracker_units = painter.document().tracker_units;
+  const projector::CalibrationResult calibration =
+      projector::calibrate_projector(touches.touches, hidden.width, hidden.height, calibration_options);
+  projector::ProjectorRecord record;
+  record.model = calibration.model;
+  record.rms_px = calibration.rms_px;
+  record.rms_mm = calibration.rms_mm;
+  record.tracker_units = calibration_options.tracker_units;
+  record.touches = calibration.touches;
+  record.inliers = calibration.inliers;
+  record.warnings = calibration.warnings;
+  output.set_record(record);
+  render::GlProjectorRenderer projector_renderer(record.model);
+  output.flush(projector_renderer);
+  projector_renderer.draw_object(placed->mesh_from_tracker);
+  const std::string stem = options.mesh.stem().string() + "-projector";
+  const auto image_path = options.output_dir / (stem + ".png");
+  const auto record_path = options.output_dir / (stem + ".json");
+  render::write_png(projector_renderer.read_pixels(), image_path);
+  projector::write_projector(record, record_path);
+  report.files.push_back(record_path);
+  report.files.push_back(image_path);
+  const double off_px = projector::reprojection_difference_px(hidden, record.model, touches.lit_points);
+  out << "projector: a virtual " << hidden.width << "x" << hidden.height << " projector calibrated from "
+      << calibration.touches << " virtual touches (rms " << calibration.rms_px << " px, " << calibration.rms_mm
+      << " mm; " << off_px << " px from the hidden one over the lit spots) shows the paint\n";
 }
 
 }  // namespace
@@ -497,6 +562,7 @@ DemoReport run_headless_demo(const DemoOptions& options, std::ostream& out) {
       render::write_png(render::render_snapshot(*renderer, painter.document().mesh(), snapshot), path);
       report.files.push_back(path);
     }
+    write_demo_projector(painter, options, out, report);
   }
   print_report(report, out);
   return report;

@@ -24,6 +24,7 @@ void StylusInput::tracker_samples(std::span<const tracking::PoseSample> samples)
   paint::CallbackSink sink([this](const paint::BrushPose& pose) { return document_.paint(pose); },
                            [this] { document_.end_stroke(); });
   for (const tracking::PoseSample& raw : samples) {
+    if (live_.config().reference_station && raw.station == *live_.config().reference_station) latest_reference_ = raw;
     const WizardStep step_now = wizard->step();
     const bool registration_starts = wizard->samples().empty() && wizard->pairs().empty() &&
                                      !wizard->pending_tracker_point() && press_count_ == 0;
@@ -103,6 +104,7 @@ bool StylusInput::set_tracker_stations(int stylus_station, std::optional<int> re
   }
   if (live_.in_stroke()) document_.end_stroke();
   live_ = std::move(*live);
+  latest_reference_.reset();
   tracker_pressed_ = false;
   press_sum_.setZero();
   press_count_ = 0;

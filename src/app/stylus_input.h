@@ -46,6 +46,10 @@ class StylusInput final : private DocumentObserver {
   //! refuses them: a station above 64).
   bool set_tracker_stations(int stylus_station, std::optional<int> reference_station);
   const paint::LivePath& live_path() const { return live_; }
+  //! The newest sample of the reference station (the object's sensor) as the tracker delivered it (tracker
+  //! frame, not anchored); nullopt without a reference station or before its first sample. The projector
+  //! places the object by it (projector_output.h).
+  const std::optional<tracking::PoseSample>& latest_reference_sample() const { return latest_reference_; }
   //! Paint with the tracker (once registered) while its button is held.
   bool tracker_painting = true;
   void set_tracker_stats(const TrackerStats& stats) { tracker_stats_ = stats; }
@@ -80,6 +84,7 @@ class StylusInput final : private DocumentObserver {
   std::size_t press_count_ = 0;
   std::optional<paint::BrushPose> stylus_pose_;
   std::optional<tracking::PosePrediction> cursor_prediction_;
+  std::optional<tracking::PoseSample> latest_reference_;
   TrackerStats tracker_stats_;
 };
 

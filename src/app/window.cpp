@@ -14,6 +14,8 @@
 #include <variant>
 
 #include "app/input_script.h"
+#include "app/projector_output.h"
+#include "app/projector_window.h"
 #include "core/errors.h"
 #include "render/gl_error.h"
 #include "render/gl_renderer.h"
@@ -433,6 +435,17 @@ int run_window(const WindowOptions& options) {
   WindowCallbacks callbacks(window.get(), state);
   ImGuiFrontend imgui(window.get());
   WindowProgress progress(window.get(), renderer);
+  // The projector: its own window and context (sharing this one's objects), closed before this window goes.
+  ProjectorOutput projector_output(painter.document(), painter.stylus(), painter.messages());
+  ProjectorWindow projector_window(window.get());
+  ProjectorPanel projector_panel;
+  projector_panel.monitor = options.projector_monitor;
+  bool projector_failed = false;
+  if (options.projector) {
+    projector_panel.path = options.projector->string();
+    projector_failed = !projector_output.load(*options.projector) ||
+                       !projector_window.open(projector_output, options.projector_monitor, painter.messages());
+  }
 
   if (options.mesh) {
     if (options.fresh_project) {
@@ -441,7 +454,7 @@ int run_window(const WindowOptions& options) {
       painter.commands().push(OpenFileCommand{*options.mesh});
     }
   }
-  int exit_code = 0;
+  int exit_code = projector_failed ? 1 : 0;
   auto last = std::chrono::steady_clock::now();
   bool running = true;
   while (running && !glfwWindowShouldClose(window.get())) {
@@ -477,11 +490,25 @@ int run_window(const WindowOptions& options) {
 
     ImGuiFrontend::new_frame();
     if (options.show_ui) gui.draw(painter, tracker);
+    if (options.show_ui) projector_panel.draw(projector_output, projector_window, painter.messages());
     if (draw_close_confirmation(state)) running = false;
     ImGuiFrontend::render();
     if (!write_screenshot(renderer, scripted.screenshot_ui)) exit_code = 1;
     glfwSwapBuffers(window.get());
+    // The projector's frame, shown about one frame period from now (its sample's age is added to that).
+    projector_window.frame(projector_output,
+                           std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                                  std::chrono::duration<double, std::milli>(frame_ms)),
+                           painter.messages());
     if (closing) running = false;
+  }
+  if (options.projector_screenshot_on_exit) {
+    try {
+      render::write_png(projector_window.read_image(), *options.projector_screenshot_on_exit);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "scanpaint: projector screenshot: %s\n", e.what());
+      exit_code = 1;
+    }
   }
   // The window showed them; a terminal (and a script's caller) hears of them too.
   for (const Message& m : painter.messages().messages()) {

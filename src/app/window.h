@@ -39,6 +39,14 @@ struct WindowOptions {
   //! The 3D view of the last frame is written here (PNG) when per_frame ends the session.
   std::optional<std::filesystem::path> screenshot_on_exit;
   std::string title = "scanpaint";
+  //! A calibrated projector (PROJECTOR.json) whose window opens at start (projector_window.h); the Projector
+  //! panel can load one later.
+  std::optional<std::filesystem::path> projector;
+  //! The monitor the projector window goes fullscreen on (an index into GLFW's monitor list, 0 the primary);
+  //! with one monitor it is a window.
+  int projector_monitor = 1;
+  //! The projector's last image is written here (PNG) when the painter closes.
+  std::optional<std::filesystem::path> projector_screenshot_on_exit;
 };
 
 //! True when a display server is named in the environment (DISPLAY or WAYLAND_DISPLAY) and GLFW can

@@ -17,6 +17,7 @@ void add_paint_command(CLI::App& app) {
     bool no_vsync = false;
     bool no_cursor_prediction = false;
     double cursor_prediction_ms = 20;
+    std::string projector, projector_screenshot;
   };
   auto options = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("paint", "Open the painter window (OpenGL, GLFW, Dear ImGui)");
@@ -38,7 +39,18 @@ void add_paint_command(CLI::App& app) {
   cmd->add_flag("--weld", options->window.weld,
                 "Merge the mesh's vertices at exactly the same position when it opens as a new project "
                 "(renumbers vertices; for GLB that splits corners)");
+  cmd->add_option("--projector", options->projector,
+                  "A calibrated projector (PROJECTOR.json from calibrate-projector): open its window at start, showing the "
+                  "paint on the object");
+  cmd->add_option("--projector-monitor", options->window.projector_monitor,
+                  "The monitor the projector window goes fullscreen on (0 is the primary; with one monitor it is a window)")
+      ->check(CLI::Range(0, 64))
+      ->capture_default_str();
+  cmd->add_option("--projector-screenshot", options->projector_screenshot,
+                  "Write the projector's last image (PNG) when the painter closes");
   cmd->callback([options] {
+    if (!options->projector.empty()) options->window.projector = options->projector;
+    if (!options->projector_screenshot.empty()) options->window.projector_screenshot_on_exit = options->projector_screenshot;
     if (!options->mesh.empty()) options->window.mesh = options->mesh;
     if (!options->input_script.empty()) options->window.input_script = options->input_script;
     options->window.show_ui = !options->no_ui;

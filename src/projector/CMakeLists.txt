@@ -4,6 +4,7 @@ scanpaint_add_library(projector
   SOURCES
     calibration.cpp
     camera_model.cpp
+    projector_colors.cpp
     projector_file.cpp
     touches_csv.cpp
     virtual_projector.cpp

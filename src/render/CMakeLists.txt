@@ -23,6 +23,6 @@ scanpaint_add_library(render
   PRIVATE_DEPS scanpaint::io PkgConfig::EPOXY PkgConfig::STB)
 # The projector view (a calibrated projector's image of the painted mesh), when the projector module is built.
 if(TARGET scanpaint_projector)
-  target_sources(scanpaint_render PRIVATE projector_view.cpp)
+  target_sources(scanpaint_render PRIVATE projector_renderer.cpp projector_view.cpp)
   target_link_libraries(scanpaint_render PUBLIC scanpaint::projector)
 endif()

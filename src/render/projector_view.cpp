@@ -66,6 +66,10 @@ ProjectorView::ProjectorView(const projector::ProjectorModel& model) : model_(mo
 }
 
 FrameDesc ProjectorView::undistorted_frame(const Mesh& mesh, const Similarity& mesh_from_tracker) const {
+  return undistorted_frame(bounds(mesh), mesh_from_tracker);
+}
+
+FrameDesc ProjectorView::undistorted_frame(const Aabb& box, const Similarity& mesh_from_tracker) const {
   const Similarity tracker_from_mesh = mesh_from_tracker.inverse();
   FrameDesc frame;
   frame.width = width_;
@@ -75,7 +79,6 @@ FrameDesc ProjectorView::undistorted_frame(const Mesh& mesh, const Similarity& m
   double nearest = std::numeric_limits<double>::infinity(), farthest = 0;
   const Eigen::Isometry3d projector_from_mesh =
       model_.projector_from_tracker * Eigen::Isometry3d(tracker_from_mesh.matrix());
-  const Aabb box = bounds(mesh);
   for (int corner = 0; corner < 8 && !box.empty(); ++corner) {
     const Eigen::Vector3d p((corner & 1 ? box.max : box.min).x(), (corner & 2 ? box.max : box.min).y(),
                             (corner & 4 ? box.max : box.min).z());

@@ -33,10 +33,15 @@ class ProjectorView {
   //! The size of the undistorted render (the projector's image plus the margin).
   int undistorted_width() const { return width_; }
   int undistorted_height() const { return height_; }
+  //! The principal point in the undistorted render (the projector's, shifted by the margin).
+  double undistorted_cx() const { return cx_; }
+  double undistorted_cy() const { return cy_; }
 
   //! The frame that draws `mesh` (placed by mesh_from_tracker: p_mesh = M p_tracker) undistorted, unlit, on
   //! black. Near and far planes follow the mesh's bounds.
   FrameDesc undistorted_frame(const Mesh& mesh, const Similarity& mesh_from_tracker) const;
+  //! The same for a mesh with these bounds (mesh coordinates).
+  FrameDesc undistorted_frame(const Aabb& mesh_bounds, const Similarity& mesh_from_tracker) const;
   //! The projector's image from an undistorted render (undistorted_width × undistorted_height).
   RgbaImage distort(const RgbaImage& undistorted) const;
   //! Uploads a copy of the mesh without specular terms, draws it and returns the projector's image.
