@@ -128,6 +128,8 @@ std::uint32_t split_edge(Mesh& mesh, EditableTopology& topology, std::uint32_t a
     mesh.triangles.push_back(second);
     if (uvs) {
       const Triangle tu = mesh.uv_triangles[f];
+      record.uv_before.push_back(tu);                 // for face f, in the order of `changes` below
+      record.uv_before.push_back(Triangle{0, 0, 0});  // the appended half
       const bool a_first = t[k] == a;
       const std::uint32_t ua = a_first ? tu[k] : tu[(k + 1) % 3], ub = a_first ? tu[(k + 1) % 3] : tu[k];
       // Edges have at most a few faces, so the pairs seen are compared with the first one only; a third

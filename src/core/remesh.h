@@ -34,10 +34,14 @@ struct EdgeSplitRecord {
   //! the order of the splits; a face split several times appears once per split, the first entry holding
   //! its triangle from before the call. New vertices are [vertices_before, mesh.vertex_count()).
   std::vector<EditableTopology::FaceChange> faces;
+  //! When the mesh has texture coordinates by corner: parallel to `faces`, each rewritten face's UV triangle
+  //! before that split ({0, 0, 0} for an appended face), so that undo can restore Mesh::uv_triangles.
+  std::vector<Triangle> uv_before;
   std::size_t vertices_before = 0, faces_before = 0;
   void clear() {
     splits = 0;
     faces.clear();
+    uv_before.clear();
     vertices_before = faces_before = 0;
   }
 };
@@ -68,8 +72,8 @@ using EdgeEligible = std::function<bool(std::uint32_t, std::uint32_t)>;
 //! the new vertex. A face naming a and b without the edge between them is left alone. Appends to `record`.
 //! Texture coordinates (Mesh::uvs by corner) follow: each face's new corner gets the mean of its UVs at a
 //! and b, a new UV per distinct pair (one per side of a UV seam); the appended half keeps the face's
-//! texture (face_textures). New UVs are appended after the others. (The canvas's undo of splits does not
-//! restore texture coordinates yet: see issue 15.)
+//! texture (face_textures). New UVs are appended after the others; `record.uv_before` gets each changed
+//! face's UV triangle from before the split (what the canvas's undo restores).
 //! Precondition: a != b, both < mesh.vertex_count(), topology is mesh's.
 std::uint32_t split_edge(Mesh& mesh, EditableTopology& topology, std::uint32_t a, std::uint32_t b,
                          bool interpolate_normal, EdgeSplitRecord& record, EdgeSplitScratch& scratch);

@@ -159,6 +159,7 @@ void Canvas::begin_stroke() {
   in_stroke_ = true;
   stroke_vertex_count_ = mesh_.vertex_count();
   stroke_face_count_ = mesh_.face_count();
+  stroke_uv_count_ = mesh_.uvs.size();
 }
 
 void Canvas::end_stroke() {
@@ -177,6 +178,7 @@ void Canvas::end_stroke() {
   MeshDelta delta = MeshDelta::for_mesh(mesh_);
   delta.vertex_count = stroke_vertex_count_;
   delta.face_count = stroke_face_count_;
+  delta.uv_count = stroke_uv_count_;
   const auto same = [](const Vec3f& x, const Vec3f& y) { return std::memcmp(x.data(), y.data(), sizeof(Vec3f)) == 0; };
   for (const StrokeGeometry& g : stroke_geometry_) {
     if (same(mesh_.positions[g.vertex], g.position) && same(mesh_.normals[g.vertex], g.normal)) continue;
@@ -184,10 +186,12 @@ void Canvas::end_stroke() {
     delta.positions.push_back(g.position);
     delta.normals.push_back(g.normal);
   }
+  const bool uvs = mesh_.has_uvs();
   for (const StrokeFace& r : stroke_faces_) {
-    if (mesh_.triangles[r.face] == r.triangle) continue;
+    if (mesh_.triangles[r.face] == r.triangle && (!uvs || mesh_.uv_triangles[r.face] == r.uv_triangle)) continue;
     delta.triangle_faces.push_back(r.face);
     delta.triangles.push_back(r.triangle);
+    if (uvs) delta.uv_triangles.push_back(r.uv_triangle);
   }
   stroke_geometry_.clear();
   stroke_faces_.clear();
@@ -732,7 +736,8 @@ bool Canvas::can_undo() const {
   // A stroke in progress is undoable once it painted, moved or split anything (a displacement stroke keeps no
   // colour records, only geometry).
   return in_stroke_ && (!stroke_.empty() || !stroke_geometry_.empty() || !stroke_faces_.empty() ||
-                        mesh_.vertex_count() != stroke_vertex_count_ || mesh_.face_count() != stroke_face_count_);
+                        mesh_.vertex_count() != stroke_vertex_count_ || mesh_.face_count() != stroke_face_count_ ||
+                        mesh_.uvs.size() != stroke_uv_count_);
 }
 bool Canvas::can_redo() const { return !in_stroke_ && history_.can_redo(); }
 

@@ -177,7 +177,8 @@ class Canvas {
   };
   struct StrokeFace {
     std::uint32_t face;
-    Triangle triangle;  // at the start of the stroke
+    Triangle triangle;     // at the start of the stroke
+    Triangle uv_triangle;  // its texture coordinates then (a mesh with UVs)
   };
   void rebuild_index();
   void ensure_voxel_hash();
@@ -206,7 +207,7 @@ class Canvas {
   void note_edges_of(std::span<const std::uint32_t> vertices);
   void grow_scratch();
   void remember_geometry(std::uint32_t v);
-  void remember_face(std::uint32_t f, const Triangle& before);
+  void remember_face(std::uint32_t f, const Triangle& before, const Triangle& uv_before);
   //! Brings undo, the voxel hash, edit_faces_, scratch and stats up to split_record_ (after a split pass).
   void absorb_splits();
   bool refine_under_brush();
@@ -269,7 +270,7 @@ class Canvas {
   std::optional<BrushPose> last_pose_;
   std::vector<StrokeVertex> stroke_;
   // Geometry of the stroke: counts at its start, and the starting values of what it moved or rewrote.
-  std::size_t stroke_vertex_count_ = 0, stroke_face_count_ = 0;
+  std::size_t stroke_vertex_count_ = 0, stroke_face_count_ = 0, stroke_uv_count_ = 0;
   std::vector<StrokeGeometry> stroke_geometry_;
   std::vector<std::uint32_t> geometry_slot_;  // sparse set into stroke_geometry_
   std::vector<StrokeFace> stroke_faces_;

@@ -54,17 +54,20 @@ void Canvas::remember_geometry(std::uint32_t v) {
   stroke_geometry_.push_back({v, mesh_.positions[v], mesh_.normals[v]});
 }
 
-void Canvas::remember_face(std::uint32_t f, const Triangle& before) {
+void Canvas::remember_face(std::uint32_t f, const Triangle& before, const Triangle& uv_before) {
   if (f >= stroke_face_count_) return;
   const std::uint32_t slot = face_slot_[f];
   if (slot < stroke_faces_.size() && stroke_faces_[slot].face == f) return;
   face_slot_[f] = static_cast<std::uint32_t>(stroke_faces_.size());
-  stroke_faces_.push_back({f, before});
+  stroke_faces_.push_back({f, before, uv_before});
 }
 
 void Canvas::absorb_splits() {
-  for (const EditableTopology::FaceChange& c : split_record_.faces) {
-    if (c.before) remember_face(c.face, *c.before);
+  // Texture coordinates by corner come with their UV triangles before each split (core/remesh).
+  const bool uvs = split_record_.uv_before.size() == split_record_.faces.size();
+  for (std::size_t i = 0; i < split_record_.faces.size(); ++i) {
+    const EditableTopology::FaceChange& c = split_record_.faces[i];
+    if (c.before) remember_face(c.face, *c.before, uvs ? split_record_.uv_before[i] : Triangle{0, 0, 0});
     edit_faces_.push_back(c.face);
   }
   for (std::size_t v = split_record_.vertices_before; v < mesh_.vertex_count(); ++v)
@@ -75,10 +78,8 @@ void Canvas::absorb_splits() {
 
 bool Canvas::refine_under_brush() {
   const float detail = brush_.source->detail_length();
-  // A textured mesh is not refined: undo does not yet restore the texture coordinates of split faces
-  // (MeshDelta holds no UVs), so a split could not be undone exactly.
   const EdgeSplitOptions options{.max_edge_length = std::max(0.5f * detail, kRefineFloorEdges * mean_edge_length_),
-                                 .max_splits = mesh_.has_uvs() ? 0 : kMaxRefineSplitsPerSample,
+                                 .max_splits = kMaxRefineSplitsPerSample,
                                  .interpolate_normals = true};
   edit_faces_.clear();
   moved_.clear();
@@ -124,9 +125,8 @@ void Canvas::displace() {
     moved_.push_back(v);
   }
   stats_.moved = moved_.size();
-  // On a textured mesh the displacement moves vertices but splits no edge (see refine_under_brush).
   const EdgeSplitOptions options{.max_edge_length = d.max_edge_length,
-                                 .max_splits = mesh_.has_uvs() ? 0 : kMaxDisplaceSplitsPerSample,
+                                 .max_splits = kMaxDisplaceSplitsPerSample,
                                  .interpolate_normals = false};
   split_edges_at(mesh_, *topology_, moved_, options, /*eligible=*/{}, split_record_, split_scratch_);
   absorb_splits();

@@ -40,6 +40,7 @@ MeshDelta MeshDelta::for_mesh(const Mesh& mesh) {
   MeshDelta delta;
   delta.vertex_count = mesh.vertex_count();
   delta.face_count = mesh.face_count();
+  delta.uv_count = mesh.uvs.size();
   return delta;
 }
 
@@ -52,7 +53,9 @@ std::size_t MeshDelta::memory_bytes() const {
   return sizeof(MeshDelta) + capacity_bytes(color_vertices) + capacity_bytes(colors) + capacity_bytes(material_vertices) +
          capacity_bytes(materials) + capacity_bytes(geometry_vertices) + capacity_bytes(positions) + capacity_bytes(normals) +
          capacity_bytes(triangle_faces) + capacity_bytes(triangles) + capacity_bytes(tail.positions) + capacity_bytes(tail.normals) +
-         capacity_bytes(tail.colors) + capacity_bytes(tail.materials) + capacity_bytes(tail.triangles);
+         capacity_bytes(tail.colors) + capacity_bytes(tail.materials) + capacity_bytes(tail.triangles) +
+         capacity_bytes(uv_triangles) + capacity_bytes(tail.uvs) + capacity_bytes(tail.uv_triangles) +
+         capacity_bytes(tail.face_textures);
 }
 
 void validate_delta(const Mesh& mesh, const MeshDelta& delta) {
@@ -67,6 +70,9 @@ void validate_delta(const Mesh& mesh, const MeshDelta& delta) {
   require(delta.normals.empty() || delta.normals.size() == delta.geometry_vertices.size(),
           "normal entries disagree in size");
   require(delta.triangles.size() == delta.triangle_faces.size(), "triangle entries disagree in size");
+  require(delta.uv_triangles.empty() || delta.uv_triangles.size() == delta.triangle_faces.size(),
+          "texture coordinate entries disagree in size");
+  require(delta.uv_triangles.empty() || mesh.has_uvs(), "the mesh has no texture coordinates");
   require(delta.color_vertices.empty() || mesh.colors.size() == vertices, "the mesh has no colours");
   require(delta.material_vertices.empty() || mesh.materials.size() == vertices, "the mesh has no materials");
   require(delta.normals.empty() || mesh.normals.size() == vertices, "the mesh has no normals");
@@ -89,10 +95,33 @@ void validate_delta(const Mesh& mesh, const MeshDelta& delta) {
             "appended vertices kept for a delta that does not append");
   }
   if (delta.face_count > faces) {
-    require(delta.tail.triangles.size() == delta.face_count - faces, "appended triangles missing");
+    const std::size_t added = delta.face_count - faces;
+    require(delta.tail.triangles.size() == added, "appended triangles missing");
+    // Per-face arrays: the tail has them exactly when the mesh has them (or has no face at all yet).
+    require(delta.tail.uv_triangles.empty() ? !mesh.has_uvs()
+                                            : delta.tail.uv_triangles.size() == added && mesh.uv_triangles.size() == faces,
+            "appended texture coordinates by corner do not match the mesh");
+    require(delta.tail.face_textures.empty()
+                ? mesh.face_textures.empty()
+                : delta.tail.face_textures.size() == added && mesh.face_textures.size() == faces,
+            "appended face textures do not match the mesh");
   } else {
-    require(delta.tail.triangles.empty(), "appended triangles kept for a delta that does not append");
+    require(delta.tail.triangles.empty() && delta.tail.uv_triangles.empty() && delta.tail.face_textures.empty(),
+            "appended triangles kept for a delta that does not append");
   }
+  if (delta.uv_count > mesh.uvs.size())
+    require(delta.tail.uvs.size() == delta.uv_count - mesh.uvs.size(), "appended texture coordinates missing");
+  else
+    require(delta.tail.uvs.empty(), "appended texture coordinates kept for a delta that does not append them");
+  for (const Triangle& t : delta.uv_triangles)
+    for (const std::uint32_t i : t)
+      require(i < delta.uv_count, "a restored face names a missing texture coordinate");
+  for (const Triangle& t : delta.tail.uv_triangles)
+    for (const std::uint32_t i : t)
+      require(i < delta.uv_count, "an appended face names a missing texture coordinate");
+  for (const std::uint16_t t : delta.tail.face_textures)
+    require(t < mesh.textures.size(), "an appended face names a missing texture");
+  for (const Vec2f& uv : delta.tail.uvs) require(uv.allFinite(), "an appended texture coordinate is not finite");
   const std::size_t resulting_vertices = delta.vertex_count;
   for (const Triangle& t : delta.triangles)
     for (const std::uint32_t i : t) require(i < resulting_vertices, "a restored triangle names a missing vertex");
@@ -113,8 +142,10 @@ void swap_delta(Mesh& mesh, MeshDelta& delta) {
     std::swap(mesh.positions[delta.geometry_vertices[i]], delta.positions[i]);
     if (!delta.normals.empty()) std::swap(mesh.normals[delta.geometry_vertices[i]], delta.normals[i]);
   }
-  for (std::size_t i = 0; i < delta.triangle_faces.size(); ++i)
+  for (std::size_t i = 0; i < delta.triangle_faces.size(); ++i) {
     std::swap(mesh.triangles[delta.triangle_faces[i]], delta.triangles[i]);
+    if (!delta.uv_triangles.empty()) std::swap(mesh.uv_triangles[delta.triangle_faces[i]], delta.uv_triangles[i]);
+  }
 
   if (delta.vertex_count != vertices) {
     const bool had_normals = mesh.has_normals(), had_colors = mesh.has_colors(), had_materials = mesh.has_materials();
@@ -125,9 +156,19 @@ void swap_delta(Mesh& mesh, MeshDelta& delta) {
     if (had_colors) exchange_tail(mesh.colors, delta.tail.colors, delta.vertex_count, truncate_vertices);
     if (had_materials) exchange_tail(mesh.materials, delta.tail.materials, delta.vertex_count, truncate_vertices);
   }
-  if (delta.face_count != faces) exchange_tail(mesh.triangles, delta.tail.triangles, delta.face_count, truncate_faces);
+  if (delta.face_count != faces) {
+    const bool had_uv_faces = mesh.has_uvs() || !delta.tail.uv_triangles.empty();
+    const bool had_face_textures = !mesh.face_textures.empty() || !delta.tail.face_textures.empty();
+    exchange_tail(mesh.triangles, delta.tail.triangles, delta.face_count, truncate_faces);
+    if (had_uv_faces) exchange_tail(mesh.uv_triangles, delta.tail.uv_triangles, delta.face_count, truncate_faces);
+    if (had_face_textures)
+      exchange_tail(mesh.face_textures, delta.tail.face_textures, delta.face_count, truncate_faces);
+  }
+  const std::size_t uvs = mesh.uvs.size();
+  if (delta.uv_count != uvs) exchange_tail(mesh.uvs, delta.tail.uvs, delta.uv_count, delta.uv_count < uvs);
   delta.vertex_count = vertices;
   delta.face_count = faces;
+  delta.uv_count = uvs;
 }
 
 void UndoHistory::push(MeshDelta step) {

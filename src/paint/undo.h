@@ -2,7 +2,8 @@
 // Undo and redo per stroke, stored as sparse deltas: the previous values of the vertices a stroke touched,
 // nothing else. Applying a delta exchanges its values with the mesh's, so the same call undoes a step and,
 // applied again, redoes it. Geometry has room in the same delta: moved vertices (positions with their
-// normals), rewritten triangles, and vertices and triangles appended at the end of the arrays.
+// normals), rewritten triangles with their texture coordinates (Mesh::uv_triangles), and vertices, triangles
+// and texture coordinates appended at the end of the arrays (what edge splits add, core/remesh).
 
 #include <cstddef>
 #include <cstdint>
@@ -24,21 +25,29 @@ struct MeshDelta {
   std::vector<Vec3f> normals;
   std::vector<std::uint32_t> triangle_faces;
   std::vector<Triangle> triangles;
+  //! Empty, or the UV triangles of triangle_faces (one per entry) for a mesh with texture coordinates.
+  std::vector<Triangle> uv_triangles;
   //! The vertex and face counts on the other side of the delta. When they are below the mesh's, applying
   //! the delta truncates the mesh and keeps the cut-off tail here; when above, it appends the kept tail.
   std::size_t vertex_count = 0;
   std::size_t face_count = 0;
+  //! The same for the texture coordinates (Mesh::uvs), which splits only append and their undo cuts off.
+  std::size_t uv_count = 0;
   struct Tail {
     std::vector<Vec3f> positions, normals;
     std::vector<Rgba8> colors;
     std::vector<Material> materials;
     std::vector<Triangle> triangles;
+    std::vector<Vec2f> uvs;
+    //! Of the appended faces, when the mesh has texture coordinates by corner / a texture index per face.
+    std::vector<Triangle> uv_triangles;
+    std::vector<std::uint16_t> face_textures;
   } tail;
 
   //! A delta that changes no count of `mesh` (the starting point for recording values).
   static MeshDelta for_mesh(const Mesh& mesh);
   bool changes_counts(const Mesh& mesh) const {
-    return vertex_count != mesh.vertex_count() || face_count != mesh.face_count();
+    return vertex_count != mesh.vertex_count() || face_count != mesh.face_count() || uv_count != mesh.uvs.size();
   }
   //! True when applying the delta to `mesh` would change nothing.
   bool is_noop(const Mesh& mesh) const;

@@ -177,7 +177,9 @@ TEST(Displace, UndoRestoresBitForBitAndRedoReapplies) {
 
 // Undo cannot yet restore the texture coordinates of split faces, so on a textured mesh the displacement
 // moves vertices and splits nothing: counts and UVs stay, and undo gives the textured mesh back exactly.
-TEST(Displace, TexturedMeshMovesVerticesWithoutSplittingAndUndoesExactly) {
+// A textured mesh splits like any other: each split corner gets the mean of its face's UVs at the edge's ends
+// (core/remesh), a seamless map stays seamless, and undo and redo restore the texture coordinates bit for bit.
+TEST(Displace, TexturedMeshSplitsWithItsTextureCoordinatesAndUndoesExactly) {
   Mesh mesh = scanpaint::test::icosphere(3);
   mesh.uvs.resize(mesh.vertex_count());
   for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
@@ -192,19 +194,37 @@ TEST(Displace, TexturedMeshMovesVerticesWithoutSplittingAndUndoesExactly) {
   Canvas canvas(mesh, brush);
   const Mesh before = mesh;
   pull_cap(canvas, 25);
-  float top = 0;
-  for (const Vec3f& p : mesh.positions) top = std::max(top, p.z());
-  EXPECT_GT(top, 1.2f);  // the cap was pulled well past the 0.2 edge bound, with no split
-  EXPECT_EQ(mesh.vertex_count(), before.vertex_count());
-  EXPECT_EQ(mesh.face_count(), before.face_count());
-  EXPECT_EQ(mesh.uv_triangles, before.uv_triangles);
-  EXPECT_EQ(mesh.uvs, before.uvs);
+  EXPECT_GT(mesh.vertex_count(), before.vertex_count() + 20);  // the strong pull split edges
+  EXPECT_GT(mesh.uvs.size(), before.uvs.size());
+  ASSERT_EQ(mesh.uv_triangles.size(), mesh.face_count());
   EXPECT_NO_THROW(mesh.validate());
+  EXPECT_LE(test::longest_edge(mesh), 0.2 * (1 + 1e-5));
+  // One UV per vertex before (no seam): every split edge has one UV pair, so every vertex still has one UV
+  // (a new one of its own), and the originals keep theirs.
+  std::vector<std::int64_t> uv_of(mesh.vertex_count(), -1);
+  for (std::size_t f = 0; f < mesh.face_count(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      std::int64_t& u = uv_of[mesh.triangles[f][k]];
+      if (u < 0) u = mesh.uv_triangles[f][k];
+      EXPECT_EQ(u, static_cast<std::int64_t>(mesh.uv_triangles[f][k])) << "a seam appeared at face " << f;
+    }
+  for (std::size_t v = 0; v < before.vertex_count(); ++v)
+    if (uv_of[v] >= 0) EXPECT_EQ(uv_of[v], static_cast<std::int64_t>(v));
+  const Mesh after = mesh;
   canvas.undo();
   expect_bitwise_equal(mesh, before);
+  EXPECT_TRUE(test::same_bytes(mesh.uvs, before.uvs));
   EXPECT_EQ(mesh.uv_triangles, before.uv_triangles);
   EXPECT_EQ(mesh.textures, before.textures);
   EXPECT_NO_THROW(mesh.validate());
+  canvas.redo();
+  expect_bitwise_equal(mesh, after);
+  EXPECT_TRUE(test::same_bytes(mesh.uvs, after.uvs));
+  EXPECT_EQ(mesh.uv_triangles, after.uv_triangles);
+  canvas.undo();
+  EXPECT_TRUE(test::same_bytes(mesh.uvs, before.uvs));
+  EXPECT_EQ(mesh.uv_triangles, before.uv_triangles);
+  test::expect_index_matches_rebuilt(canvas, 7, false);
 }
 
 TEST(Displace, PlaneStrokeIndexMatchesRebuilt) {

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/topology.h"
@@ -139,6 +140,82 @@ TEST(Refine, ResolvesACheckerboardTheMeshCannotShow) {
   canvas.undo();
   test::expect_bitwise_equal(refined, before);
   test::expect_index_matches_rebuilt(canvas, 12, false);
+}
+
+// The UV of a point of the plane in chart 0 (x <= 1) or chart 1 (x >= 1): two affine maps that differ on
+// the seam x = 1, so a vertex there has one texture coordinate per chart.
+Vec2f chart_uv(int chart, const Vec3f& p) {
+  return chart == 0 ? Vec2f(0.2f * p.x(), 0.4f * p.y()) : Vec2f(0.55f + 0.2f * (p.x() - 1.0f), 0.1f + 0.4f * p.y());
+}
+int chart_of(const Mesh& m, std::size_t f) {
+  const Triangle& t = m.triangles[f];
+  return (m.positions[t[0]].x() + m.positions[t[1]].x() + m.positions[t[2]].x()) / 3.0f < 1.0f ? 0 : 1;
+}
+int texture_of(const Mesh& m, std::size_t f) {
+  const Triangle& t = m.triangles[f];
+  return (m.positions[t[0]].y() + m.positions[t[1]].y() + m.positions[t[2]].y()) / 3.0f < 1.0f ? 0 : 1;
+}
+
+// Refinement of a textured plane across a UV seam: every corner of every face, old or new, has its chart's
+// affine map of its position (the mean of its edge's ends' UVs is exactly that map's value, up to rounding),
+// each face keeps its region's texture, the seam stays two-sided along its new vertices, and undo and redo
+// restore texture coordinates and texture indices bit for bit.
+TEST(Refine, TexturedPlaneKeepsEachChartsMapAcrossTheSeamThroughSplitsAndUndo) {
+  Mesh mesh = scanpaint::test::grid_plane(8, 8, 0.25f);  // [0, 2]², the seam at x = 1
+  const auto n = static_cast<std::uint32_t>(mesh.vertex_count());
+  for (int chart = 0; chart < 2; ++chart)
+    for (std::uint32_t v = 0; v < n; ++v) mesh.uvs.push_back(chart_uv(chart, mesh.positions[v]));
+  for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+    const std::uint32_t offset = chart_of(mesh, f) == 0 ? 0 : n;
+    const Triangle& t = mesh.triangles[f];
+    mesh.uv_triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+    mesh.face_textures.push_back(static_cast<std::uint16_t>(texture_of(mesh, f)));
+  }
+  mesh.textures.push_back(Texture{"a.png", 2, 2, std::vector<Rgba8>(4, Rgba8{1, 2, 3, 255})});
+  mesh.textures.push_back(Texture{"b.png", 1, 1, std::vector<Rgba8>(1, Rgba8{4, 5, 6, 255})});
+  mesh.validate();
+  Canvas canvas(mesh, checker_brush(0.6f, 0.1f, true));
+  const Mesh before = mesh;
+  canvas.paint(BrushPose::pointing(Vec3f(1.0f, 1.0f, 0.0f), Vec3f(0, 0, -1)));
+  canvas.end_stroke();
+  ASSERT_GT(mesh.face_count(), before.face_count() + 50);
+  ASSERT_NO_THROW(mesh.validate());
+  ASSERT_EQ(mesh.uv_triangles.size(), mesh.face_count());
+  ASSERT_EQ(mesh.face_textures.size(), mesh.face_count());
+  std::vector<std::vector<std::uint32_t>> uvs_of(mesh.vertex_count());
+  for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+    const int chart = chart_of(mesh, f);
+    EXPECT_EQ(mesh.face_textures[f], texture_of(mesh, f)) << f;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = mesh.triangles[f][k], u = mesh.uv_triangles[f][k];
+      EXPECT_LT((mesh.uvs[u] - chart_uv(chart, mesh.positions[v])).norm(), 1e-6f) << "face " << f << " corner " << k;
+      if (std::find(uvs_of[v].begin(), uvs_of[v].end(), u) == uvs_of[v].end()) uvs_of[v].push_back(u);
+    }
+  }
+  // The seam: every vertex on x = 1 between two faces of each chart has two texture coordinates, the rest one.
+  std::size_t seam_vertices = 0, new_seam_vertices = 0;
+  for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+    if (uvs_of[v].empty()) continue;
+    const bool on_seam = mesh.positions[v].x() == 1.0f;
+    EXPECT_EQ(uvs_of[v].size(), on_seam ? 2u : 1u) << v;
+    if (on_seam) {
+      ++seam_vertices;
+      if (v >= before.vertex_count()) ++new_seam_vertices;
+    }
+  }
+  EXPECT_GT(new_seam_vertices, 4u) << seam_vertices;
+  const Mesh after = mesh;
+  canvas.undo();
+  test::expect_bitwise_equal(mesh, before);
+  EXPECT_TRUE(test::same_bytes(mesh.uvs, before.uvs));
+  EXPECT_EQ(mesh.uv_triangles, before.uv_triangles);
+  EXPECT_EQ(mesh.face_textures, before.face_textures);
+  canvas.redo();
+  test::expect_bitwise_equal(mesh, after);
+  EXPECT_TRUE(test::same_bytes(mesh.uvs, after.uvs));
+  EXPECT_EQ(mesh.uv_triangles, after.uv_triangles);
+  EXPECT_EQ(mesh.face_textures, after.face_textures);
+  test::expect_index_matches_rebuilt(canvas, 13, false);
 }
 
 TEST(Refine, SourcesWithoutDetailAndBrushesWithoutRefineLeaveTopologyAlone) {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "core/errors.h"
 #include "support/test_meshes.h"
 
@@ -77,6 +79,66 @@ TEST(MeshDelta, AppendedGeometryIsTruncatedAndRestored) {
   EXPECT_EQ(mesh.materials, after.materials);
   EXPECT_EQ(mesh.triangles, after.triangles);
   EXPECT_TRUE(delta.tail.positions.empty());
+}
+
+// What an edge split does to a textured tetrahedron (by hand): face 0 rewritten with a new corner UV, one face,
+// one vertex and one UV appended, the new face's texture index; the delta takes all of it back and forth.
+TEST(MeshDelta, TextureCoordinatesOfSplitFacesAreRestoredBitForBit) {
+  Mesh mesh = coloured_tetrahedron();
+  mesh.uvs = {{0, 0}, {1, 0}, {0, 1}, {1, 1}, {0.5f, -0.0f}};
+  mesh.uv_triangles = {{0, 1, 2}, {0, 3, 1}, {1, 3, 2}, {0, 2, 4}};
+  mesh.textures = {Texture{"a", 1, 1, {Rgba8{}}}, Texture{"b", 1, 1, {Rgba8{}}}};
+  mesh.face_textures = {0, 1, 1, 0};
+  mesh.validate();
+  const Mesh before = mesh;
+  MeshDelta delta = MeshDelta::for_mesh(mesh);
+  delta.triangle_faces = {0};
+  delta.triangles = {mesh.triangles[0]};
+  delta.uv_triangles = {mesh.uv_triangles[0]};
+  const Triangle t = mesh.triangles[0];
+  mesh.positions.push_back(0.5f * (mesh.positions[t[0]] + mesh.positions[t[1]]));
+  mesh.normals.push_back({0, 0, 1});
+  mesh.colors.push_back({9, 9, 9, 9});
+  mesh.materials.push_back({1, 1});
+  mesh.triangles[0] = {t[0], 4, t[2]};
+  mesh.triangles.push_back({4, t[1], t[2]});
+  mesh.uvs.push_back({0.5f, 0.1f});
+  mesh.uv_triangles[0] = {0, 5, 2};
+  mesh.uv_triangles.push_back({5, 1, 2});
+  mesh.face_textures.push_back(0);
+  mesh.validate();
+  const Mesh after = mesh;
+  EXPECT_TRUE(delta.changes_counts(mesh));
+  swap_delta(mesh, delta);
+  EXPECT_NO_THROW(mesh.validate());
+  EXPECT_EQ(std::memcmp(mesh.uvs.data(), before.uvs.data(), before.uvs.size() * sizeof(Vec2f)), 0);
+  EXPECT_EQ(mesh.uvs.size(), before.uvs.size());
+  EXPECT_EQ(mesh.uv_triangles, before.uv_triangles);
+  EXPECT_EQ(mesh.face_textures, before.face_textures);
+  EXPECT_EQ(mesh.triangles, before.triangles);
+  EXPECT_EQ(delta.tail.uvs.size(), 1u);
+  EXPECT_EQ(delta.tail.uv_triangles.size(), 1u);
+  EXPECT_EQ(delta.tail.face_textures.size(), 1u);
+  swap_delta(mesh, delta);
+  EXPECT_EQ(mesh.uvs, after.uvs);
+  EXPECT_EQ(mesh.uv_triangles, after.uv_triangles);
+  EXPECT_EQ(mesh.face_textures, after.face_textures);
+  EXPECT_TRUE(delta.tail.uvs.empty());
+
+  // Refused, the mesh untouched: a restored face naming a UV that will not exist, an appended face without
+  // its texture coordinates.
+  swap_delta(mesh, delta);  // back to `before`; delta now appends
+  MeshDelta dangling = MeshDelta::for_mesh(mesh);
+  dangling.triangle_faces = {1};
+  dangling.triangles = {mesh.triangles[1]};
+  dangling.uv_triangles = {{0, 3, 5}};
+  EXPECT_THROW(swap_delta(mesh, dangling), InvalidInput);
+  MeshDelta no_uvs = delta;
+  no_uvs.tail.uv_triangles.clear();
+  EXPECT_THROW(swap_delta(mesh, no_uvs), InvalidInput);
+  EXPECT_EQ(mesh.uv_triangles, before.uv_triangles);
+  EXPECT_EQ(mesh.triangles, before.triangles);
+  EXPECT_EQ(mesh.uvs.size(), before.uvs.size());
 }
 
 TEST(MeshDelta, BadDeltasAreRefusedWithoutTouchingTheMesh) {
