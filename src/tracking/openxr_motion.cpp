@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <locale>
+#include <sstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
 
@@ -185,6 +187,29 @@ OpenXrMotion openxr_motion_from_world(const VirtualWorld& world, const OpenXrWor
     motion.frames.push_back(std::move(frame));
   }
   return motion;
+}
+
+std::vector<OpenXrLocateRecord> read_openxr_locate_log(const std::filesystem::path& path) {
+  std::vector<OpenXrLocateRecord> out;
+  std::ifstream in(path);
+  if (!in) return out;
+  std::string line;
+  std::uint64_t number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.empty()) continue;
+    std::istringstream fields(line);
+    fields.imbue(std::locale::classic());
+    OpenXrLocateRecord r;
+    fields >> r.action >> r.xr_time >> r.monotonic_ns >> r.answered_ns >> r.flags >> r.position_m.x() >> r.position_m.y() >>
+        r.position_m.z();
+    std::string rest;
+    if (!fields || (fields >> rest) || !r.position_m.allFinite())
+      throw IoError(path, "not a locate record (ACTION XRTIME MONOTONIC_NS ANSWERED_NS FLAGS X Y Z): '" + line + "'",
+                    FileLocation{number, std::nullopt});
+    out.push_back(std::move(r));
+  }
+  return out;
 }
 
 }  // namespace scanpaint::tracking

@@ -106,4 +106,18 @@ float openxr_world_force(double t_s, bool pressed, double scale);
 //! cluster_middle_logitech/force the force, and every .../click path 0 or 1.
 OpenXrMotion openxr_motion_from_world(const VirtualWorld& world, const OpenXrWorldOptions& options);
 
+//! One line of the test runtime's locate log (the file $SCANPAINT_OPENXR_LOCATE_LOG names, written when its
+//! instance is destroyed): one xrLocateSpace of an action space, in the order the runtime answered them.
+struct OpenXrLocateRecord {
+  std::string action;             //!< the action's name (OpenXrSource's: stylus_pose, object_pose)
+  std::int64_t xr_time = 0;       //!< the time asked for, on the runtime's own clock
+  std::int64_t monotonic_ns = 0;  //!< the CLOCK_MONOTONIC moment that time stands for (the runtime's conversion)
+  std::int64_t answered_ns = 0;   //!< CLOCK_MONOTONIC when the runtime answered
+  std::uint32_t flags = 0;        //!< XrSpaceLocationFlags answered
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+};
+//! Reads a locate log (empty when the file does not exist). Throws IoError naming the file and line for a
+//! line that does not parse.
+std::vector<OpenXrLocateRecord> read_openxr_locate_log(const std::filesystem::path& path);
+
 }  // namespace scanpaint::tracking

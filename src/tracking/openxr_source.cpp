@@ -580,9 +580,11 @@ void OpenXrSource::run(std::stop_token stop) {
       stats_.not_focused.fetch_add(1);
       return;
     }
+    // The poses are located at the runtime's time for the host's now (CLOCK_MONOTONIC, converted by the
+    // runtime); t_s is that moment, `received` the moment the poses and inputs were in hand.
     XrResult tr = XR_SUCCESS;
+    const auto measured = std::chrono::steady_clock::now();
     const XrTime time = timespec_now(xr.convert_time, xr.instance, tr);
-    const auto received = std::chrono::steady_clock::now();
     check(tr, "xrConvertTimespecTimeToTimeKHR");
     stats_.ticks.fetch_add(1);
     if (!announced_running) {
@@ -590,20 +592,22 @@ void OpenXrSource::run(std::stop_token stop) {
       if (stats_.sessions_begun.load() > 1 || stats_.instance_losses.load() > 0) counters_.reconnects.fetch_add(1);
       set_status(SourceStatus::running, "reading " + name() + " from " + xr.runtime_name);
     }
-    const double t_s = seconds_since_start(received);
+    const double t_s = seconds_since_start(measured);
     if (xr.object_space != XR_NULL_HANDLE) {
       PoseSample object;
       object.station = c.reference_station;
       object.t_s = t_s;
-      object.received = received;
-      if (locate(xr.object_pose, xr.object_user, xr.object_space, time, object)) publish(object);
+      if (locate(xr.object_pose, xr.object_user, xr.object_space, time, object)) {
+        object.received = std::chrono::steady_clock::now();
+        publish(object);
+      }
     }
     PoseSample stylus;
     stylus.station = c.stylus_station;
     stylus.t_s = t_s;
-    stylus.received = received;
     if (locate(xr.stylus_pose, xr.stylus_user, xr.stylus_space, time, stylus)) {
       read_inputs(stylus);
+      stylus.received = std::chrono::steady_clock::now();
       publish(stylus);
     }
   };

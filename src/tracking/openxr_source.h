@@ -29,6 +29,9 @@
 //      session destroyed: status `disconnected` and a new session is tried every retry_interval; an
 //      instance loss (XR_ERROR_INSTANCE_LOST, INSTANCE_LOSS_PENDING) makes a new instance.
 //  [X] No runtime (the loader cannot find or load one): status `failed`, naming xrCreateInstance's result.
+//  [X] Time: each round locates at the runtime's XrTime of the host's now (CLOCK_MONOTONIC through
+//      xrConvertTimespecTimeToTimeKHR); PoseSample::t_s is that moment, `received` when the round had the
+//      pose (and inputs) in hand, so a sample's age counts the runtime's calls (BM_OpenXrSampleAge).
 //  [ ] Haptics, the MX Ink's other buttons, dock state and double taps: not read.
 
 #include <atomic>

@@ -18,7 +18,7 @@ scanpaint_add_test(tracking
     virtual_fastrak_test.cpp
     vrpn_test.cpp
     tracking_cli_test.cpp
-  DEPS scanpaint::tracking scanpaint::io nlohmann_json::nlohmann_json)
+  DEPS scanpaint::tracking scanpaint::paint scanpaint::io nlohmann_json::nlohmann_json)
 if(TARGET scanpaint)
   add_dependencies(test_tracking scanpaint)
 endif()

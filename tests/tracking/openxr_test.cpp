@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -14,6 +15,8 @@
 
 #include "core/errors.h"
 #include "emulator_rig.h"
+#include "paint/canvas.h"
+#include "paint/live_path.h"
 #include "support/temp_dir.h"
 #include "tracking/fastrak_source.h"
 #include "tracking/openxr_motion.h"
@@ -210,6 +213,45 @@ TEST(OpenXrSource, AHandWrittenPoseArrivesInScanpaintsConvention) {
     }
   }
   EXPECT_GT(firsts, 0u);
+}
+
+// The runtime keeps a clock of its own (XrTime from its own epoch, not CLOCK_MONOTONIC): the source asks for
+// each pose at the runtime's time for the host's now, through XR_KHR_convert_timespec_time. Checked against the
+// runtime's own account (its locate log): every pose is for a moment after the source started and before
+// the sample was in hand, and the runtime answered in between. A source that passed a monotonic reading as it
+// is would get no valid pose (the runtime does not know a time decades away) and no sample.
+TEST(OpenXrSource, LocatesAtTheRuntimesTimeForTheHostsNow) {
+  OpenXrMotion motion;
+  motion.profiles.emplace_back("/user/hand/right", "/interaction_profiles/valve/index_controller");
+  OpenXrMotionFrame frame;
+  frame.poses.push_back({"/user/hand/right/input/aim/pose", kOpenXrAllLocationFlags, {0.1, 0.2, -0.3}, Eigen::Quaterniond::Identity()});
+  motion.frames = {frame};
+  RuntimeFiles files(motion);
+  const auto log_path = files.dir() / "locate.log";
+  ::setenv("SCANPAINT_OPENXR_LOCATE_LOG", log_path.c_str(), 1);
+  OpenXrSource source(quick_config());
+  const auto started = std::chrono::steady_clock::now();
+  const auto samples = run_source(source, [](const std::vector<PoseSample>& s) { return s.size() >= 20; });
+  ::unsetenv("SCANPAINT_OPENXR_LOCATE_LOG");
+  const std::vector<OpenXrLocateRecord> locates = read_openxr_locate_log(log_path);
+  ASSERT_GE(samples.size(), 20u) << source.status_message();
+  // Every locate was valid, so the samples and the locates pair up in order.
+  ASSERT_GE(locates.size(), samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const OpenXrLocateRecord& r = locates[i];
+    EXPECT_EQ(r.action, "stylus_pose");
+    EXPECT_EQ(r.flags, kOpenXrAllLocationFlags);
+    EXPECT_LT((samples[i].position - r.position_m).norm(), 1e-6);
+    EXPECT_GT(std::abs(static_cast<double>(r.xr_time - r.monotonic_ns)), 1e17) << "the runtime's clock is its own";
+    const std::chrono::steady_clock::time_point pose_for{std::chrono::nanoseconds(r.monotonic_ns)};
+    const std::chrono::steady_clock::time_point answered{std::chrono::nanoseconds(r.answered_ns)};
+    EXPECT_GE(pose_for, started);
+    EXPECT_LE(pose_for, answered);
+    EXPECT_LE(answered, samples[i].received);
+  }
+  EXPECT_EQ(read_openxr_locate_log(files.dir() / "no_such.log").size(), 0u);
+  std::ofstream(files.dir() / "bad.log") << "stylus_pose 1 2 3 15 0.1 0.2\n";
+  EXPECT_THROW(read_openxr_locate_log(files.dir() / "bad.log"), IoError);
 }
 
 // ---- the world's strokes, through each device kind ----
@@ -477,15 +519,33 @@ TEST(OpenXrSource, UnusableConfigurationsAreRefused) {
 
 // ---- end to end: the same strokes through the Fastrak emulator and through OpenXR ----
 
-// Distance from p to the polyline through points.
+// The world of the end-to-end test: the strokes and the object's move of stroke_world() on a finer sphere
+// (2,562 vertices, edges about 0.08 of its radius), so that the painted vertex sets say something.
+std::shared_ptr<VirtualWorld> fine_stroke_world() {
+  WorldOptions options;
+  ObjectMove move;
+  move.start_s = 0.1;
+  move.duration_s = 0.8;
+  move.turn_deg = 10;
+  move.shift_in = Eigen::Vector3d(0.5, 0, 0);
+  options.scripted_move = move;
+  Mesh mesh = scanpaint::test::icosphere(4);
+  const Similarity mesh_from_tracker = random_placement(mesh, 3.0, 3);
+  return std::make_shared<VirtualWorld>(std::move(mesh), mesh_from_tracker, two_strokes(), options);
+}
+
+double e2e_segment_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double u = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + u * ab - p).norm();
+}
+
+// Distance from p to the polyline through points (one point: the distance to it).
 double distance_to_polyline(const Eigen::Vector3d& p, const std::vector<Eigen::Vector3d>& points) {
+  if (points.size() == 1) return (p - points.front()).norm();
   double best = INFINITY;
-  for (std::size_t i = 0; i + 1 < points.size(); ++i) {
-    const Eigen::Vector3d a = points[i], ab = points[i + 1] - points[i];
-    const double len2 = ab.squaredNorm();
-    const double u = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-    best = std::min(best, (a + u * ab - p).norm());
-  }
+  for (std::size_t i = 0; i + 1 < points.size(); ++i) best = std::min(best, e2e_segment_distance(p, points[i], points[i + 1]));
   return best;
 }
 
@@ -513,8 +573,8 @@ std::vector<std::vector<Eigen::Vector3d>> truth_strokes(const VirtualWorld& worl
   return runs;
 }
 
-// A device's pressed tips against the world's strokes: how many lie nearest each stroke, and the worst distance
-// (inches; positions times scale).
+// A device's pressed stylus tips against the world's strokes: how many lie nearest each stroke, and the worst
+// distance (inches; positions times scale).
 struct StrokeFit {
   std::vector<std::size_t> per_stroke;
   double worst_in = 0;
@@ -524,7 +584,7 @@ StrokeFit fit_to_strokes(const std::vector<PoseSample>& samples, double scale,
   StrokeFit fit;
   fit.per_stroke.assign(strokes.size(), 0);
   for (const PoseSample& s : samples) {
-    if (!s.pressed) continue;
+    if (!s.pressed || s.station != 1) continue;
     std::size_t nearest = 0;
     double best = INFINITY;
     for (std::size_t k = 0; k < strokes.size(); ++k) {
@@ -537,20 +597,289 @@ StrokeFit fit_to_strokes(const std::vector<PoseSample>& samples, double scale,
   return fit;
 }
 
-TEST(OpenXrEndToEnd, TheTipsEqualThoseOfTheFastrakEmulatorAfterUnits) {
-  auto world = stroke_world();
-  // OpenXR: the world's hand as an Index controller's aim pose.
+// ---- painting what the devices delivered ----
+
+// The brush both devices and the world's truth paint with: a ball (its sweep between two samples is the exact
+// capsule), every vertex inside it painted (volume fill, no occlusion), opaque red over the mesh's white. A
+// vertex is then painted exactly when it lies within kE2eBrushRadius of the polyline through the tips the canvas
+// was given, which the test checks by brute force before it compares devices.
+constexpr float kE2eBrushRadius = 0.25f;  // mesh units: the sphere's radius is 1 (3 in), so 0.75 in
+// The world's truth is painted from its motion sampled at 2,400 Hz (ten runtime frames, twenty Fastrak cycles).
+constexpr double kTruthRateHz = 2400;
+
+// The world's stylus tip on the mesh at script time t: the tip relative to the object's sensor, put back where
+// the object was at time 0, through the world's registration (the hidden truth at time 0).
+Eigen::Vector3d world_tip_in_mesh(const VirtualWorld& world, double t) {
+  const RigidPose rest = world.object_sensor(0), now = world.object_sensor(t);
+  return world.mesh_from_tracker().apply(rest.apply(now.inverse().apply(world.hand(t).tip)));
+}
+
+// The world's strokes on the mesh as the curve painting is measured against: per stroke the tip every
+// 1/kTruthRateHz while the button is down, widened by 1.5 runtime frames on each side (the OpenXR pairing of a
+// frame's button with the next frame's pose, above).
+struct TruthCurve {
+  struct Point {
+    Eigen::Vector3d p;
+    double t_s;
+  };
+  std::vector<std::vector<Point>> strokes;
+  //! Per stroke the first and last pressed time on the grid.
+  std::vector<std::pair<double, double>> pressed;
+};
+TruthCurve truth_curve(const VirtualWorld& world) {
+  const double dt = 1 / kTruthRateHz;
+  const auto steps = static_cast<std::size_t>(std::ceil((world.script_duration_s() + 0.5) / dt)) + 1;
+  const auto margin = static_cast<std::size_t>(std::ceil(1.5 * kTruthRateHz / kRateHz));
+  std::vector<bool> pressed(steps), near(steps, false);
+  for (std::size_t i = 0; i < steps; ++i) pressed[i] = world.hand(static_cast<double>(i) * dt).pressed;
+  for (std::size_t i = 0; i < steps; ++i) {
+    if (!pressed[i]) continue;
+    for (std::size_t j = i > margin ? i - margin : 0; j < std::min(steps, i + margin + 1); ++j) near[j] = true;
+  }
+  TruthCurve curve;
+  for (std::size_t i = 0; i < steps; ++i) {
+    if (!near[i]) continue;
+    const double t = static_cast<double>(i) * dt;
+    if (i == 0 || !near[i - 1]) {
+      curve.strokes.emplace_back();
+      curve.pressed.emplace_back(INFINITY, -INFINITY);
+    }
+    curve.strokes.back().push_back({world_tip_in_mesh(world, t), t});
+    if (pressed[i]) {
+      curve.pressed.back().first = std::min(curve.pressed.back().first, t);
+      curve.pressed.back().second = std::max(curve.pressed.back().second, t);
+    }
+  }
+  return curve;
+}
+
+// The world itself as a sample stream, as a device would deliver it with no latency, noise or quantization:
+// every 1/kTruthRateHz the object's sensor (station 2), then the stylus (station 1), both in inches.
+std::vector<PoseSample> truth_samples(const VirtualWorld& world) {
+  std::vector<PoseSample> out;
+  const double dt = 1 / kTruthRateHz;
+  for (double t = 0; t < world.script_duration_s() + 0.5; t += dt) {
+    const RigidPose sensor = world.object_sensor(t);
+    const HandState hand = world.hand(t);
+    PoseSample reference;
+    reference.t_s = t;
+    reference.station = 2;
+    reference.position = sensor.position;
+    reference.orientation = sensor.orientation;
+    out.push_back(reference);
+    PoseSample stylus;
+    stylus.t_s = t;
+    stylus.station = 1;
+    stylus.position = hand.tip;
+    stylus.orientation = hand.orientation;
+    stylus.pressed = hand.pressed;
+    out.push_back(stylus);
+  }
+  return out;
+}
+
+// What a stream painted: per vertex, and the tips the canvas was given, stroke by stroke (mesh coordinates).
+struct PaintedRun {
+  std::vector<bool> painted;
+  std::vector<std::vector<Eigen::Vector3d>> strokes;
+  std::size_t painted_count() const { return static_cast<std::size_t>(std::count(painted.begin(), painted.end(), true)); }
+};
+
+Similarity similarity_of(const RigidPose& pose) {
+  Similarity s;
+  s.rotation = pose.orientation;
+  s.translation = pose.position;
+  return s;
+}
+
+// Paints a stream (positions in units of `inches_per_unit` inches) as the painter does: every sample through
+// the live path with the object's sensor as its reference station (2), into a canvas on a copy of the world's
+// mesh. The live path anchors at the stream's first reference sample; the registration is the world's (time 0)
+// moved to that anchor, which is what the registration wizard would find from samples anchored there.
+PaintedRun paint_through_live_path(const VirtualWorld& world, const std::vector<PoseSample>& samples, double inches_per_unit) {
+  PaintedRun run;
+  const auto first_reference = std::find_if(samples.begin(), samples.end(), [](const PoseSample& s) { return s.station == 2; });
+  if (first_reference == samples.end()) return run;
+  const RigidPose anchor{first_reference->position * inches_per_unit, first_reference->orientation};
+  Similarity units;
+  units.scale = inches_per_unit;
+  const Similarity mesh_from_tracker =
+      world.mesh_from_tracker() * similarity_of(world.object_sensor(0)) * similarity_of(anchor.inverse()) * units;
+  Mesh mesh = world.mesh();
+  mesh.colors.assign(mesh.positions.size(), Rgba8{255, 255, 255, 255});
+  paint::Brush brush;
+  brush.shape.kind = paint::BrushShapeKind::sphere;
+  brush.shape.radius = kE2eBrushRadius;
+  brush.fill = paint::Fill::volume;
+  brush.occlusion = paint::Occlusion::none;
+  brush.source = std::make_shared<paint::SolidColor>(Rgba8{255, 0, 0, 255});
+  {
+    paint::Canvas canvas(mesh, brush);
+    paint::LiveConfig config;
+    config.reference_station = 2;
+    paint::LivePath live(config);
+    bool open = false;
+    paint::CallbackSink sink(
+        [&](const paint::BrushPose& pose) {
+          if (!open) run.strokes.emplace_back();
+          open = true;
+          run.strokes.back().push_back(pose.tip.cast<double>());
+          canvas.paint(pose);
+        },
+        [&] {
+          open = false;
+          canvas.end_stroke();
+        });
+    for (const PoseSample& s : samples) live.feed(s, mesh_from_tracker, sink);
+    sink.end_stroke();
+  }
+  run.painted.resize(mesh.positions.size());
+  for (std::size_t v = 0; v < mesh.positions.size(); ++v) run.painted[v] = mesh.colors[v].g != 255;
+  return run;
+}
+
+// Per vertex, its distance to the tips a run painted (the polyline of each stroke).
+std::vector<double> distances_to_run(const Mesh& mesh, const PaintedRun& run) {
+  std::vector<double> d(mesh.positions.size(), INFINITY);
+  for (std::size_t v = 0; v < d.size(); ++v)
+    for (const auto& stroke : run.strokes) d[v] = std::min(d[v], distance_to_polyline(mesh.positions[v].cast<double>(), stroke));
+  return d;
+}
+
+// How a run's painted path lies against the world's curve. h bounds both ways (mesh units): every point of the
+// painted path is within h of the curve, and every curve point within a span the run covers is within h of the
+// painted path. Only sampling times make h more than float precision: the chord between two samples (tiny at
+// these rates, larger over a gap a held-up thread left), and for the Fastrak the object's motion between its
+// reference record and its stylus record (a cycle apart, while the object turns). Each painted stroke covers
+// the script-time span from the curve point nearest its first tip to the one nearest its last.
+struct PathFit {
+  double h = 0;
+  struct Span {
+    std::size_t stroke;
+    double from_s, to_s;
+  };
+  std::vector<Span> spans;
+  std::string problem;
+  bool covers(std::size_t stroke, double t) const {
+    return std::any_of(spans.begin(), spans.end(), [&](const Span& s) { return s.stroke == stroke && t >= s.from_s && t <= s.to_s; });
+  }
+  //! Seconds of the stroke's pressed span the run covers.
+  double covered_s(std::size_t stroke, std::pair<double, double> pressed) const {
+    double total = 0;  // the run's spans on one stroke do not overlap (its strokes follow one another)
+    for (const Span& s : spans)
+      if (s.stroke == stroke) total += std::max(0.0, std::min(s.to_s, pressed.second) - std::max(s.from_s, pressed.first));
+    return total;
+  }
+};
+PathFit fit_path(const PaintedRun& run, const TruthCurve& curve) {
+  PathFit fit;
+  auto nearest = [&](const Eigen::Vector3d& p) {
+    std::pair<std::size_t, double> best{0, 0};
+    double best_d = INFINITY;
+    for (std::size_t k = 0; k < curve.strokes.size(); ++k)
+      for (const auto& c : curve.strokes[k])
+        if (const double d = (c.p - p).norm(); d < best_d) best_d = d, best = {k, c.t_s};
+    return best;
+  };
+  std::vector<std::vector<Eigen::Vector3d>> polylines;
+  for (const auto& stroke : curve.strokes) {
+    polylines.emplace_back();
+    for (const auto& c : stroke) polylines.back().push_back(c.p);
+  }
+  std::vector<std::size_t> on_stroke;
+  for (const auto& stroke : run.strokes) {
+    const auto [k, from] = nearest(stroke.front());
+    const auto [k_last, to] = nearest(stroke.back());
+    if (k != k_last || to < from) fit.problem = "a painted stroke that does not follow one of the world's strokes";
+    fit.spans.push_back({k, from, to});
+    on_stroke.push_back(k);
+    // The painted path, every 1e-3 mesh units along each segment, against the curve.
+    for (std::size_t i = 0; i < stroke.size(); ++i) {
+      const Eigen::Vector3d a = stroke[i], b = i + 1 < stroke.size() ? stroke[i + 1] : stroke[i];
+      const auto n = static_cast<std::size_t>(std::ceil((b - a).norm() / 1e-3));
+      for (std::size_t j = 0; j <= n; ++j) {
+        const Eigen::Vector3d p = n ? a + (b - a) * (static_cast<double>(j) / static_cast<double>(n)) : a;
+        fit.h = std::max(fit.h, distance_to_polyline(p, polylines[k]));
+      }
+    }
+  }
+  // The curve within the covered spans against the painted path.
+  for (std::size_t k = 0; k < curve.strokes.size(); ++k) {
+    for (const auto& c : curve.strokes[k]) {
+      if (!fit.covers(k, c.t_s)) continue;
+      double d = INFINITY;
+      for (std::size_t s = 0; s < run.strokes.size(); ++s)
+        if (on_stroke[s] == k) d = std::min(d, distance_to_polyline(c.p, run.strokes[s]));
+      fit.h = std::max(fit.h, d);
+    }
+  }
+  return fit;
+}
+
+// The vertices one run painted and another did not, each explained or not by sampling times. Let X paint v and
+// Y not: d_X(v) <= r < d_Y(v). The nearest point p of X's path has a curve point c within h_X (c on the curve at
+// time tau). If Y covers tau, a point of Y's path lies within h_Y of c, so d_Y(v) <= r + h_X + h_Y: v lies in
+// the band of width h_X + h_Y outside Y's brush boundary. If Y does not cover tau, v lies within r + h_X of a
+// curve point that X covered and Y did not: one run started or ended its stroke earlier or later than the
+// other (a device's first and last pressed samples fall where its sampling times fall). Any other difference
+// is a fault. kE2eSlack (mesh units, 0.009 in) covers the 1e-3 steps h is measured in, the curve's grid
+// spacing (at most 10 in/s / 2,400 Hz during a lift: 0.0014 units) and float rounding.
+constexpr double kE2eSlack = 3e-3;
+struct Difference {
+  std::size_t boundary = 0, ends = 0, unexplained = 0;
+  std::string first_unexplained;
+};
+Difference explain_difference(const Mesh& mesh, const TruthCurve& curve, const PaintedRun& x, const PathFit& fx,
+                              const std::vector<double>& dx, const PaintedRun& y, const PathFit& fy,
+                              const std::vector<double>& dy) {
+  Difference out;
+  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+    if (x.painted[v] == y.painted[v]) continue;
+    const bool by_x = x.painted[v];
+    const PathFit& fp = by_x ? fx : fy;  // the run that painted v
+    const PathFit& fq = by_x ? fy : fx;  // the one that did not
+    const double d_other = by_x ? dy[v] : dx[v];
+    if (d_other <= kE2eBrushRadius + fp.h + fq.h + kE2eSlack) {
+      ++out.boundary;
+      continue;
+    }
+    const Eigen::Vector3d p = mesh.positions[v].cast<double>();
+    double to_ends = INFINITY;
+    for (std::size_t k = 0; k < curve.strokes.size(); ++k)
+      for (const auto& c : curve.strokes[k])
+        if (fp.covers(k, c.t_s) && !fq.covers(k, c.t_s)) to_ends = std::min(to_ends, (c.p - p).norm());
+    if (to_ends <= kE2eBrushRadius + fp.h + kE2eSlack) {
+      ++out.ends;
+      continue;
+    }
+    if (out.unexplained++ == 0)
+      out.first_unexplained = "vertex " + std::to_string(v) + " at " + std::to_string(d_other) + " from the other run's path, " +
+                              std::to_string(to_ends) + " from the stroke ends only one run covered";
+  }
+  return out;
+}
+
+TEST(OpenXrEndToEnd, PaintsTheVerticesTheFastrakEmulatorPaints) {
+  auto world = fine_stroke_world();
+  // OpenXR: the world's hand as an Index controller's aim pose, the object's sensor as a VIVE tracker (waist).
   OpenXrWorldOptions options;
   options.rate_hz = kRateHz;
+  options.object_role = "waist";
   RuntimeFiles files(openxr_motion_from_world(*world, options));
-  OpenXrSource openxr(quick_config());
+  OpenXrConfig xr_config = quick_config();
+  xr_config.object_tracker_role = "waist";
+  OpenXrSource openxr(xr_config);
 
-  // Fastrak: the same world, no noise, binary records (1e-4 in resolution), 120 Hz.
+  // Fastrak: the same world, no noise, binary records (1e-4 in resolution), 120 Hz shared by the stylus and
+  // the object's sensor (station 2).
   VirtualFastrakConfig device;
   device.noise_in = 0;
   device.noise_deg = 0;
+  device.reference_sensor = true;
   test_rig::EmulatorRig rig(world, device);
-  FastrakSource fastrak(rig.driver_config());
+  FastrakConfig fastrak_config = rig.driver_config();
+  fastrak_config.stations = {1, 2};
+  FastrakSource fastrak(fastrak_config);
 
   openxr.start();
   fastrak.start();
@@ -559,18 +888,22 @@ TEST(OpenXrEndToEnd, TheTipsEqualThoseOfTheFastrakEmulatorAfterUnits) {
   std::vector<PoseSample> xr_samples, fastrak_samples;
   // OpenXR's script clock starts at its first session, the Fastrak's at the driver's first request; both run in
   // real time. Wait for the Fastrak's script to end and for OpenXR to have lifted after its second stroke (on a
-  // loaded machine its session may start late), then a little more.
+  // loaded machine its session may start late), then a little more. How many samples arrive is never asked
+  // for: both run in real time, and on a loaded machine a device thread held up for a moment drops some.
   std::size_t xr_seen = 0, xr_on_last_stroke = 0;
+  bool xr_lifted = false;
   auto xr_finished = [&] {
     for (; xr_seen < xr_samples.size(); ++xr_seen) {
       const PoseSample& s = xr_samples[xr_seen];
+      if (s.station != 1) continue;
       const Eigen::Vector3d tip = s.position / kMetresPerInch;
       if (s.pressed && distance_to_polyline(tip, strokes.back()) < distance_to_polyline(tip, strokes.front()))
         ++xr_on_last_stroke;
+      xr_lifted = xr_on_last_stroke >= 5 && !s.pressed;
     }
-    return xr_on_last_stroke >= 5 && !xr_samples.back().pressed;
+    return xr_lifted;
   };
-  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (std::chrono::steady_clock::now() < give_up && !(rig.device().script_finished() && xr_finished())) {
     openxr.drain(xr_samples);
     fastrak.drain(fastrak_samples);
@@ -582,15 +915,10 @@ TEST(OpenXrEndToEnd, TheTipsEqualThoseOfTheFastrakEmulatorAfterUnits) {
   openxr.drain(xr_samples);
   fastrak.drain(fastrak_samples);
   ASSERT_TRUE(rig.device().script_finished());
+  ASSERT_TRUE(xr_finished()) << openxr.status_message();
 
-  ASSERT_GT(fastrak_samples.size(), 20u);
-  ASSERT_GT(xr_samples.size(), 20u) << openxr.status_message();
-  // Every pressed tip of each device lies on the world's strokes, so on the other's: to the Fastrak's
-  // resolution (1e-4 in) plus the chord of the truth sampled at 4.8 kHz; and each device painted both strokes.
-  // Each is compared with the truth, not with the other's samples, and how many samples arrive is not asked
-  // for: both run in real time, and on a loaded machine a device thread held up for a moment drops samples
-  // (a gap whose chord cuts inside the sphere, or a lift missed), which says nothing about the tips it did
-  // report.
+  // The tips: every pressed tip of each device lies on the world's strokes, to the Fastrak's resolution
+  // (1e-4 in) plus the chord of the truth sampled at 4.8 kHz, and each device pressed on both strokes.
   const StrokeFit xr_fit = fit_to_strokes(xr_samples, 1 / kMetresPerInch, strokes);
   const StrokeFit fastrak_fit = fit_to_strokes(fastrak_samples, 1.0, strokes);
   for (std::size_t k = 0; k < strokes.size(); ++k) {
@@ -599,6 +927,52 @@ TEST(OpenXrEndToEnd, TheTipsEqualThoseOfTheFastrakEmulatorAfterUnits) {
   }
   EXPECT_LT(xr_fit.worst_in, 0.002) << "inches";
   EXPECT_LT(fastrak_fit.worst_in, 0.002) << "inches";
+
+  // The paint: both recorded streams and the world's own motion, each through the live path into a canvas on
+  // the same mesh.
+  const Mesh& mesh = world->mesh();
+  const TruthCurve curve = truth_curve(*world);
+  ASSERT_EQ(curve.strokes.size(), 2u);
+  struct Run {
+    const char* name;
+    PaintedRun run;
+    PathFit fit;
+    std::vector<double> distance;
+  };
+  std::vector<Run> runs;
+  runs.push_back({"truth", paint_through_live_path(*world, truth_samples(*world), 1.0), {}, {}});
+  runs.push_back({"OpenXR", paint_through_live_path(*world, xr_samples, 1 / kMetresPerInch), {}, {}});
+  runs.push_back({"Fastrak", paint_through_live_path(*world, fastrak_samples, 1.0), {}, {}});
+  for (Run& r : runs) {
+    SCOPED_TRACE(r.name);
+    ASSERT_FALSE(r.run.strokes.empty());
+    r.fit = fit_path(r.run, curve);
+    r.distance = distances_to_run(mesh, r.run);
+    EXPECT_EQ(r.fit.problem, "");
+    // The engine against the closed form: painted exactly when within the brush's radius of the painted path.
+    std::size_t wrong = 0;
+    for (std::size_t v = 0; v < mesh.positions.size(); ++v)
+      if (r.run.painted[v] ? r.distance[v] > kE2eBrushRadius + 1e-4 : r.distance[v] < kE2eBrushRadius - 1e-4) ++wrong;
+    EXPECT_EQ(wrong, 0u) << "vertices the canvas painted (or not) against their distance to the path";
+    EXPECT_GT(r.run.painted_count(), 100u);
+    // The path lies on the world's strokes: h is sampling-time effects only (float precision for the truth),
+    // and each run covers most of each stroke (the rest is where its first and last pressed samples fell).
+    EXPECT_LT(r.fit.h, 0.05) << "mesh units";
+    for (std::size_t k = 0; k < curve.strokes.size(); ++k)
+      EXPECT_GE(r.fit.covered_s(k, curve.pressed[k]), 0.5 * (curve.pressed[k].second - curve.pressed[k].first)) << "stroke " << k;
+  }
+  EXPECT_LT(runs[0].fit.h, 1e-4) << "the truth's own path is the curve";
+  for (const auto& [a, b] : {std::pair{1, 0}, std::pair{2, 0}, std::pair{1, 2}}) {
+    const Run& x = runs[static_cast<std::size_t>(a)];
+    const Run& y = runs[static_cast<std::size_t>(b)];
+    const Difference d = explain_difference(mesh, curve, x.run, x.fit, x.distance, y.run, y.fit, y.distance);
+    EXPECT_EQ(d.unexplained, 0u) << x.name << " against " << y.name << ": " << d.first_unexplained << " (h " << x.fit.h
+                                 << ", " << y.fit.h << ")";
+    ::testing::Test::RecordProperty(std::string(x.name) + "_vs_" + y.name,
+                                    std::to_string(d.boundary) + " at the brush boundary, " + std::to_string(d.ends) +
+                                        " at stroke ends, of " + std::to_string(x.run.painted_count()) + " and " +
+                                        std::to_string(y.run.painted_count()) + " painted");
+  }
 }
 
 }  // namespace

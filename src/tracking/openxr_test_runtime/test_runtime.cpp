@@ -19,6 +19,13 @@
 //  [X] Poses, values and location flags hold from one frame of the motion to the next (no interpolation).
 //  [X] Faults from the motion file: STOPPING (READY again after a pause), EXITING, LOSS_PENDING (the system
 //      unavailable for a while), at script times.
+//  [X] A clock of its own: XrTime counts from the runtime's epoch (1e18 ns at the moment the library was
+//      loaded), never a CLOCK_MONOTONIC reading; XR_KHR_convert_timespec_time converts both ways, and
+//      xrLocateSpace answers a time more than 10 s from the runtime's now (a clock mix-up) with no VALID bit.
+//  [X] $SCANPAINT_OPENXR_LOCATE_LOG names a file that gets, when the instance is destroyed, one line per
+//      xrLocateSpace of an action space: "ACTION XRTIME MONOTONIC_NS ANSWERED_NS FLAGS X Y Z" (the time asked
+//      for, the CLOCK_MONOTONIC moment it stands for, when the runtime answered, the result), so that a
+//      benchmark can measure a sample's age against the runtime's own account.
 //  [ ] Frames (xrWaitFrame...), swapchains, views, haptics, xrEnumerateBoundSourcesForAction: not provided.
 //
 // It does not link scanpaint's libraries: it is a stand-alone player of a text file, so that what it plays
@@ -321,6 +328,8 @@ struct Instance {
   std::map<std::string, std::vector<std::pair<Action*, std::string>>> bindings;  // profile → (action, binding)
   bool any_attached = false;
   XrTime anchor = 0;  // the script clock's zero: the first xrBeginSession
+  std::string locate_log_path;  // $SCANPAINT_OPENXR_LOCATE_LOG at xrCreateInstance; empty: no log
+  std::string locate_log;       // written to locate_log_path by xrDestroyInstance
   std::vector<bool> fired;
   XrTime system_unavailable_until = 0;
   std::deque<XrEventDataBuffer> events;
@@ -371,11 +380,23 @@ Space* space_of(XrSpace h) {
   return nullptr;
 }
 
-XrTime now_ns() {
+// The runtime's clock. As on real runtimes, XrTime has an epoch of the runtime's own: 1e18 ns (31.7 years)
+// at the moment the library was loaded, so that no CLOCK_MONOTONIC reading (the time since boot) is a
+// plausible XrTime. A reader gets XrTimes from xrConvertTimespecTimeToTimeKHR and maps them back with
+// xrConvertTimeToTimespecTimeKHR; one that passed a monotonic reading as it is would ask for a moment decades
+// away, and xrLocateSpace would answer it with no VALID bit.
+constexpr XrTime kClockAtLoad = 1000000000000000000;
+// A pose more than this far from the runtime's now is not one it knows.
+constexpr XrTime kKnownTimeWindow = 10 * XrTime{1000000000};
+XrTime monotonic_ns() {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return static_cast<XrTime>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
 }
+const XrTime g_monotonic_at_load = monotonic_ns();
+XrTime xr_time_of_monotonic(XrTime monotonic) { return monotonic - g_monotonic_at_load + kClockAtLoad; }
+XrTime monotonic_of_xr_time(XrTime time) { return time - kClockAtLoad + g_monotonic_at_load; }
+XrTime now_ns() { return xr_time_of_monotonic(monotonic_ns()); }
 double script_s(const Instance& inst, XrTime t) { return inst.anchor ? static_cast<double>(t - inst.anchor) * 1e-9 : 0.0; }
 
 const std::string* path_string(const Instance& inst, XrPath p) {
@@ -571,6 +592,7 @@ XRAPI_ATTR XrResult XRAPI_CALL rtCreateInstance(const XrInstanceCreateInfo* info
     inst->enabled.insert(name);
   }
   inst->fired.assign(inst->motion.faults.size(), false);
+  if (const char* log_path = std::getenv("SCANPAINT_OPENXR_LOCATE_LOG"); log_path && *log_path) inst->locate_log_path = log_path;
   std::lock_guard lock(g_mutex);
   *out = to_handle<XrInstance>(inst.get());
   g_instances.insert(inst.release());
@@ -585,6 +607,12 @@ XRAPI_ATTR XrResult XRAPI_CALL rtDestroyInstance(XrInstance h) {
   for (Action* p : inst->actions) delete p;
   for (ActionSet* p : inst->sets) delete p;
   for (Session* p : inst->sessions) delete p;
+  if (!inst->locate_log_path.empty()) {
+    if (std::FILE* f = std::fopen(inst->locate_log_path.c_str(), "a")) {
+      std::fwrite(inst->locate_log.data(), 1, inst->locate_log.size(), f);
+      std::fclose(f);
+    }
+  }
   g_instances.erase(inst);
   delete inst;
   return XR_SUCCESS;
@@ -943,10 +971,26 @@ XRAPI_ATTR XrResult XRAPI_CALL rtLocateSpace(XrSpace space, XrSpace base, XrTime
   if (!location || location->type != XR_TYPE_SPACE_LOCATION) return XR_ERROR_VALIDATION_FAILURE;
   if (time <= 0) return XR_ERROR_TIME_INVALID;
   if (sp->session->lost) return XR_ERROR_SESSION_LOST;
-  const PoseKey a = locate(*sp, time);
-  const PoseKey b = locate(*bp, time);
-  location->locationFlags = a.flags & b.flags;
-  location->pose = compose(inverse(b.pose), a.pose);
+  const XrTime now = now_ns();
+  if (time > now + kKnownTimeWindow || time < now - kKnownTimeWindow) {
+    location->locationFlags = 0;
+    location->pose = XrPosef{{0, 0, 0, 1}, {0, 0, 0}};
+  } else {
+    const PoseKey a = locate(*sp, time);
+    const PoseKey b = locate(*bp, time);
+    location->locationFlags = a.flags & b.flags;
+    location->pose = compose(inverse(b.pose), a.pose);
+  }
+  Instance& inst = *sp->session->instance;
+  if (!inst.locate_log_path.empty() && sp->action) {
+    char line[320];
+    const XrVector3f& p = location->pose.position;
+    std::snprintf(line, sizeof line, "%s %lld %lld %lld %llu %.9g %.9g %.9g\n", sp->action->name.c_str(),
+                  static_cast<long long>(time), static_cast<long long>(monotonic_of_xr_time(time)),
+                  static_cast<long long>(monotonic_ns()), static_cast<unsigned long long>(location->locationFlags),
+                  static_cast<double>(p.x), static_cast<double>(p.y), static_cast<double>(p.z));
+    inst.locate_log += line;
+  }
   return XR_SUCCESS;
 }
 
@@ -1058,7 +1102,22 @@ XRAPI_ATTR XrResult XRAPI_CALL rtConvertTimespecTimeToTimeKHR(XrInstance h, cons
   if (!inst) return XR_ERROR_HANDLE_INVALID;
   if (!inst->enabled.count(XR_KHR_CONVERT_TIMESPEC_TIME_EXTENSION_NAME)) return XR_ERROR_FUNCTION_UNSUPPORTED;
   if (!ts || !time) return XR_ERROR_VALIDATION_FAILURE;
-  *time = static_cast<XrTime>(ts->tv_sec) * 1000000000 + ts->tv_nsec;
+  if (ts->tv_nsec < 0 || ts->tv_nsec >= 1000000000) return XR_ERROR_VALIDATION_FAILURE;
+  *time = xr_time_of_monotonic(static_cast<XrTime>(ts->tv_sec) * 1000000000 + ts->tv_nsec);
+  if (*time <= 0) return XR_ERROR_TIME_INVALID;
+  return XR_SUCCESS;
+}
+
+XRAPI_ATTR XrResult XRAPI_CALL rtConvertTimeToTimespecTimeKHR(XrInstance h, XrTime time, struct timespec* ts) {
+  std::lock_guard lock(g_mutex);
+  Instance* inst = instance_of(h);
+  if (!inst) return XR_ERROR_HANDLE_INVALID;
+  if (!inst->enabled.count(XR_KHR_CONVERT_TIMESPEC_TIME_EXTENSION_NAME)) return XR_ERROR_FUNCTION_UNSUPPORTED;
+  if (!ts) return XR_ERROR_VALIDATION_FAILURE;
+  const XrTime monotonic = monotonic_of_xr_time(time);
+  if (time <= 0 || monotonic < 0) return XR_ERROR_TIME_INVALID;
+  ts->tv_sec = static_cast<time_t>(monotonic / 1000000000);
+  ts->tv_nsec = static_cast<long>(monotonic % 1000000000);
   return XR_SUCCESS;
 }
 
@@ -1127,6 +1186,7 @@ const Entry kEntries[] = {
     SCANPAINT_RT_ENTRY("xrGetActionStateBoolean", rtGetActionStateBoolean, false),
     SCANPAINT_RT_ENTRY("xrGetActionStatePose", rtGetActionStatePose, false),
     SCANPAINT_RT_ENTRY("xrConvertTimespecTimeToTimeKHR", rtConvertTimespecTimeToTimeKHR, false),
+    SCANPAINT_RT_ENTRY("xrConvertTimeToTimespecTimeKHR", rtConvertTimeToTimespecTimeKHR, false),
     SCANPAINT_RT_ENTRY("xrEnumerateViveTrackerPathsHTCX", rtEnumerateViveTrackerPathsHTCX, false),
 };
 #undef SCANPAINT_RT_ENTRY
