@@ -413,9 +413,11 @@ bool display_available() {
   const char* wayland = std::getenv("WAYLAND_DISPLAY");
   if ((!x || !*x) && (!wayland || !*wayland)) return false;
   glfwSetErrorCallback(on_glfw_error);
-  if (!glfwInit()) return false;
-  glfwTerminate();
-  return true;
+  // GLFW stays initialised for the window that follows (glfwInit again is then a no-op; the window's
+  // session terminates it). Disconnecting here would make an X server with no other client (Xvfb, as
+  // xvfb-run starts it) reset, and the window's connection, made during the reset, could fail with "Failed
+  // to open display".
+  return glfwInit() == GLFW_TRUE;
 }
 
 int run_window(const WindowOptions& options) {

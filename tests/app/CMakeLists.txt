@@ -22,7 +22,7 @@ scanpaint_add_test(app
     volume_dialog_test.cpp
     window_test.cpp
   DEPS scanpaint::app scanpaint::io PkgConfig::IMGUI
-  # The window tests start X servers (xvfb-run): started together, they fail to open their displays.
+  # The window tests each start an Xvfb and a software-rendered painter: they run one at a time.
   RESOURCE_LOCK x_display LOCKED_SUITES PainterWindow)
 if(TARGET scanpaint)
   add_dependencies(test_app scanpaint)

@@ -5,6 +5,13 @@
 // can be started.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -22,23 +29,84 @@ namespace {
 // The windowed painter runs Mesa's GLX driver, which is unloaded at exit and leaves allocations that
 // LeakSanitizer cannot attribute to any module (in a sanitized build the process would exit 1 for them).
 // Leak checking stays on for everything else, in-process EGL rendering included.
-const std::string kXvfbRun = "ASAN_OPTIONS=detect_leaks=0 xvfb-run -a -s '-screen 0 1024x768x24' ";
+constexpr const char* kNoLeakCheck = "ASAN_OPTIONS=detect_leaks=0 ";
 
-// Runs a command whose output goes to `log`. A loaded machine sometimes starts Xvfb too late for the
-// client ("Failed to open display"): that is the test rig, not the painter, so it is tried again, up to
-// three times. Any other failure is returned as it is.
-int run_under_xvfb(const std::string& command, const std::filesystem::path& log) {
-  int status = 0;
-  for (int attempt = 0; attempt < 3; ++attempt) {
-    status = std::system(command.c_str());
-    std::ifstream in(log);
-    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (status == 0 || text.find("Failed to open display") == std::string::npos) break;
+// An X server of the test's own: Xvfb started with -displayfd writes its display number once it accepts
+// connections, so the client never starts too early, and it picks a free number itself. (xvfb-run, used
+// before, waited for a readiness signal that a loaded machine sometimes raced past, and failed with "Failed
+// to open display" three times in a row.) -noreset: by default the server resets when its last client
+// disconnects, and a client connecting during the reset (the demo connects twice) fails to open the display,
+// more often the more loaded the machine. Local connections need no authorization cookie.
+class VirtualDisplay {
+ public:
+  explicit VirtualDisplay(const std::filesystem::path& log) {
+    int fds[2];
+    if (::pipe(fds) != 0) {
+      error_ = "pipe failed";
+      return;
+    }
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      ::close(fds[0]);
+      const int out = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (out >= 0) {
+        ::dup2(out, 1);
+        ::dup2(out, 2);
+      }
+      const std::string fd = std::to_string(fds[1]);
+      ::execlp("Xvfb", "Xvfb", "-displayfd", fd.c_str(), "-screen", "0", "1024x768x24", "-nolisten", "tcp",
+               "-noreset", static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    ::close(fds[1]);
+    if (pid_ < 0) {
+      ::close(fds[0]);
+      error_ = "fork failed";
+      return;
+    }
+    // Wait for the number (a minute: a loaded machine starts Xvfb slowly).
+    std::string text;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (text.find('\n') == std::string::npos) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) break;
+      pollfd p{fds[0], POLLIN, 0};
+      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) break;
+      char buffer[32];
+      const ssize_t n = ::read(fds[0], buffer, sizeof buffer);
+      if (n <= 0) break;
+      text.append(buffer, static_cast<std::size_t>(n));
+    }
+    ::close(fds[0]);
+    if (text.find('\n') == std::string::npos) {
+      std::ifstream in(log);
+      error_ = "Xvfb reported no display within 60 s: " +
+               std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      return;
+    }
+    display_ = ":" + text.substr(0, text.find('\n'));
   }
-  return status;
-}
+  ~VirtualDisplay() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGTERM);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+  VirtualDisplay(const VirtualDisplay&) = delete;
+  VirtualDisplay& operator=(const VirtualDisplay&) = delete;
 
-bool have_xvfb_run() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
+  bool ok() const { return !display_.empty(); }
+  const std::string& error() const { return error_; }
+  //! A shell prefix that runs a command on this display.
+  std::string env() const { return "DISPLAY=" + display_ + " " + kNoLeakCheck; }
+
+ private:
+  pid_t pid_ = -1;
+  std::string display_;
+  std::string error_;
+};
+
+bool have_xvfb() { return std::system("command -v Xvfb >/dev/null 2>&1") == 0; }
 
 float distance_to_segment(float x, float y, float x0, float y0, float x1, float y1) {
   const float dx = x1 - x0, dy = y1 - y0;
@@ -51,7 +119,7 @@ bool reddish(Rgba8 c) { return c.r > 90 && c.r > 2 * c.g && c.r > 2 * c.b; }
 struct PainterRun {
   int status = 0;
   std::string log;
-  bool skipped = false;  //!< no X server could be started
+  bool skipped = false;  //!< no X server could be started (log says why)
 };
 
 // Runs `scanpaint paint` on a copy of the bunny in `dir` (so that its project goes there) under Xvfb, playing
@@ -59,16 +127,19 @@ struct PainterRun {
 PainterRun run_painter(const test::TempDir& dir, const std::string& script) {
   std::ofstream(dir / "script.txt") << script;
   std::filesystem::copy_file(test::glmark2_bunny_path(), dir / "bunny.obj");
-  const std::string command = kXvfbRun + std::string(SCANPAINT_CLI_PATH) + " paint " +
+  PainterRun run;
+  const VirtualDisplay display(dir / "xvfb.txt");
+  if (!display.ok()) {
+    run.skipped = true;
+    run.log = display.error();
+    return run;
+  }
+  const std::string command = display.env() + std::string(SCANPAINT_CLI_PATH) + " paint " +
                               (dir / "bunny.obj").string() + " --width 800 --height 600 --no-ui --no-vsync --play " +
                               (dir / "script.txt").string() + " >" + (dir / "log.txt").string() + " 2>&1";
-  PainterRun run;
-  run.status = run_under_xvfb(command, dir / "log.txt");
+  run.status = std::system(command.c_str());
   std::ifstream log_file(dir / "log.txt");
   run.log.assign(std::istreambuf_iterator<char>(log_file), std::istreambuf_iterator<char>());
-  run.skipped =
-      run.status != 0 && !std::filesystem::exists(dir / "before.png") &&
-      (run.log.find("xvfb-run: error") != std::string::npos || run.log.find("Xvfb failed") != std::string::npos);
   return run;
 }
 
@@ -108,7 +179,7 @@ void expect_stroke_only(const test::TempDir& dir, float x0, float y0, float x1, 
 }
 
 TEST(PainterWindow, MouseStrokePaintsWhereItWentAndNowhereElse) {
-  if (!have_xvfb_run()) GTEST_SKIP() << "xvfb-run is not installed (package xvfb)";
+  if (!have_xvfb()) GTEST_SKIP() << "Xvfb is not installed (package xvfb)";
   test::TempDir dir;
   // The bunny's body spans the middle of an 800 x 600 view at the default framing.
   const float x0 = 330, y0 = 330, x1 = 470, y1 = 350;
@@ -132,7 +203,7 @@ TEST(PainterWindow, MouseStrokePaintsWhereItWentAndNowhereElse) {
 // tracker frame by the registration) go through the painter's tracker path, not the mouse's. The stroke
 // is over the haunch, away from the mouse test's.
 TEST(PainterWindow, TrackerStrokePaintsWhereItWentAndNowhereElse) {
-  if (!have_xvfb_run()) GTEST_SKIP() << "xvfb-run is not installed (package xvfb)";
+  if (!have_xvfb()) GTEST_SKIP() << "Xvfb is not installed (package xvfb)";
   test::TempDir dir;
   const float x0 = 390, y0 = 390, x1 = 520, y1 = 410;
   std::ostringstream script;
@@ -148,16 +219,16 @@ TEST(PainterWindow, TrackerStrokePaintsWhereItWentAndNowhereElse) {
 
 // The demo in a window: the virtual Fastrak's strokes (a tracker, not the mouse) paint the bunny on screen.
 TEST(PainterWindow, DemoPaintsWithTheVirtualTrackerInTheWindow) {
-  if (!have_xvfb_run()) GTEST_SKIP() << "xvfb-run is not installed (package xvfb)";
+  if (!have_xvfb()) GTEST_SKIP() << "Xvfb is not installed (package xvfb)";
   test::TempDir dir;
-  const std::string command = kXvfbRun + std::string(SCANPAINT_CLI_PATH) +
+  const VirtualDisplay display(dir / "xvfb.txt");
+  if (!display.ok()) GTEST_SKIP() << "no X server could be started: " << display.error();
+  const std::string command = display.env() + std::string(SCANPAINT_CLI_PATH) +
                               " demo --quick --exit-when-done -o " + (dir / "out").string() + " --screenshot " +
                               (dir / "demo.png").string() + " >" + (dir / "log.txt").string() + " 2>&1";
-  const int status = run_under_xvfb(command, dir / "log.txt");
+  const int status = std::system(command.c_str());
   std::ifstream log_file(dir / "log.txt");
   const std::string log((std::istreambuf_iterator<char>(log_file)), std::istreambuf_iterator<char>());
-  if (status != 0 && (log.find("xvfb-run: error") != std::string::npos || log.find("Xvfb failed") != std::string::npos))
-    GTEST_SKIP() << "no X server could be started: " << log;
   ASSERT_EQ(status, 0) << log;
   EXPECT_NE(log.find("registered"), std::string::npos) << log;
   EXPECT_EQ(log.find("running the demo headless"), std::string::npos) << "the window did not open:\n" << log;
