@@ -18,6 +18,7 @@ void validate_prediction_config(const PredictionConfig& c) {
   check(c.velocity_cutoff_hz, "velocity_cutoff_hz");
   check(c.max_horizon_s, "max_horizon_s");
   check(c.reset_gap_s, "reset_gap_s");
+  check(c.acceleration_damping, "acceleration_damping");
 }
 
 PosePrediction::PosePrediction(PredictionConfig config) : config_(config) { validate_prediction_config(config_); }
@@ -37,8 +38,10 @@ PoseSample PosePrediction::predict(const PoseSample& sample, double horizon_s) {
     Eigen::AngleAxisd turn((q * s.orientation.conjugate()).normalized());
     if (turn.angle() > M_PI) turn.angle() -= 2.0 * M_PI;
     const Eigen::Vector3d w = turn.axis() * (turn.angle() / dt);
-    if (s.has_velocity && config_.velocity_cutoff_hz > 0.0) {
-      const double a = one_euro_alpha(config_.velocity_cutoff_hz, dt);
+    const bool had_velocity = s.has_velocity;
+    const Eigen::Vector3d previous_velocity = s.velocity;
+    const double a = config_.velocity_cutoff_hz > 0.0 ? one_euro_alpha(config_.velocity_cutoff_hz, dt) : 1.0;
+    if (had_velocity && config_.velocity_cutoff_hz > 0.0) {
       s.velocity += a * (v - s.velocity);
       s.angular_velocity += a * (w - s.angular_velocity);
     } else {
@@ -47,6 +50,16 @@ PoseSample PosePrediction::predict(const PoseSample& sample, double horizon_s) {
     }
     s.has_velocity = s.velocity.allFinite() && s.angular_velocity.allFinite();
     if (!s.has_velocity) s.velocity = s.angular_velocity = Eigen::Vector3d::Zero();
+    // The velocity's change, low-passed like the velocity (none until two velocities were seen).
+    if (had_velocity && s.has_velocity) {
+      const Eigen::Vector3d accel = (s.velocity - previous_velocity) / dt;
+      s.acceleration = s.has_acceleration ? Eigen::Vector3d(s.acceleration + a * (accel - s.acceleration)) : accel;
+      s.has_acceleration = s.acceleration.allFinite();
+      if (!s.has_acceleration) s.acceleration = Eigen::Vector3d::Zero();
+    } else {
+      s.has_acceleration = false;
+      s.acceleration = Eigen::Vector3d::Zero();
+    }
   }
   // dt == 0 (a second sample at the same time): the estimate stays, the pose is the newest.
   s.t_s = sample.t_s;
@@ -54,8 +67,17 @@ PoseSample PosePrediction::predict(const PoseSample& sample, double horizon_s) {
   s.orientation = q;
 
   PoseSample out = sample;
-  const double h = std::isnan(horizon_s) ? 0.0 : std::clamp(horizon_s, 0.0, config_.max_horizon_s);
+  double h = std::isnan(horizon_s) ? 0.0 : std::clamp(horizon_s, 0.0, config_.max_horizon_s);
   if (!s.has_velocity || h == 0.0) return out;
+  if (config_.acceleration_damping > 0.0 && s.has_acceleration) {
+    // ratio = k |a| h / |v|: 0 for a steady motion; about 2 k h / dt at a reversal; without motion the
+    // extrapolation vanishes (a still stylus that starts moving is not extrapolated on its first samples).
+    const double speed = s.velocity.norm();
+    const double change = config_.acceleration_damping * s.acceleration.norm() * h;
+    const double ratio = speed > 0.0 ? change / speed : (change > 0.0 ? INFINITY : 0.0);
+    h = std::isfinite(ratio) ? h / (1.0 + ratio * ratio) : 0.0;
+    if (h == 0.0) return out;
+  }
   out.position = sample.position + h * s.velocity;
   const double angle = s.angular_velocity.norm() * h;
   if (angle > 0.0) {

@@ -12,7 +12,11 @@
 //      the sample is returned as it is. Horizons are clamped to [0, max_horizon_s].
 //  [X] Off for painting by default (paint must land where the stylus was measured); the painter uses it for
 //      the cursor. docs/benchmarks.md (BM_CursorPrediction) gives the error it removes.
-//  [ ] No acceleration term, no Kalman filter.
+//  [X] Damping where the motion is not steady (acceleration_damping): the horizon shrinks with the velocity's
+//      change, h' = h / (1 + (k·|a|·h / |v|)²), a the (low-passed) acceleration, so a steady motion is
+//      extrapolated in full and a start, stop or reversal hardly at all; this cuts the tail (the 95th
+//      percentile) that constant-velocity extrapolation has there (BM_CursorPrediction).
+//  [ ] No acceleration term in the extrapolation itself, no Kalman filter.
 
 #include <map>
 
@@ -30,9 +34,11 @@ struct PredictionConfig {
   double max_horizon_s = 0.1;
   //! A gap between samples of one station longer than this restarts its estimate.
   double reset_gap_s = 0.25;
+  //! k of the damping above; 0: off (plain constant-velocity extrapolation).
+  double acceleration_damping = 0;
 };
 
-//! Throws InvalidInput for a negative or non-finite horizon, cutoff or gap.
+//! Throws InvalidInput for a negative or non-finite horizon, cutoff, gap or damping.
 void validate_prediction_config(const PredictionConfig& config);
 
 class PosePrediction {
@@ -55,7 +61,9 @@ class PosePrediction {
     Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
     Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
     Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();  //!< rad/s, tracker frame
+    Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();      //!< of `velocity`, low-passed as it is
     bool has_velocity = false;
+    bool has_acceleration = false;
   };
   PredictionConfig config_;
   std::map<int, State> states_;

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -108,6 +109,45 @@ TEST(PosePrediction, ALowPassedVelocityBeatsTheLastDifferenceOnNoisySamples) {
   }
   // The last difference carries the noise times horizon / period (3.6 here); the low-pass a fraction of it.
   EXPECT_LT(smooth_error, 0.5 * raw_error);
+}
+
+// Damping by acceleration: a steady motion is extrapolated in full (exact, as without damping); where the stylus
+// stops, the low-passed velocity lags for a few samples and plain extrapolation overshoots the stop point, while
+// the damped one holds back (the velocity's change damps the horizon). What no causal predictor can know, the
+// sample at which the stop happens, is the same for both.
+TEST(PosePrediction, DampingLeavesSteadyMotionExactAndHoldsBackWhereTheStylusStops) {
+  const Motion m;
+  PosePrediction steady({0.025, 0.0, 0.1, 0.25, 1.0});
+  for (int k = 0; k <= 30; ++k) {
+    const double t = 1.0 + k / 120.0;
+    const PoseSample out = steady.predict(m.at(t));
+    if (k < 2) continue;  // a velocity, then its change, must be seen first
+    EXPECT_NEAR((out.position - m.at(t + 0.025).position).norm(), 0.0, 1e-9) << k;
+    EXPECT_NEAR(out.orientation.angularDistance(m.at(t + 0.025).orientation), 0.0, 1e-9) << k;
+  }
+  // Along +X at 1 unit/s until t = 0.5 s, then still.
+  auto x_at = [](double t) { return std::min(t, 0.5); };
+  PosePrediction plain({0.025, 20.0, 0.1, 0.25}), damped({0.025, 20.0, 0.1, 0.25, 1.0});
+  double plain_after = 0, damped_after = 0;
+  for (int k = 0; k <= 90; ++k) {
+    const double t = k / 120.0;
+    PoseSample s;
+    s.t_s = t;
+    s.position = Eigen::Vector3d(x_at(t), 0, 0);
+    const double truth = x_at(t + 0.025);
+    const double e_plain = std::abs(plain.predict(s).position.x() - truth);
+    const double e_damped = std::abs(damped.predict(s).position.x() - truth);
+    if (k > 60) {  // after the stop was seen: plain carries the lagging velocity beyond the stop point
+      plain_after += e_plain;
+      damped_after += e_damped;
+    }
+    if (k >= 20 && k <= 57) EXPECT_NEAR(e_damped, e_plain, 1e-9) << "steady stretch, sample " << k;
+  }
+  // Plain: about 0.012 + 0.006 + 0.003 + ... (half the velocity left each sample); damped: a tenth of it.
+  EXPECT_GT(plain_after, 0.015);
+  EXPECT_LT(damped_after, 0.3 * plain_after);
+  EXPECT_THROW(PosePrediction({0.01, 0.0, 0.1, 0.25, -1.0}), InvalidInput);
+  EXPECT_THROW(PosePrediction({0.01, 0.0, 0.1, 0.25, std::nan("")}), InvalidInput);
 }
 
 TEST(PosePrediction, RefusesUnusableSettings) {
