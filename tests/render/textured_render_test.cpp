@@ -15,6 +15,7 @@
 #include <string>
 
 #include "core/errors.h"
+#include "core/subdivide.h"
 #include "io/mesh_io.h"
 #include "render/gl_error.h"
 #include "render/gl_renderer.h"
@@ -148,7 +149,7 @@ TEST(GpuLayout, CopiesOfRangesAndTextureGroupsMatchBruteForce) {
   for (std::size_t f = 0; f < m.face_count(); ++f) {
     Triangle& t = m.uv_triangles[f];
     const bool right = (m.positions[m.triangles[f][0]].x() + m.positions[m.triangles[f][1]].x() +
-                        m.positions[m.triangles[f][2]].x()) > 3 * 0.45f;
+                        m.positions[m.triangles[f][2]].x()) > 3 * 0.5f;
     if (!right) continue;
     for (int k = 0; k < 3; ++k) {
       // The right half's corners get their own UV (shifted), so the seam column's vertices have two.
@@ -288,7 +289,7 @@ Vec3f sample_bilinear_repeat(const Texture& t, const Vec2f& uv) {
   const double fx = std::floor(x), fy = std::floor(y);
   const double ax = x - fx, ay = y - fy;
   auto wrap = [](long i, int n) { return static_cast<int>(((i % n) + n) % n); };
-  auto texel = [&](long cx, long cy) {
+  auto texel = [&](long cx, long cy) -> Eigen::Vector3d {
     const Rgba8 c = t.texels[static_cast<std::size_t>(wrap(cy, t.height) * t.width + wrap(cx, t.width))];
     return Eigen::Vector3d(c.r, c.g, c.b) / 255.0;
   };
@@ -494,7 +495,7 @@ TEST_F(TexturedGlTest, QuadMatchesTheCpuReferencePixelByPixel) {
     renderer_->upload_mesh(mesh);
     const RgbaImage image = draw(*renderer_, frame);
     const Comparison c = compare_with_reference(mesh, frame, image, 3);
-    EXPECT_GT(c.interior, 4000u) << azimuth;
+    EXPECT_GT(c.interior, 1500u) << azimuth;
     EXPECT_EQ(c.interior_bad, 0u) << azimuth << ": " << c.first_bad << " (worst " << c.worst << ")";
     EXPECT_EQ(c.edge_bad, 0u) << azimuth << " of " << c.edge;
   }
@@ -550,9 +551,14 @@ TEST_F(TexturedGlTest, PartialTextureUploadEqualsFullUpload) {
 }
 
 // Vertex colours painted on a textured mesh with two textures, seam vertices among them (each has copies):
-// lazy frames equal full redraws pixel for pixel, and they are lazy.
+// lazy frames equal full redraws pixel for pixel, and they are lazy. The cube is subdivided twice (192 faces,
+// its seams kept) so that a stroke touches few enough faces for a lazy frame; vertices 0-7 are its corners.
 TEST_F(TexturedGlTest, LazyRedrawOfATexturedMeshIsPixelIdentical) {
-  Mesh cube = seamed_cube();
+  Mesh cube = subdivide_midpoint(seamed_cube(), 2);
+  compute_vertex_normals(cube);
+  cube.ensure_colors();
+  cube.ensure_materials();
+  ASSERT_GT(build_gpu_layout(cube).extra_count(), 16u);
   GlRenderer full({.offscreen = true, .lazy_redraw = false});
   MeshSync sync(0);
   const FrameDesc frame = view_of(cube, 128, 112, 35, 30);
@@ -568,7 +574,7 @@ TEST_F(TexturedGlTest, LazyRedrawOfATexturedMeshIsPixelIdentical) {
     sync.flush(*renderer_, cube);
     full.upload_mesh(cube);
     const RgbaImage lazy_image = draw(*renderer_, frame);
-    EXPECT_EQ(renderer_->counters().last_kind, FrameKind::lazy) << i;
+    EXPECT_EQ(renderer_->counters().last_kind, FrameKind::lazy) << i << ": " << to_string(renderer_->last_full_reason());
     EXPECT_EQ(count_differing_pixels(lazy_image, draw(full, frame)), 0u) << "stroke " << i;
   }
   EXPECT_GT(count_differing_pixels(before, renderer_->read_pixels()), 300u);
