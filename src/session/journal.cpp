@@ -22,7 +22,7 @@ namespace scanpaint::session {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'P', 'J', 'R', 'N', 'L', '\r', '\n'};
-constexpr std::uint8_t kDelta = 1, kArrays = 2, kGroupEnd = 3, kSettings = 4, kResize = 5;
+constexpr std::uint8_t kDelta = 1, kArrays = 2, kGroupEnd = 3, kSettings = 4, kResize = 5, kCurves = 6;
 constexpr std::size_t kFrameBytes = 4 + 1 + 4;  // length, type, CRC
 constexpr std::uint8_t kDeltaArrays =
     mesh_arrays::colors | mesh_arrays::materials | mesh_arrays::positions | mesh_arrays::normals;
@@ -158,6 +158,13 @@ struct Resize {
   Delta vertices;
   std::vector<std::uint32_t> faces;
   std::vector<Triangle> triangles;
+  // A textured mesh's: the new texture coordinate count, the appended ones, and the listed faces' UV
+  // triangles and texture indices (each when the mesh has them).
+  bool texcoords = false, uv_faces = false, per_face_textures = false;
+  std::uint64_t uv_count = 0;
+  std::vector<Vec2f> uvs;
+  std::vector<Triangle> uv_triangles;
+  std::vector<std::uint16_t> face_textures;
 };
 
 Resize decode_resize(ByteReader& in, const Mesh& mesh) {
@@ -172,7 +179,7 @@ Resize decode_resize(ByteReader& in, const Mesh& mesh) {
             " cannot be reached from " + std::to_string(old_vertices) + " / " + std::to_string(old_faces));
   Delta& d = r.vertices;
   d.arrays = in.get<std::uint8_t>("resize arrays");
-  if (d.arrays != (present_arrays(mesh) & kDeltaArrays))
+  if (d.arrays != (present_arrays(mesh) & (kDeltaArrays | mesh_arrays::texcoords)))
     in.fail("resize record arrays " + std::to_string(d.arrays) + " are not the mesh's");
   const auto n = in.get<std::uint32_t>("resize vertex entries");
   in.get_array(n, d.vertices, "resize vertices");
@@ -183,7 +190,45 @@ Resize decode_resize(ByteReader& in, const Mesh& mesh) {
   const auto m = in.get<std::uint32_t>("resize face entries");
   in.get_array(m, r.faces, "resize faces");
   in.get_array(m, r.triangles, "resize triangles");
+  if (d.arrays & mesh_arrays::texcoords) {
+    r.texcoords = true;
+    r.uv_count = in.get<std::uint64_t>("resize texture coordinate count");
+    const std::uint64_t old_uvs = mesh.uvs.size();
+    if (r.uv_count > old_uvs + in.remaining() / sizeof(Vec2f) || r.uv_count >= std::numeric_limits<std::uint32_t>::max())
+      in.fail("resize record texture coordinate count " + std::to_string(r.uv_count) + " cannot be reached from " +
+              std::to_string(old_uvs));
+    if (r.uv_count > old_uvs) in.get_array(r.uv_count - old_uvs, r.uvs, "resize texture coordinates");
+    const auto uv_faces = in.get<std::uint8_t>("resize uv triangles flag");
+    if (uv_faces > 1 || (uv_faces == 1) != mesh.has_uvs())
+      in.fail("resize record texture coordinates by corner do not match the mesh's");
+    r.uv_faces = uv_faces == 1;
+    if (r.uv_faces) in.get_array(m, r.uv_triangles, "resize uv triangles");
+    const auto per_face = in.get<std::uint8_t>("resize face textures flag");
+    if (per_face > 1 || (per_face == 1) != !mesh.face_textures.empty())
+      in.fail("resize record face textures do not match the mesh's");
+    r.per_face_textures = per_face == 1;
+    if (r.per_face_textures) in.get_array(m, r.face_textures, "resize face textures");
+  }
   if (!in.at_end()) in.fail("resize record has " + std::to_string(in.remaining()) + " bytes after its values");
+  for (const Vec2f& uv : r.uvs)
+    if (!uv.allFinite()) in.fail("resize texture coordinate is not finite");
+  for (std::size_t i = 0; i < r.uv_triangles.size(); ++i)
+    for (const std::uint32_t t : r.uv_triangles[i])
+      if (t >= r.uv_count)
+        in.fail("resize face " + std::to_string(r.faces[i]) + " uses texture coordinate " + std::to_string(t));
+  for (std::size_t i = 0; i < r.face_textures.size(); ++i)
+    if (r.face_textures[i] >= mesh.textures.size())
+      in.fail("resize face " + std::to_string(r.faces[i]) + " uses texture " + std::to_string(r.face_textures[i]));
+  if (r.uv_faces && r.uv_count < mesh.uvs.size()) {
+    // Faces kept as they are must not use a texture coordinate that goes away.
+    std::vector<bool> listed(std::min<std::uint64_t>(r.face_count, mesh.face_count()), false);
+    for (const std::uint32_t f : r.faces)
+      if (f < listed.size()) listed[f] = true;
+    for (std::size_t f = 0; f < listed.size(); ++f)
+      if (!listed[f])
+        for (const std::uint32_t t : mesh.uv_triangles[f])
+          if (t >= r.uv_count) in.fail("resize record drops texture coordinate " + std::to_string(t) + " still used");
+  }
   for (const Vec3f& p : d.positions)
     if (!p.allFinite()) in.fail("resize position is not finite");
   // Appended vertices and faces must all be listed; every index must fit the new counts.
@@ -226,6 +271,18 @@ void apply_resize(const Resize& r, Mesh& mesh) {
   mesh.triangles.resize(static_cast<std::size_t>(r.face_count), Triangle{0, 0, 0});
   apply_delta(r.vertices, mesh);
   for (std::size_t i = 0; i < r.faces.size(); ++i) mesh.triangles[r.faces[i]] = r.triangles[i];
+  if (!r.texcoords) return;
+  mesh.uvs.resize(std::min<std::size_t>(static_cast<std::size_t>(r.uv_count), mesh.uvs.size()));
+  mesh.uvs.insert(mesh.uvs.end(), r.uvs.begin(), r.uvs.end());
+  const auto faces = static_cast<std::size_t>(r.face_count);
+  if (r.uv_faces) {
+    mesh.uv_triangles.resize(faces, Triangle{0, 0, 0});
+    for (std::size_t i = 0; i < r.faces.size(); ++i) mesh.uv_triangles[r.faces[i]] = r.uv_triangles[i];
+  }
+  if (r.per_face_textures) {
+    mesh.face_textures.resize(faces, 0);
+    for (std::size_t i = 0; i < r.faces.size(); ++i) mesh.face_textures[r.faces[i]] = r.face_textures[i];
+  }
 }
 
 // Decodes an arrays record into a mesh built beside the current one, swapped in only when whole and valid.
@@ -308,6 +365,15 @@ class HistoryRebuilder {
       if (f < faces) keep_face(f, mesh);
     for (std::size_t f = static_cast<std::size_t>(r.face_count); f < faces; ++f)
       keep_face(static_cast<std::uint32_t>(f), mesh);
+    if (r.texcoords && r.uv_count < uv_floor_) {
+      // Texture coordinates are appended and cut off, never rewritten: below the lowest count the group has
+      // seen they still hold their values from the group's start.
+      const auto to = static_cast<std::size_t>(r.uv_count);
+      const std::size_t from = std::min(uv_floor_, mesh.uvs.size());
+      cut_uvs_.insert(cut_uvs_.begin(), mesh.uvs.begin() + static_cast<std::ptrdiff_t>(to),
+                      mesh.uvs.begin() + static_cast<std::ptrdiff_t>(from));
+      uv_floor_ = to;
+    }
   }
 
   //! An arrays record is about to replace `before` by `after`: harmless when it only added attribute arrays
@@ -317,7 +383,9 @@ class HistoryRebuilder {
     const bool same = before.positions == after.positions && before.triangles == after.triangles &&
                       (before.normals.empty() || before.normals == after.normals) &&
                       (before.colors.empty() || before.colors == after.colors) &&
-                      (before.materials.empty() || before.materials == after.materials);
+                      (before.materials.empty() || before.materials == after.materials) &&
+                      before.uvs == after.uvs && before.uv_triangles == after.uv_triangles &&
+                      before.face_textures == after.face_textures && before.textures == after.textures;
     if (!same) barrier_ = "an arrays record rewrote the mesh";
   }
 
@@ -357,6 +425,9 @@ class HistoryRebuilder {
     open_ = true;
     start_vertices_ = mesh.vertex_count();
     start_faces_ = mesh.face_count();
+    start_uvs_ = uv_floor_ = mesh.uvs.size();
+    start_uv_faces_ = mesh.has_uvs();
+    start_face_textures_ = !mesh.face_textures.empty();
     // All clear: reset() clears only the entries the last group kept, so a group costs what it touched.
     if (kept_.size() < start_vertices_) kept_.resize(start_vertices_, 0);
     if (kept_face_.size() < start_faces_) kept_face_.resize(start_faces_, false);
@@ -391,6 +462,8 @@ class HistoryRebuilder {
     kept_face_[f] = true;
     faces_.push_back(f);
     triangles_.push_back(mesh.triangles[f]);
+    uv_triangles_.push_back(mesh.has_uvs() ? mesh.uv_triangles[f] : Triangle{0, 0, 0});
+    face_textures_.push_back(mesh.face_textures.empty() ? std::uint16_t{0} : mesh.face_textures[f]);
   }
 
   // The group's step against `mesh` (the state at its end): sparse entries for the values that changed and
@@ -399,6 +472,7 @@ class HistoryRebuilder {
     paint::MeshDelta step;
     step.vertex_count = start_vertices_;
     step.face_count = start_faces_;
+    step.uv_count = start_uvs_;
     const std::size_t common_vertices = std::min(start_vertices_, mesh.vertex_count());
     const std::size_t common_faces = std::min(start_faces_, mesh.face_count());
     const std::size_t cut_vertices = start_vertices_ - common_vertices, cut_faces = start_faces_ - common_faces;
@@ -409,6 +483,23 @@ class HistoryRebuilder {
       if (mesh.has_materials()) step.tail.materials.resize(cut_vertices);
     }
     step.tail.triangles.resize(cut_faces);
+    // Texture coordinates: the per-face arrays follow the faces; cut-off UVs go to the tail; UVs cut and
+    // appended again within the group must be as they were (a delta holds no rewritten UVs).
+    if (start_uv_faces_ != mesh.has_uvs() || start_face_textures_ != !mesh.face_textures.empty())
+      barrier_ = "a group added or removed texture coordinates";
+    const bool uv_faces = start_uv_faces_ && mesh.has_uvs();
+    const bool per_face_textures = start_face_textures_ && !mesh.face_textures.empty();
+    if (uv_faces) step.tail.uv_triangles.resize(cut_faces);
+    if (per_face_textures) step.tail.face_textures.resize(cut_faces);
+    const std::size_t common_uvs = std::min(start_uvs_, mesh.uvs.size());
+    if (common_uvs < uv_floor_) {
+      barrier_ = "texture coordinates the history cannot follow";
+    } else {
+      step.tail.uvs.assign(cut_uvs_.begin() + static_cast<std::ptrdiff_t>(common_uvs - uv_floor_), cut_uvs_.end());
+      for (std::size_t i = uv_floor_; i < common_uvs; ++i)
+        if (std::memcmp(mesh.uvs[i].data(), cut_uvs_[i - uv_floor_].data(), sizeof(Vec2f)) != 0)
+          barrier_ = "a group rewrote texture coordinates";
+    }
     const bool normals = mesh.has_normals() && normals_.size() == geometry_.size();
     for (std::size_t i = 0; i < geometry_.size(); ++i) {
       const std::uint32_t v = geometry_[i];
@@ -441,12 +532,19 @@ class HistoryRebuilder {
     }
     for (std::size_t i = 0; i < faces_.size(); ++i) {
       const std::uint32_t f = faces_[i];
-      if (f >= common_faces)
+      if (f >= common_faces) {
         step.tail.triangles[f - common_faces] = triangles_[i];
-      else if (mesh.triangles[f] != triangles_[i]) {
+        if (uv_faces) step.tail.uv_triangles[f - common_faces] = uv_triangles_[i];
+        if (per_face_textures) step.tail.face_textures[f - common_faces] = face_textures_[i];
+        continue;
+      }
+      if (mesh.triangles[f] != triangles_[i] || (uv_faces && mesh.uv_triangles[f] != uv_triangles_[i])) {
         step.triangle_faces.push_back(f);
         step.triangles.push_back(triangles_[i]);
+        if (uv_faces) step.uv_triangles.push_back(uv_triangles_[i]);
       }
+      if (per_face_textures && mesh.face_textures[f] != face_textures_[i])
+        barrier_ = "a group changed the texture of a face";
     }
     // A tail needs every cut-off entry, which keep_all gave it unless the mesh gained an array mid-group.
     const std::uint8_t needed = kGeometry | (mesh.has_colors() ? kColor : 0) | (mesh.has_materials() ? kMaterial : 0);
@@ -460,7 +558,15 @@ class HistoryRebuilder {
   // Whether `recorded` (the newest step of a stack) undoes or redoes exactly what the group did: the group
   // changed nothing outside the step's entries, the mesh now holds the step's values there, and its counts.
   static bool explains(const paint::MeshDelta& recorded, const paint::MeshDelta& group, const Mesh& mesh) {
-    if (recorded.vertex_count != mesh.vertex_count() || recorded.face_count != mesh.face_count()) return false;
+    if (recorded.vertex_count != mesh.vertex_count() || recorded.face_count != mesh.face_count() ||
+        recorded.uv_count != mesh.uvs.size())
+      return false;
+    if (recorded.uv_count > group.uv_count) {
+      const std::size_t from = group.uv_count, added = recorded.uv_count - group.uv_count;
+      if (recorded.tail.uvs.size() != added) return false;
+      for (std::size_t i = 0; i < added; ++i)
+        if (mesh.uvs[from + i] != recorded.tail.uvs[i]) return false;
+    }
     // Vertices and faces the step appended hold its tail.
     if (recorded.vertex_count > group.vertex_count) {
       const std::size_t from = group.vertex_count, added = recorded.vertex_count - group.vertex_count;
@@ -477,6 +583,11 @@ class HistoryRebuilder {
       if (recorded.tail.triangles.size() != added) return false;
       for (std::size_t i = 0; i < added; ++i)
         if (mesh.triangles[from + i] != recorded.tail.triangles[i]) return false;
+      if (mesh.has_uvs()) {
+        if (recorded.tail.uv_triangles.size() != added) return false;
+        for (std::size_t i = 0; i < added; ++i)
+          if (mesh.uv_triangles[from + i] != recorded.tail.uv_triangles[i]) return false;
+      }
     }
     auto covers = [](const std::vector<std::uint32_t>& entries, const std::vector<std::uint32_t>& changed) {
       std::vector<std::uint32_t> sorted = entries;
@@ -507,6 +618,8 @@ class HistoryRebuilder {
     for (std::size_t i = 0; i < recorded.triangle_faces.size(); ++i)
       if (recorded.triangle_faces[i] >= f || mesh.triangles[recorded.triangle_faces[i]] != recorded.triangles[i])
         return false;
+    for (std::size_t i = 0; i < recorded.uv_triangles.size(); ++i)
+      if (!mesh.has_uvs() || mesh.uv_triangles[recorded.triangle_faces[i]] != recorded.uv_triangles[i]) return false;
     return true;
   }
 
@@ -531,19 +644,28 @@ class HistoryRebuilder {
     materials_.clear();
     faces_.clear();
     triangles_.clear();
+    uv_triangles_.clear();
+    face_textures_.clear();
+    cut_uvs_.clear();
   }
 
   paint::UndoHistory& history_;
   bool open_ = false;
   std::string barrier_;
   std::size_t start_vertices_ = 0, start_faces_ = 0;
+  // Texture coordinates at the group's start; the lowest count the group cut them to and the values cut
+  // off below the start count ([uv_floor_, start_uvs_)).
+  std::size_t start_uvs_ = 0, uv_floor_ = 0;
+  bool start_uv_faces_ = false, start_face_textures_ = false;
+  std::vector<Vec2f> cut_uvs_;
+  std::vector<std::uint16_t> face_textures_;
   std::vector<std::uint8_t> kept_;  // kGeometry | kColor | kMaterial per vertex, set for the entries kept
   std::vector<bool> kept_face_;
   std::vector<std::uint32_t> geometry_, color_, material_, faces_;
   std::vector<Vec3f> positions_, normals_;
   std::vector<Rgba8> colors_;
   std::vector<Material> materials_;
-  std::vector<Triangle> triangles_;
+  std::vector<Triangle> triangles_, uv_triangles_;
 };
 
 // The values of `vertices` in each array of `arrays`, array by array in bit order (delta and resize records).
@@ -559,8 +681,58 @@ void put_vertex_values(ByteWriter& w, const Mesh& mesh, std::uint8_t arrays,
     for (std::uint32_t v : vertices) w.put<Material>(mesh.materials[v]);
 }
 
+// A curves record (type 6): checked (every vertex within the mesh as replayed so far, when there is one),
+// then applied to `curves` when given; nothing changes when it is refused.
+void apply_curve_record(ByteReader& in, const Mesh* mesh, CurveHistory* curves) {
+  const auto op = in.get<std::uint8_t>("curve op");
+  if (op < 1 || op > 4) in.fail("curve op " + std::to_string(op) + " is not 1 to 4");
+  const std::size_t vertex_count = mesh ? mesh->vertex_count() : std::numeric_limits<std::size_t>::max();
+  std::vector<CurveChain> chains;
+  std::uint32_t removed = 0;
+  if (static_cast<CurveOp>(op) == CurveOp::undo)
+    removed = in.get<std::uint32_t>("curves removed");
+  else
+    chains = decode_curve_chains(in, vertex_count);
+  if (!in.at_end()) in.fail("curves record has " + std::to_string(in.remaining()) + " bytes too many");
+  if (static_cast<CurveOp>(op) == CurveOp::stroke && chains.empty()) in.fail("curve stroke adds no curve");
+  if (!curves) return;
+  std::vector<CurveChain>& network = curves->curves;
+  switch (static_cast<CurveOp>(op)) {
+    case CurveOp::stroke:
+      curves->stroke(std::move(chains));
+      break;
+    case CurveOp::undo: {
+      if (removed > network.size())
+        in.fail("curve undo removes " + std::to_string(removed) + " curves of " + std::to_string(network.size()));
+      const bool matches = !curves->undo.empty() && curves->undo.back().size() == removed &&
+                           std::equal(curves->undo.back().begin(), curves->undo.back().end(),
+                                      network.end() - static_cast<std::ptrdiff_t>(removed));
+      if (matches) {
+        curves->undo_stroke();
+      } else {  // a step from before the save: the curves follow, the history starts here
+        network.resize(network.size() - removed);
+        curves->undo.clear();
+        curves->redo.clear();
+      }
+      break;
+    }
+    case CurveOp::redo:
+      if (!curves->redo.empty() && curves->redo.back() == chains) {
+        curves->redo_stroke();
+      } else {
+        network.insert(network.end(), chains.begin(), chains.end());
+        curves->undo.clear();
+        curves->redo.clear();
+      }
+      break;
+    case CurveOp::replace:
+      curves->replace(std::move(chains));
+      break;
+  }
+}
+
 JournalReplay walk(std::span<const char> bytes, const std::filesystem::path& name, Mesh* mesh,
-                   paint::UndoHistory* history) {
+                   paint::UndoHistory* history, CurveHistory* curves) {
   JournalReplay r;
   r.header = read_journal_header(bytes, name);
   std::optional<HistoryRebuilder> rebuilder;
@@ -632,6 +804,10 @@ JournalReplay walk(std::span<const char> bytes, const std::filesystem::path& nam
           ++r.settings_records;
           break;
         }
+        case kCurves:
+          apply_curve_record(in, mesh, curves);
+          ++r.curve_records;
+          break;
         default:
           in.fail("unknown record type " + std::to_string(frame->type));
       }
@@ -680,7 +856,7 @@ JournalHeader read_journal_header(std::span<const char> bytes, const std::filesy
 }
 
 JournalReplay scan_journal(std::span<const char> bytes, const std::filesystem::path& name) {
-  return walk(bytes, name, nullptr, nullptr);
+  return walk(bytes, name, nullptr, nullptr, nullptr);
 }
 
 JournalReplay replay_journal(std::span<const char> bytes, const std::filesystem::path& name, Mesh& mesh,
@@ -692,14 +868,15 @@ JournalReplay replay_journal(std::span<const char> bytes, const std::filesystem:
     throw IoError(name,
                   "the journal was written for another saved state of the project's mesh (its base hash "
                   "differs); it cannot be replayed onto this one");
-  return walk(bytes, name, &mesh, options.history);
+  return walk(bytes, name, &mesh, options.history, options.curves);
 }
 
 JournalWriter::JournalWriter(const std::filesystem::path& path, const JournalOptions& options)
     : path_(path), options_(options) {}
 
 JournalBase JournalBase::of(std::uint64_t project_id, const Mesh& mesh) {
-  return {project_id, session::mesh_hash(mesh), mesh.vertex_count(), mesh.face_count(), present_arrays(mesh)};
+  return {project_id, session::mesh_hash(mesh), mesh.vertex_count(), mesh.face_count(), present_arrays(mesh),
+          mesh.uvs.size()};
 }
 
 JournalWriter::JournalWriter(const std::filesystem::path& path, const JournalBase& base, const JournalOptions& options)
@@ -730,6 +907,7 @@ JournalWriter::JournalWriter(const std::filesystem::path& path, const JournalBas
   good_size_ = header.size();
   vertex_count_ = base.vertex_count;
   face_count_ = base.face_count;
+  uv_count_ = base.uv_count;
   arrays_ = base.arrays;
   stats_.bytes = good_size_;
   start_flusher();
@@ -751,6 +929,7 @@ std::unique_ptr<JournalWriter> JournalWriter::resume(const std::filesystem::path
   w.good_size_ = good_bytes;
   w.vertex_count_ = current.vertex_count();
   w.face_count_ = current.face_count();
+  w.uv_count_ = current.uvs.size();
   w.arrays_ = present_arrays(current);
   w.stats_.bytes = good_bytes;
   w.start_flusher();
@@ -835,12 +1014,14 @@ void JournalWriter::write_arrays(const Mesh& mesh, bool full, std::uint8_t array
   write_record(kArrays, body);
   vertex_count_ = mesh.vertex_count();
   face_count_ = mesh.face_count();
+  uv_count_ = mesh.uvs.size();
   arrays_ = present_arrays(mesh);
 }
 
 void JournalWriter::sync_arrays(const Mesh& mesh) {
   const std::uint8_t now = present_arrays(mesh);
-  if (mesh.vertex_count() != vertex_count_ || mesh.face_count() != face_count_ || (arrays_ & ~now) != 0)
+  if (mesh.vertex_count() != vertex_count_ || mesh.face_count() != face_count_ || mesh.uvs.size() != uv_count_ ||
+      (arrays_ & ~now) != 0)
     write_arrays(mesh, true, mesh_arrays::all);
   else if (now != arrays_)
     write_arrays(mesh, false, static_cast<std::uint8_t>(now & ~arrays_));
@@ -872,10 +1053,10 @@ void JournalWriter::append_resize(const Mesh& mesh, const paint::ChangeSet& chan
   // A resize record needs the same arrays as before and every appended vertex and face in the change set;
   // anything else (an array appeared or went away, a change set that does not list them) is journaled as
   // the whole mesh.
-  const std::uint8_t arrays = present_arrays(mesh) & kDeltaArrays;
-  // Resize records carry no texture coordinates yet: a textured mesh's topology change is journaled whole.
+  // A textured mesh's record carries the texture coordinates too (split faces get new UVs, appended ones).
+  const std::uint8_t arrays = present_arrays(mesh) & (kDeltaArrays | mesh_arrays::texcoords);
   bool complete = (present_arrays(mesh) == arrays_) && mesh.vertex_count() < std::numeric_limits<std::uint32_t>::max() &&
-                  !(arrays_ & mesh_arrays::texcoords);
+                  mesh.uvs.size() < std::numeric_limits<std::uint32_t>::max();
   if (complete) {
     std::size_t appended_vertices = 0, appended_faces = 0;
     for (const std::uint32_t v : changes.vertices) {
@@ -908,9 +1089,20 @@ void JournalWriter::append_resize(const Mesh& mesh, const paint::ChangeSet& chan
   w.put<std::uint32_t>(static_cast<std::uint32_t>(m));
   w.put_array(changes.triangles);
   for (std::uint32_t f : changes.triangles) w.put<Triangle>(mesh.triangles[f]);
+  if (arrays & mesh_arrays::texcoords) {
+    w.put<std::uint64_t>(mesh.uvs.size());
+    for (std::size_t i = uv_count_; i < mesh.uvs.size(); ++i) w.put_bytes(mesh.uvs[i].data(), sizeof(Vec2f));
+    w.put<std::uint8_t>(mesh.has_uvs() ? 1 : 0);
+    if (mesh.has_uvs())
+      for (std::uint32_t f : changes.triangles) w.put<Triangle>(mesh.uv_triangles[f]);
+    w.put<std::uint8_t>(mesh.face_textures.empty() ? 0 : 1);
+    if (!mesh.face_textures.empty())
+      for (std::uint32_t f : changes.triangles) w.put<std::uint16_t>(mesh.face_textures[f]);
+  }
   write_record(kResize, body);
   vertex_count_ = mesh.vertex_count();
   face_count_ = mesh.face_count();
+  uv_count_ = mesh.uvs.size();
 }
 
 void JournalWriter::snapshot(const Mesh& mesh) { write_arrays(mesh, true, mesh_arrays::all); }
@@ -925,6 +1117,17 @@ void JournalWriter::end_group(GroupKind kind) {
 
 void JournalWriter::append_settings(std::string_view settings_json) {
   write_record(kSettings, std::string(settings_json));
+}
+
+void JournalWriter::append_curves(CurveOp op, std::span<const CurveChain> curves, std::uint32_t removed) {
+  std::string body;
+  ByteWriter w(body);
+  w.put<std::uint8_t>(static_cast<std::uint8_t>(op));
+  if (op == CurveOp::undo)
+    w.put<std::uint32_t>(removed);
+  else
+    encode_curve_chains(curves, w);
+  write_record(kCurves, body);
 }
 
 void JournalWriter::sync() {
