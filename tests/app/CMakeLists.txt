@@ -9,6 +9,7 @@ scanpaint_add_test(app_logic
     painter_object_reference_test.cpp
     painter_project_test.cpp
     painter_test.cpp
+    projector_output_test.cpp
     painter_texture_test.cpp
     registration_wizard_test.cpp
     tracker_session_test.cpp
