@@ -163,6 +163,18 @@ TEST(Demo, HeadlessSessionRegistersPaintsAndWrites) {
     int saturated = 0;
     for (const Rgba8& p : image.pixels) saturated += std::max({p.r, p.g, p.b}) - std::min({p.r, p.g, p.b}) > 80;
     EXPECT_GT(saturated, 100);
+    // The projector's image (a virtual projector calibrated from virtual touches): the paint on black.
+    const render::RgbaImage projected = render::read_image(dir / "out" / "bunny-projector.png");
+    EXPECT_EQ(projected.width, 1280);
+    EXPECT_EQ(projected.height, 720);
+    std::size_t black = 0, paint = 0;
+    for (const Rgba8& p : projected.pixels) {
+      black += p.r + p.g + p.b == 0;
+      paint += std::max({p.r, p.g, p.b}) - std::min({p.r, p.g, p.b}) > 80;
+    }
+    EXPECT_GT(black, projected.pixels.size() / 2);
+    EXPECT_GT(paint, 200u);
+    EXPECT_NE(log.str().find("virtual touches"), std::string::npos);
   }
   EXPECT_NE(log.str().find("wrote"), std::string::npos);
 }
