@@ -25,6 +25,7 @@ scanpaint_add_library(app_logic
     tracker_session.cpp
   # io is public: brush_settings.h names io's image and volume texture files.
   DEPS scanpaint::render scanpaint::paint scanpaint::registration scanpaint::tracking scanpaint::spatial scanpaint::session
+       scanpaint::curves
        scanpaint::io)
 # Its headers are app/... like the window's: both targets are the module app (the folder src/app).
 set_target_properties(scanpaint_app_logic PROPERTIES SCANPAINT_MODULE app)

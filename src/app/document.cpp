@@ -11,6 +11,8 @@
 #include <ctime>
 
 #include "core/errors.h"
+#include "curves/network.h"
+#include "curves/network_file.h"
 #include "io/mesh_io.h"
 #include "session/hash.h"
 
@@ -83,7 +85,8 @@ void Document::close() {
   if (!session_) return;
   for (DocumentObserver* o : observers_) o->document_closing(*this);
   loose_brush_ = session_->canvas().brush();
-  // The picker and wizard refer to the session's mesh: they go first.
+  // The curve tool refers to the picker, the picker and wizard to the session's mesh: they go first.
+  reset_curves();
   picker_.reset();
   wizard_.reset();
   session_.reset();
@@ -151,9 +154,10 @@ bool Document::open_project(const std::filesystem::path& project, const Progress
   } catch (const IoError&) {
     // Not a journal: opening sets it aside and says so.
   }
-  if (journal && (journal->change_records > 0 || journal->settings_records > 0)) {
+  if (journal && (journal->change_records > 0 || journal->settings_records > 0 || journal->curve_records > 0)) {
     std::string summary =
         std::to_string(journal->groups) + " strokes or edits (" + std::to_string(journal->change_records) + " changes";
+    if (journal->curve_records > 0) summary += ", " + std::to_string(journal->curve_records) + " curve changes";
     if (journal->settings_records > 0) summary += ", and brush, registration or tracker settings";
     summary += ")";
     if (journal->last_change_unix_ns > 0) summary += " painted until " + clock_time(journal->last_change_unix_ns);
@@ -264,6 +268,8 @@ bool Document::adopt(std::unique_ptr<session::Session> session, const Progress* 
   mean_edge_ = document_mean_edge_length(*mesh_);
   samples_since_take_ = 0;
   total_samples_ = 0;
+  reset_curves();
+  if (curve_mode_ || !session_->curves().curves.empty()) ensure_curve_tool();
   for (DocumentObserver* o : observers_) o->document_opened(*this);
   messages_.info("opened " + path_.string() + ": " + std::to_string(mesh_->vertex_count()) + " vertices, " +
                  std::to_string(mesh_->face_count()) + " triangles");
@@ -435,8 +441,10 @@ bool Document::mesh_change(const char* what, F&& call) {
     if (changes.topology) {
       picker_ = std::make_unique<spatial::SurfaceQuery>(*mesh_);
       mean_edge_ = document_mean_edge_length(*mesh_);
+      curves_after_topology_change();  // the curve tool referred to the old picker
     } else if (changes.geometry) {
       picker_->refit();
+      if (curve_tool_) ++curves_revision_;  // the curves moved with the surface
     }
     for (DocumentObserver* o : observers_) o->mesh_changed(*this, &changes);
     return true;
@@ -460,6 +468,7 @@ bool Document::paint(const paint::BrushPose& pose) {
     messages_.error("paint: open a mesh first");
     return false;
   }
+  if (curve_mode_) return trace(pose);
   const bool ok = mesh_change("paint", [&]() -> const paint::ChangeSet& { return session_->paint(pose); });
   ++samples_since_take_;
   ++total_samples_;
@@ -468,6 +477,7 @@ bool Document::paint(const paint::BrushPose& pose) {
 
 void Document::end_stroke() {
   close_strokes();
+  end_trace();
   if (session_) guarded("journal", [&] { session_->end_stroke(); });
 }
 
@@ -567,6 +577,146 @@ bool Document::set_registration(const Similarity& mesh_from_tracker) {
            wizard_->set_record(std::move(record));
            registration_changed();
          });
+}
+
+// ---- Curves (the curve tool).
+
+void Document::reset_curves() {
+  curve_tool_.reset();
+  curve_topology_.reset();
+  patches_.reset();
+  ++curves_revision_;
+}
+
+curves::CurveToolOptions Document::effective_curve_options() const {
+  curves::CurveToolOptions o = curve_options;
+  const float diagonal = bounds(*mesh_).diagonal();
+  if (!(o.trace.max_distance > 0)) o.trace.max_distance = 0.02f * diagonal;
+  if (o.snap_radius < 0) o.snap_radius = 0.02f * diagonal;
+  return o;
+}
+
+bool Document::ensure_curve_tool() {
+  if (curve_tool_) return true;
+  if (!session_ || !picker_) return false;
+  return guarded("curve tool", [&] {
+    auto topology = std::make_unique<Topology>(build_topology(*mesh_));
+    const session::CurveHistory& saved = session_->curves();
+    curves::CurveNetwork network(mesh_->vertex_count());
+    for (const session::CurveChain& chain : saved.curves) network.add_curve_exact(chain, topology->vertex_vertices);
+    auto tool = std::make_unique<curves::CurveTool>(*mesh_, *topology, *picker_, effective_curve_options(),
+                                                    std::move(network));
+    tool->set_history(saved.undo, saved.redo);
+    curve_topology_ = std::move(topology);
+    curve_tool_ = std::move(tool);
+    update_patches();
+  });
+}
+
+void Document::update_patches() {
+  ++curves_revision_;
+  patches_.reset();
+  if (!curve_tool_ || curve_tool_->network().empty()) return;
+  guarded("patches", [&] {
+    patches_ = curves::label_patches(*mesh_, *curve_topology_, curve_tool_->network());
+  });
+}
+
+void Document::set_curve_mode(bool on) {
+  if (on == curve_mode_) return;
+  end_stroke();  // the paint stroke or the curve in progress ends in the mode it began
+  curve_mode_ = on;
+  if (on) ensure_curve_tool();
+}
+
+const curves::CurveNetwork* Document::curve_network() const {
+  return curve_tool_ ? &curve_tool_->network() : nullptr;
+}
+
+const std::vector<Vec3f>* Document::curve_in_progress() const {
+  return curve_tool_ && !curve_tool_->current_stroke().empty() ? &curve_tool_->current_stroke() : nullptr;
+}
+
+bool Document::trace(const paint::BrushPose& pose) {
+  if (!ensure_curve_tool()) return false;
+  if (!curve_tool_->paint(pose)) {
+    messages_.error("trace: the pose is not finite");
+    return false;
+  }
+  return true;
+}
+
+void Document::end_trace() {
+  if (!curve_tool_ || curve_tool_->current_stroke().empty()) return;
+  const std::size_t before = curve_tool_->undo_steps().size();
+  guarded("trace", [&] { curve_tool_->end_stroke(); });
+  if (curve_tool_->undo_steps().size() == before) return;  // nothing traced (off the surface, or snapped away)
+  modified_ = true;
+  guarded("journal", [&] { session_->curves_stroke(curve_tool_->undo_steps().back()); });
+  update_patches();
+}
+
+bool Document::curve_undo() {
+  if (!curve_tool_) return false;
+  end_trace();
+  if (!curve_tool_->undo()) return false;
+  modified_ = true;
+  guarded("journal", [&] { session_->curves_undo(); });
+  update_patches();
+  return true;
+}
+
+bool Document::curve_redo() {
+  if (!curve_tool_) return false;
+  end_trace();
+  if (!curve_tool_->redo()) return false;
+  modified_ = true;
+  guarded("journal", [&] { session_->curves_redo(); });
+  update_patches();
+  return true;
+}
+
+bool Document::export_curves(const std::filesystem::path& path) {
+  end_trace();
+  if (!curve_tool_ || curve_tool_->network().empty()) {
+    messages_.error("export curves: there are no curves (trace some with the curve tool)");
+    return false;
+  }
+  if (!guarded("export curves", [&] {
+        const curves::CurveNetwork& network = curve_tool_->network();
+        curves::write_curves_file(network, *mesh_, network.graph(), {}, path);
+      }))
+    return false;
+  messages_.info("exported " + std::to_string(curve_tool_->network().curves().size()) + " curves to " + path.string());
+  return true;
+}
+
+void Document::curves_after_topology_change() {
+  if (!curve_tool_) return;
+  std::vector<session::CurveChain> before;
+  for (const curves::Curve& c : curve_tool_->network().curves()) before.push_back(c.vertices);
+  std::vector<curves::CurveTool::StrokeCurves> undo = curve_tool_->undo_steps();
+  const bool had_redo = curve_tool_->can_redo();
+  curve_tool_.reset();
+  curve_topology_.reset();
+  guarded("curves", [&] {
+    auto topology = std::make_unique<Topology>(build_topology(*mesh_));
+    std::vector<session::CurveChain> after =
+        curves::rethread_chains(before, *mesh_, topology->vertex_vertices, 4.0 * mean_edge_);
+    curves::CurveNetwork network(mesh_->vertex_count());
+    for (const session::CurveChain& chain : after) network.add_curve_exact(chain, topology->vertex_vertices);
+    curve_topology_ = std::move(topology);
+    curve_tool_ = std::make_unique<curves::CurveTool>(*mesh_, *curve_topology_, *picker_, effective_curve_options(),
+                                                      std::move(network));
+    if (after == before && !had_redo) {
+      // No curve crossed a changed edge: the network and its undo steps stand (redo steps might not).
+      curve_tool_->set_history(std::move(undo), {});
+      return;
+    }
+    // The network is journaled whole; the curve undo history starts afresh from here.
+    session_->curves_replace(std::move(after));
+  });
+  update_patches();
 }
 
 }  // namespace scanpaint::app

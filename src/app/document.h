@@ -21,6 +21,9 @@
 #include "app/registration_wizard.h"
 #include "core/mesh.h"
 #include "core/progress.h"
+#include "core/topology.h"
+#include "curves/curve_tool.h"
+#include "curves/patches.h"
 #include "paint/brush.h"
 #include "paint/canvas.h"
 #include "session/session.h"
@@ -141,6 +144,40 @@ class Document {
   std::uint64_t total_samples_painted() const { return total_samples_; }
   std::size_t take_samples_painted() { return std::exchange(samples_since_take_, 0); }
 
+  // Curves: the curve tool (curves/curve_tool.h) traces patch boundaries over the mesh, snapping them into a
+  // network whose closed loops cut patches (curves/patches.h). Its strokes, undo and redo are journaled and
+  // saved with the project (session::Session::curves_stroke...), so recovery brings them back with their
+  // undo history. A topology change of the mesh (displacement splitting edges, or the undo of splits)
+  // rethreads the curves along the new edges (curves::rethread_chains) and journals the network whole; the
+  // curve undo history starts afresh there.
+  //! While on, paint() and end_stroke() trace curves instead of painting: the mouse's curve tool and the
+  //! tracked stylus alike. Turning it on or off ends the stroke in progress.
+  void set_curve_mode(bool on);
+  bool curve_mode() const { return curve_mode_; }
+  //! The network (null until the curve tool is first used in this document and there are no saved curves).
+  const curves::CurveNetwork* curve_network() const;
+  //! The tip points of the curve stroke in progress (null when none).
+  const std::vector<Vec3f>* curve_in_progress() const;
+  //! Per-face patch labels of the network's loops (null without curves).
+  const curves::PatchLabels* patches() const { return patches_ ? &*patches_ : nullptr; }
+  //! Counts the changes of the network, its patches and the surface under them (for the view).
+  std::uint64_t curves_revision() const { return curves_revision_; }
+  //! Undo and redo of curve strokes (Ctrl+Z, Ctrl+Shift+Z with the curve tool); false when there is none.
+  bool curve_undo();
+  bool curve_redo();
+  bool can_curve_undo() const { return curve_tool_ && curve_tool_->can_undo(); }
+  bool can_curve_redo() const { return curve_tool_ && curve_tool_->can_redo(); }
+  //! Writes the network as CURVES.json (curves/network_file.h) atomically, for `scanpaint trace --network`;
+  //! false, with a message, when there are no curves or the write fails.
+  bool export_curves(const std::filesystem::path& path);
+  //! The curve tool's settings; trace.max_distance 0 and a negative snap_radius take 2% of the mesh's
+  //! bounding-box diagonal (as `scanpaint trace`). Used when the tool is next made (a document opening).
+  curves::CurveToolOptions curve_options = [] {
+    curves::CurveToolOptions o;
+    o.snap_radius = -1;
+    return o;
+  }();
+
   // The brush: the canvas's while a document is open, else the one new projects start with (sized for
   // their mesh).
   const paint::Brush& brush() const;
@@ -192,6 +229,13 @@ class Document {
   bool mesh_change(const char* what, F&& call);
   template <typename F>
   bool guarded(const char* what, F&& action);
+  void reset_curves();
+  curves::CurveToolOptions effective_curve_options() const;
+  bool ensure_curve_tool();
+  void update_patches();
+  bool trace(const paint::BrushPose& pose);
+  void end_trace();
+  void curves_after_topology_change();
 
   MessageLog& messages_;
   std::vector<DocumentObserver*> observers_;
@@ -206,6 +250,12 @@ class Document {
   float mean_edge_ = 0;
   //! The brush with no document open: the last document's, or the default.
   paint::Brush loose_brush_;
+  // The curve tool and what it refers to besides the mesh and the picker (made on first use).
+  bool curve_mode_ = false;
+  std::unique_ptr<Topology> curve_topology_;
+  std::unique_ptr<curves::CurveTool> curve_tool_;
+  std::optional<curves::PatchLabels> patches_;
+  std::uint64_t curves_revision_ = 0;
   std::size_t samples_since_take_ = 0;
   std::uint64_t total_samples_ = 0;
 };

@@ -261,6 +261,9 @@ void Gui::draw_menu(Painter& painter) {
     if (ImGui::MenuItem("Export for printing (3MF, VRML colour; STL)...", nullptr, false, painter.document().has_mesh()))
       open_dialog(DialogPurpose::export_mesh, painter.document().path().parent_path(),
                   painter.document().default_export_path().replace_extension(".3mf").filename().string());
+    if (ImGui::MenuItem("Export curves (CURVES.json)...", nullptr, false, painter.document().curve_network() != nullptr))
+      open_dialog(DialogPurpose::export_mesh, painter.document().path().parent_path(),
+                  painter.document().path().stem().string() + "-curves.json");
     ImGui::Separator();
     if (ImGui::MenuItem("Quit")) painter.commands().push(QuitCommand{});
     ImGui::EndMenu();
@@ -268,12 +271,21 @@ void Gui::draw_menu(Painter& painter) {
   if (ImGui::BeginMenu("Edit")) {
     if (ImGui::MenuItem("Undo", "Ctrl+Z", false, painter.document().can_undo())) painter.document().undo();
     if (ImGui::MenuItem("Redo", "Ctrl+Shift+Z", false, painter.document().can_redo())) painter.document().redo();
+    if (ImGui::MenuItem("Undo curve", "Ctrl+Z (curve tool)", false, painter.document().can_curve_undo()))
+      painter.document().curve_undo();
+    if (ImGui::MenuItem("Redo curve", "Ctrl+Shift+Z (curve tool)", false, painter.document().can_curve_redo()))
+      painter.document().curve_redo();
+    bool curve_tool = painter.tools().tool() == Tool::curve;
+    if (ImGui::MenuItem("Curve tool (trace patch boundaries)", nullptr, &curve_tool))
+      painter.tools().set_tool(curve_tool ? Tool::curve : Tool::paint);
     ImGui::EndMenu();
   }
   if (ImGui::BeginMenu("View")) {
     ImGui::MenuItem("Wireframe", "W", &painter.view().wireframe);
     ImGui::MenuItem("Sensor samples", nullptr, &painter.view().show_samples);
     ImGui::MenuItem("Brush volume", nullptr, &painter.view().show_brush);
+    ImGui::MenuItem("Curves", nullptr, &painter.view().show_curves);
+    ImGui::MenuItem("Patches (tinted by label)", nullptr, &painter.view().show_patches);
     if (ImGui::MenuItem("Frame the mesh", "F")) painter.tools().frame_mesh();
     if (ImGui::BeginMenu("Up axis")) {
       for (const render::UpAxis axis : render::kAllUpAxes) {
@@ -760,7 +772,11 @@ void Gui::draw_file_dialog(Painter& painter) {
           if (!open_if_volume(painter, chosen)) painter.commands().push(OpenFileCommand{chosen});
           break;
         case DialogPurpose::export_mesh:
-          painter.document().export_mesh(chosen);
+          if (chosen.extension() == ".json") {
+            painter.document().export_curves(chosen);  // File > Export curves
+          } else {
+            painter.document().export_mesh(chosen);
+          }
           break;
         case DialogPurpose::open_registration:
           painter.document().wizard_load(chosen);

@@ -9,6 +9,7 @@
 #include "core/errors.h"
 #include "io/byte_sink.h"
 #include "render/overlay_shapes.h"
+#include "render/snapshot.h"
 
 namespace scanpaint::app {
 
@@ -56,6 +57,71 @@ render::FrameDesc Painter::frame_desc() const {
   return frame;
 }
 
+namespace {
+
+// A colour per patch label, hues spread by the golden angle; translucent so that the paint shows through.
+Rgba8 painter_patch_color(std::uint32_t label) {
+  const float hue = std::fmod(static_cast<float>(label) * 0.618034f, 1.0f) * 6.0f;
+  const float x = 1.0f - std::abs(std::fmod(hue, 2.0f) - 1.0f);
+  float r = 0, g = 0, b = 0;
+  switch (static_cast<int>(hue)) {
+    case 0: r = 1, g = x; break;
+    case 1: r = x, g = 1; break;
+    case 2: g = 1, b = x; break;
+    case 3: g = x, b = 1; break;
+    case 4: r = x, b = 1; break;
+    default: r = 1, b = x; break;
+  }
+  const auto byte = [](float v) { return static_cast<std::uint8_t>(std::lround(60.0f + 195.0f * v)); };
+  return {byte(r), byte(g), byte(b), 90};
+}
+
+// How far curves and patches are drawn off the surface along its normals, so that the depth test does not
+// hide them in the triangles they lie on: a fifth of the mean edge.
+float painter_curve_lift(const Document& document) { return 0.2f * document.mean_edge(); }
+
+Vec3f painter_lifted(const Mesh& mesh, std::uint32_t v, float lift) {
+  return mesh.has_normals() ? Vec3f(mesh.positions[v] + lift * mesh.normals[v]) : mesh.positions[v];
+}
+
+}  // namespace
+
+void Painter::build_patch_tint() {
+  patch_tint_.clear();
+  patch_tint_revision_ = document_.curves_revision();
+  patch_tint_generation_ = document_.generation();
+  const curves::PatchLabels* labels = document_.patches();
+  if (!labels || labels->count < 2) return;
+  const Mesh& mesh = document_.mesh();
+  if (mesh.face_count() > kMaxPatchTintFaces || labels->face_patch.size() != mesh.face_count()) return;
+  const float lift = painter_curve_lift(document_);
+  patch_tint_.reserve(3 * mesh.face_count());
+  for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+    const Rgba8 c = painter_patch_color(labels->face_patch[f]);
+    for (const std::uint32_t v : mesh.triangles[f]) patch_tint_.push_back({painter_lifted(mesh, v, lift), c});
+  }
+}
+
+void Painter::add_curves_to_overlay() {
+  const curves::CurveNetwork* network = document_.curve_network();
+  if (!network) return;
+  if (view_.show_patches) {
+    if (patch_tint_revision_ != document_.curves_revision() || patch_tint_generation_ != document_.generation())
+      build_patch_tint();
+    overlay_.triangles.insert(overlay_.triangles.end(), patch_tint_.begin(), patch_tint_.end());
+  }
+  if (!view_.show_curves) return;
+  const Mesh& mesh = document_.mesh();
+  const float lift = painter_curve_lift(document_);
+  const Rgba8 curve_colour{255, 140, 0, 255};
+  for (const curves::Curve& c : network->curves())
+    for (std::size_t i = 1; i < c.vertices.size(); ++i)
+      render::add_line(overlay_, painter_lifted(mesh, c.vertices[i - 1], lift), painter_lifted(mesh, c.vertices[i], lift), curve_colour);
+  if (const std::vector<Vec3f>* stroke = document_.curve_in_progress())
+    for (std::size_t i = 1; i < stroke->size(); ++i)
+      render::add_line(overlay_, (*stroke)[i - 1], (*stroke)[i], Rgba8{255, 240, 80, 255});
+}
+
 void Painter::build_overlay() {
   overlay_.clear();
   if (!document_.has_mesh()) return;
@@ -72,6 +138,7 @@ void Painter::build_overlay() {
     if (const auto& m = wizard->pending_mesh_point())
       render::add_cross(overlay_, m->cast<float>(), diagonal / 30, {255, 230, 0, 255});
   }
+  add_curves_to_overlay();
   const std::optional<paint::BrushPose>& stylus_pose = stylus_.stylus_pose();
   if (stylus_pose)
     render::add_stylus(overlay_, stylus_pose->tip, stylus_pose->direction(), diagonal / 4, {230, 230, 230, 255});

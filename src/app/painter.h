@@ -96,6 +96,9 @@ class Painter final : private DocumentObserver {
   //!    "count": N, "full": F, "lazy": L, "dropped": D}
   //! dropped counts older frames forgotten past kMaxFrameRecords. False, with a message, if it cannot write.
   bool write_frame_stats(const std::filesystem::path& path);
+  //! Faces tinted by their patch in the overlay at most (beyond: the patches are not tinted, the curves
+  //! still drawn), so that a huge mesh does not send tens of megabytes of overlay every frame.
+  static constexpr std::size_t kMaxPatchTintFaces = 200000;
   //! The frame description draw_frame() uses.
   render::FrameDesc frame_desc() const;
 
@@ -103,6 +106,8 @@ class Painter final : private DocumentObserver {
   void document_opened(Document&) override;
   void mesh_changed(Document&, const paint::ChangeSet* changes) override;
   void build_overlay();
+  void add_curves_to_overlay();
+  void build_patch_tint();
 
   render::Renderer& renderer_;
   // Declared before the pieces that refer to them.
@@ -116,6 +121,10 @@ class Painter final : private DocumentObserver {
 
   render::MeshSync sync_;
   render::Overlay overlay_;
+  //! The patches' tint (one blended triangle per face, in face order), rebuilt when the curves change.
+  std::vector<render::OverlayVertex> patch_tint_;
+  std::uint64_t patch_tint_revision_ = ~std::uint64_t{0};
+  std::uint64_t patch_tint_generation_ = ~std::uint64_t{0};
   FrameStats frame_stats_;
   std::vector<FrameRecord> frame_records_;
   std::size_t frame_records_dropped_ = 0;

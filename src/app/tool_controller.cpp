@@ -18,6 +18,8 @@ const char* to_string(Tool tool) {
       return "move samples";
     case Tool::plane:
       return "image plane";
+    case Tool::curve:
+      return "curve";
   }
   return "?";
 }
@@ -67,7 +69,7 @@ std::optional<paint::BrushPose> ToolController::mouse_pose(float x_px, float y_p
   Vec3f tip = hit->point;
   // The cone's apex is the tip: hold it off the surface so that the cone's body meets it, like an airbrush.
   const paint::BrushShape& shape = brushes_.brush().shape;
-  if (shape.kind == paint::BrushShapeKind::cone) tip -= 0.5f * shape.height * ray.direction;
+  if (shape.kind == paint::BrushShapeKind::cone && tool_ != Tool::curve) tip -= 0.5f * shape.height * ray.direction;
   return paint::BrushPose::pointing(tip, ray.direction);
 }
 
@@ -135,6 +137,7 @@ void ToolController::set_tool(Tool tool) {
   if (mouse_painting_) document_.end_stroke();
   brushes_.commit_plane();
   tool_ = tool;
+  document_.set_curve_mode(tool == Tool::curve);
 }
 
 void ToolController::press_tool(float x, float y, int modifiers) {
@@ -149,6 +152,7 @@ void ToolController::press_tool(float x, float y, int modifiers) {
   }
   switch (tool_) {
     case Tool::paint:
+    case Tool::curve:  // the document traces instead of painting (curve mode)
       if (const auto pose = mouse_pose(x, y)) {
         document_.end_stroke();  // the sample below starts a new one
         mouse_painting_ = document_.paint(*pose);
@@ -205,7 +209,7 @@ void ToolController::mouse_move(float x_px, float y_px) {
   const bool has_mesh = document_.has_mesh();
   hover_pose_ = has_mesh ? mouse_pose(x_px, y_px) : std::nullopt;
   if (!left_down_ || !has_mesh) return;
-  if (tool_ == Tool::paint && !(drag_modifiers_ & modifier::kAlt)) {
+  if ((tool_ == Tool::paint || tool_ == Tool::curve) && !(drag_modifiers_ & modifier::kAlt)) {
     if (hover_pose_) {
       mouse_painting_ = document_.paint(*hover_pose_);
     } else if (mouse_painting_) {
@@ -248,10 +252,14 @@ void ToolController::key(Key key, int modifiers) {
   const bool shift = modifiers & modifier::kShift;
   switch (key) {
     case Key::z:
-      if (control) shift ? document_.redo() : document_.undo();
+      if (control && tool_ == Tool::curve) {
+        shift ? document_.curve_redo() : document_.curve_undo();
+      } else if (control) {
+        shift ? document_.redo() : document_.undo();
+      }
       break;
     case Key::y:
-      if (control) document_.redo();
+      if (control) tool_ == Tool::curve ? document_.curve_redo() : document_.redo();
       break;
     case Key::s:
       if (control) document_.save();

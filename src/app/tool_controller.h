@@ -26,6 +26,10 @@ enum class Tool {
   //! The image texture's plane: drag moves it in the view plane, Shift+drag turns it, Ctrl+drag and the
   //! wheel scale it, Alt+click (or P anywhere) puts it on the surface under the cursor facing the camera.
   plane,
+  //! Trace patch boundaries (curves/curve_tool.h): a drag becomes a curve along the surface, snapped into
+  //! the network; Ctrl+Z and Ctrl+Shift+Z (Ctrl+Y) undo and redo curves, not paint, while it is chosen. The
+  //! tracked stylus traces too (Document::set_curve_mode).
+  curve,
 };
 const char* to_string(Tool tool);
 
@@ -43,11 +47,12 @@ class ToolController final : private DocumentObserver {
   void scroll(float steps);
   void key(Key key, int modifiers);
   Tool tool() const { return tool_; }
-  //! Ends a mouse stroke and a plane drag in progress.
+  //! Ends a mouse stroke and a plane drag in progress; the curve tool puts the document in curve mode.
   void set_tool(Tool tool);
 
   //! The brush pose the mouse would paint with at pixel (x, y): the tip where the ray meets the mesh
-  //! (backed off along the ray for a cone, whose apex is the tip), pointing along the ray.
+  //! (backed off along the ray for a cone, whose apex is the tip, except with the curve tool, which traces
+  //! the surface point itself), pointing along the ray.
   std::optional<paint::BrushPose> mouse_pose(float x_px, float y_px) const;
   //! The pose under the cursor as it last moved (the brush drawn there), nullopt off the mesh.
   const std::optional<paint::BrushPose>& hover_pose() const { return hover_pose_; }

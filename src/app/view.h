@@ -15,6 +15,9 @@ struct View {
   bool wireframe = false;
   bool show_samples = true;
   bool show_brush = true;
+  //! The curve network and the stroke being traced (the curve tool), and its patches tinted by label.
+  bool show_curves = true;
+  bool show_patches = true;
 
   void set_viewport(int width_px, int height_px) {
     width = std::max(width_px, 1);

@@ -5,6 +5,7 @@ scanpaint_add_library(curves
     trace.cpp
     network.cpp
     network_file.cpp
+    rethread.cpp
     patches.cpp
     surface_fit.cpp
     freeform_obj.cpp

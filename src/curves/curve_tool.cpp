@@ -94,6 +94,21 @@ void CurveTool::end_stroke() {
   }
 }
 
+void CurveTool::set_history(std::vector<StrokeCurves> undo, std::vector<StrokeCurves> redo) {
+  std::size_t end = network_.curves().size();
+  for (std::size_t s = undo.size(); s-- > 0;) {
+    if (undo[s].size() > end) throw InvalidInput("curve tool: the undo steps hold more curves than the network");
+    for (std::size_t k = undo[s].size(); k-- > 0;)
+      if (network_.curves()[--end].vertices != undo[s][k])
+        throw InvalidInput("curve tool: undo step " + std::to_string(s) + " is not the network's curves");
+  }
+  CurveNetwork check(network_.vertex_count());
+  for (const StrokeCurves& step : redo)
+    for (const std::vector<std::uint32_t>& chain : step) check.add_curve_exact(chain, topology_.vertex_vertices);
+  undo_ = std::move(undo);
+  redo_ = std::move(redo);
+}
+
 bool CurveTool::undo() {
   if (undo_.empty()) return false;
   for (std::size_t i = 0; i < undo_.back().size(); ++i) network_.remove_last();

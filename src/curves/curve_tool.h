@@ -59,6 +59,15 @@ class CurveTool final : public paint::StrokeSink {
   bool redo();
   bool can_undo() const { return !undo_.empty(); }
   bool can_redo() const { return !redo_.empty(); }
+  //! The curves one stroke added, as the network stores them (after snapping), in order.
+  using StrokeCurves = std::vector<std::vector<std::uint32_t>>;
+  //! The undo and redo steps, oldest first (what a project's journal keeps: session/curve_history.h).
+  const std::vector<StrokeCurves>& undo_steps() const { return undo_; }
+  const std::vector<StrokeCurves>& redo_steps() const { return redo_; }
+  //! Replaces the undo and redo steps, as after recovery: the undo steps must be the network's last curves
+  //! in order (the last step its very last ones), and every redo chain must run along mesh edges. Throws
+  //! InvalidInput (nothing changes) otherwise.
+  void set_history(std::vector<StrokeCurves> undo, std::vector<StrokeCurves> redo);
 
   const CurveNetwork& network() const { return network_; }
   //! The tip points of the stroke in progress.
@@ -81,7 +90,7 @@ class CurveTool final : public paint::StrokeSink {
   StrokeResult last_;
   std::size_t strokes_ = 0;
   // Each entry: the curves one stroke added, as stored (after snapping), in order.
-  std::vector<std::vector<std::vector<std::uint32_t>>> undo_, redo_;
+  std::vector<StrokeCurves> undo_, redo_;
 };
 
 }  // namespace scanpaint::curves

@@ -109,4 +109,15 @@ class CurveNetwork {
   std::vector<std::uint32_t> uses_;  // per mesh vertex: how many curve vertices sit on it
 };
 
+//! The chains of a network after the mesh's topology changed (displacement refinement split edges, or the
+//! undo of such splits took the new vertices away), so that they run along mesh edges again: vertices the
+//! mesh no longer has (index past its vertex count) are dropped, and two successive vertices that no longer
+//! share an edge are joined by a shortest edge path no longer than max_bridge (a split edge: through its
+//! new midpoint); where there is none the chain is cut in two. Pieces of fewer than two vertices are
+//! dropped. Chains that still run along edges come back unchanged. Throws InvalidInput for a topology of
+//! another vertex count or a negative max_bridge.
+std::vector<std::vector<std::uint32_t>> rethread_chains(const std::vector<std::vector<std::uint32_t>>& chains,
+                                                        const Mesh& mesh, const Csr& vertex_vertices,
+                                                        double max_bridge);
+
 }  // namespace scanpaint::curves

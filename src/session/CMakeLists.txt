@@ -1,6 +1,7 @@
 scanpaint_add_library(session
   SOURCES
     crc32.cpp
+    curve_history.cpp
     hash.cpp
     journal.cpp
     mesh_codec.cpp

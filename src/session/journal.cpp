@@ -22,7 +22,7 @@ namespace scanpaint::session {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'P', 'J', 'R', 'N', 'L', '\r', '\n'};
-constexpr std::uint8_t kDelta = 1, kArrays = 2, kGroupEnd = 3, kSettings = 4, kResize = 5;
+constexpr std::uint8_t kDelta = 1, kArrays = 2, kGroupEnd = 3, kSettings = 4, kResize = 5, kCurves = 6;
 constexpr std::size_t kFrameBytes = 4 + 1 + 4;  // length, type, CRC
 constexpr std::uint8_t kDeltaArrays =
     mesh_arrays::colors | mesh_arrays::materials | mesh_arrays::positions | mesh_arrays::normals;
@@ -681,8 +681,58 @@ void put_vertex_values(ByteWriter& w, const Mesh& mesh, std::uint8_t arrays,
     for (std::uint32_t v : vertices) w.put<Material>(mesh.materials[v]);
 }
 
+// A curves record (type 6): checked (every vertex within the mesh as replayed so far, when there is one),
+// then applied to `curves` when given; nothing changes when it is refused.
+void apply_curve_record(ByteReader& in, const Mesh* mesh, CurveHistory* curves) {
+  const auto op = in.get<std::uint8_t>("curve op");
+  if (op < 1 || op > 4) in.fail("curve op " + std::to_string(op) + " is not 1 to 4");
+  const std::size_t vertex_count = mesh ? mesh->vertex_count() : std::numeric_limits<std::size_t>::max();
+  std::vector<CurveChain> chains;
+  std::uint32_t removed = 0;
+  if (static_cast<CurveOp>(op) == CurveOp::undo)
+    removed = in.get<std::uint32_t>("curves removed");
+  else
+    chains = decode_curve_chains(in, vertex_count);
+  if (!in.at_end()) in.fail("curves record has " + std::to_string(in.remaining()) + " bytes too many");
+  if (static_cast<CurveOp>(op) == CurveOp::stroke && chains.empty()) in.fail("curve stroke adds no curve");
+  if (!curves) return;
+  std::vector<CurveChain>& network = curves->curves;
+  switch (static_cast<CurveOp>(op)) {
+    case CurveOp::stroke:
+      curves->stroke(std::move(chains));
+      break;
+    case CurveOp::undo: {
+      if (removed > network.size())
+        in.fail("curve undo removes " + std::to_string(removed) + " curves of " + std::to_string(network.size()));
+      const bool matches = !curves->undo.empty() && curves->undo.back().size() == removed &&
+                           std::equal(curves->undo.back().begin(), curves->undo.back().end(),
+                                      network.end() - static_cast<std::ptrdiff_t>(removed));
+      if (matches) {
+        curves->undo_stroke();
+      } else {  // a step from before the save: the curves follow, the history starts here
+        network.resize(network.size() - removed);
+        curves->undo.clear();
+        curves->redo.clear();
+      }
+      break;
+    }
+    case CurveOp::redo:
+      if (!curves->redo.empty() && curves->redo.back() == chains) {
+        curves->redo_stroke();
+      } else {
+        network.insert(network.end(), chains.begin(), chains.end());
+        curves->undo.clear();
+        curves->redo.clear();
+      }
+      break;
+    case CurveOp::replace:
+      curves->replace(std::move(chains));
+      break;
+  }
+}
+
 JournalReplay walk(std::span<const char> bytes, const std::filesystem::path& name, Mesh* mesh,
-                   paint::UndoHistory* history) {
+                   paint::UndoHistory* history, CurveHistory* curves) {
   JournalReplay r;
   r.header = read_journal_header(bytes, name);
   std::optional<HistoryRebuilder> rebuilder;
@@ -754,6 +804,10 @@ JournalReplay walk(std::span<const char> bytes, const std::filesystem::path& nam
           ++r.settings_records;
           break;
         }
+        case kCurves:
+          apply_curve_record(in, mesh, curves);
+          ++r.curve_records;
+          break;
         default:
           in.fail("unknown record type " + std::to_string(frame->type));
       }
@@ -802,7 +856,7 @@ JournalHeader read_journal_header(std::span<const char> bytes, const std::filesy
 }
 
 JournalReplay scan_journal(std::span<const char> bytes, const std::filesystem::path& name) {
-  return walk(bytes, name, nullptr, nullptr);
+  return walk(bytes, name, nullptr, nullptr, nullptr);
 }
 
 JournalReplay replay_journal(std::span<const char> bytes, const std::filesystem::path& name, Mesh& mesh,
@@ -814,7 +868,7 @@ JournalReplay replay_journal(std::span<const char> bytes, const std::filesystem:
     throw IoError(name,
                   "the journal was written for another saved state of the project's mesh (its base hash "
                   "differs); it cannot be replayed onto this one");
-  return walk(bytes, name, &mesh, options.history);
+  return walk(bytes, name, &mesh, options.history, options.curves);
 }
 
 JournalWriter::JournalWriter(const std::filesystem::path& path, const JournalOptions& options)
@@ -1063,6 +1117,17 @@ void JournalWriter::end_group(GroupKind kind) {
 
 void JournalWriter::append_settings(std::string_view settings_json) {
   write_record(kSettings, std::string(settings_json));
+}
+
+void JournalWriter::append_curves(CurveOp op, std::span<const CurveChain> curves, std::uint32_t removed) {
+  std::string body;
+  ByteWriter w(body);
+  w.put<std::uint8_t>(static_cast<std::uint8_t>(op));
+  if (op == CurveOp::undo)
+    w.put<std::uint32_t>(removed);
+  else
+    encode_curve_chains(curves, w);
+  write_record(kCurves, body);
 }
 
 void JournalWriter::sync() {

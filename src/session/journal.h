@@ -32,6 +32,12 @@
 //                     (8 B each; texture coordinates are only appended or cut off), u8 1 and the m faces'
 //                     UV triangles (3 x u32) when the mesh has them else u8 0, u8 1 and the m faces' texture
 //                     indices (u16) when the mesh has face_textures else u8 0
+//     type 6, curves: the painter's curve network changed (session/curve_history.h); u8 op (CurveOp), then
+//                     for a stroke, a redo or a replace u32 k and k chains (u32 n, n u32 vertices): the
+//                     curves the stroke added, the redo put back, or the whole network; for an undo u32 k,
+//                     the number of curves it took off the end. Records carry what they did, so replay
+//                     needs no history from before the save; a build without curves stops reading at the
+//                     first one (the journal's changes before it are kept)
 // Undo after recovery: replay can rebuild the canvas's undo and redo stacks (ReplayOptions::history). Before
 // each record is applied it keeps the values the record is about to replace, first touch in its group only;
 // at the group's end those values are the group's undo step, and the group's kind says what the canvas did
@@ -61,6 +67,7 @@
 #include <thread>
 
 #include "core/mesh.h"
+#include "session/curve_history.h"
 
 namespace scanpaint::paint {
 struct ChangeSet;
@@ -137,6 +144,9 @@ class JournalWriter {
   void end_group(GroupKind kind);
   //! Records the project's settings (encode_settings in project.h). Throws as append.
   void append_settings(std::string_view settings_json);
+  //! Records a change of the curve network: `curves` are the chains a stroke added, a redo put back or a
+  //! replace set (empty for an undo), `removed` the curves an undo took off. Throws as append.
+  void append_curves(CurveOp op, std::span<const CurveChain> curves, std::uint32_t removed = 0);
   //! fdatasync now (e.g. before telling the user their work is safe). Throws IoError.
   void sync();
 
@@ -178,6 +188,10 @@ struct ReplayOptions {
   //! When set (and empty, with the canvas's budget), replay rebuilds in it the undo history the canvas had
   //! (see "Undo after recovery" above). A group left open at the end counts as a finished stroke.
   paint::UndoHistory* history = nullptr;
+  //! When set, replay applies the curve records to it (the project's saved curves, with an empty history):
+  //! a stroke pushes an undo step, an undo or redo that matches the step on top of its stack moves it; one
+  //! that does not (its step was made before the save) changes the curves alone and clears the history.
+  CurveHistory* curves = nullptr;
 };
 
 //! What a journal held and how much of it was good.
@@ -187,6 +201,7 @@ struct JournalReplay {
   std::uint64_t change_records = 0;  //!< deltas and arrays records among them
   std::uint64_t groups = 0;          //!< group ends among them
   std::uint64_t settings_records = 0;
+  std::uint64_t curve_records = 0;  //!< curve network changes (type 6) among them
   //! The last good settings record's JSON; empty when there was none.
   std::string settings;
   std::uint64_t good_bytes = 0;          //!< header plus good records: where appending may continue

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <optional>
+#include <span>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -364,9 +366,16 @@ std::string encode_project(const Project& project) {
   ByteWriter w(out);
   w.put_bytes(kProjectMagic, sizeof kProjectMagic);
   w.put<std::uint32_t>(kProjectVersion);
-  w.put<std::uint32_t>(2);
+  w.put<std::uint32_t>(project.curves.empty() ? 2 : 3);
   put_chunk(w, "META", encode_meta(project));
   put_chunk(w, "MESH", mesh_payload);
+  if (!project.curves.empty()) {
+    validate_curves(project.curves, project.mesh);
+    std::string curves_payload;
+    ByteWriter curves_writer(curves_payload);
+    encode_curve_chains(project.curves, curves_writer);
+    put_chunk(w, "CURV", curves_payload);
+  }
   return out;
 }
 
@@ -385,6 +394,8 @@ Project decode_project(std::span<const char> bytes, const std::filesystem::path&
   Project p;
   bool have_meta = false, have_mesh = false;
   std::uint64_t meta_vertices = 0, meta_faces = 0;
+  std::optional<std::span<const char>> curves_payload;  // read once the mesh is known
+  std::uint64_t curves_offset = 0;
   for (std::uint32_t c = 0; c < chunks; ++c) {
     const std::uint64_t start = in.file_offset();
     const auto tag_bytes = in.get_bytes(4, "chunk tag");
@@ -416,6 +427,10 @@ Project decode_project(std::span<const char> bytes, const std::filesystem::path&
         throw IoError(name, std::string("MESH chunk: ") + e.what(), FileLocation{std::nullopt, payload_offset});
       }
       have_mesh = true;
+    } else if (tag == "CURV") {
+      if (curves_payload) throw IoError(name, "two CURV chunks", FileLocation{std::nullopt, start});
+      curves_payload = payload;
+      curves_offset = payload_offset;
     }
   }
   if (!in.at_end()) in.fail(std::to_string(in.remaining()) + " bytes after the last chunk");
@@ -425,6 +440,17 @@ Project decode_project(std::span<const char> bytes, const std::filesystem::path&
     throw IoError(name, "META says " + std::to_string(meta_vertices) + " vertices and " + std::to_string(meta_faces) +
                             " faces, the MESH chunk holds " + std::to_string(p.mesh.vertex_count()) + " and " +
                             std::to_string(p.mesh.face_count()));
+  if (curves_payload) {
+    ByteReader curves_in(*curves_payload, name, curves_offset);
+    p.curves = decode_curve_chains(curves_in, p.mesh.vertex_count());
+    if (!curves_in.at_end())
+      curves_in.fail("CURV chunk has " + std::to_string(curves_in.remaining()) + " bytes after its curves");
+    try {
+      validate_curves(p.curves, p.mesh);
+    } catch (const InvalidInput& e) {
+      throw IoError(name, std::string("CURV chunk: ") + e.what(), FileLocation{std::nullopt, curves_offset});
+    }
+  }
   return p;
 }
 

@@ -12,6 +12,8 @@
 //                "active_brush": i, "tracker": {see TrackerSettings}, "view": {see ViewSettings}}
 //   MESH  the painted mesh in full (session/mesh_codec.h): positions (displaced ones included), triangles
 //         (after any topology change), normals, colours, coefficients, units
+//   CURV  the curve network traced with the painter's curve tool (session/curve_history.h): u32 curves, then
+//         per curve u32 n and n u32 mesh vertices; written only when there are curves
 // Unknown chunks are skipped (a later version may add some). The mesh is stored whole rather than as edits
 // of the source file, so a project opens even when the source has moved or changed; the source's path and
 // content hash say where it came from and whether it still matches.
@@ -29,6 +31,7 @@
 #include "core/units.h"
 #include "paint/brush.h"
 #include "registration/registration_file.h"
+#include "session/curve_history.h"
 #include "tracking/one_euro_filter.h"
 
 namespace scanpaint::session {
@@ -95,6 +98,8 @@ struct Project {
   std::size_t active_brush = 0;
   TrackerSettings tracker;
   ViewSettings view;
+  //! The curve tool's network (chunk CURV): chains of mesh vertices, each sharing an edge with the next.
+  std::vector<CurveChain> curves;
 };
 
 //! A new project from a mesh file: reads it (io/mesh_io.h), records its path, size and hash, and gives it a
@@ -106,11 +111,13 @@ Project new_project(const std::filesystem::path& mesh_path);
 Project new_project(Mesh mesh, const std::filesystem::path& source);
 
 //! The file's bytes. Throws InvalidInput for a project that cannot be written: an invalid mesh, a brush
-//! brush_to_json refuses, an active_brush out of range, non-finite tracker settings.
+//! brush_to_json refuses, an active_brush out of range, non-finite tracker settings, curves that do not run
+//! along the mesh's edges (validate_curves).
 std::string encode_project(const Project& project);
 //! Parses a project file's bytes; `name` is used in messages. Throws IoError naming the file and byte offset
 //! (or the META key) for anything malformed: magic, version, a truncated or absurdly sized chunk, a bad
-//! checksum, a missing chunk, a mesh that does not validate or disagrees with META; ResourceLimit when the
+//! checksum, a missing chunk, a mesh that does not validate or disagrees with META, curves off the mesh's
+//! edges (naming the CURV chunk); ResourceLimit when the
 //! mesh would not fit in available memory. Nothing is allocated for a size the data cannot hold.
 Project decode_project(std::span<const char> bytes, const std::filesystem::path& name);
 

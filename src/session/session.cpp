@@ -57,6 +57,7 @@ std::optional<JournalReplay> inspect_journal(const std::filesystem::path& projec
 
 Session::Session(const std::filesystem::path& project_path, const SessionOptions& options)
     : path_(project_path), options_(options), project_(load_project(project_path)) {
+  curves_.curves = project_.curves;
   saved_ = JournalBase::of(project_.id, project_.mesh);
   const auto jpath = journal_path(path_);
   std::error_code error;
@@ -77,11 +78,14 @@ Session::Session(const std::filesystem::path& project_path, const SessionOptions
             "it was written for another save of the project (its changes are in the saved file or lost "
             "with a newer save)";
       // Settings alone (a registration, a brush) are worth recovering too.
-      if (scanned && unreadable.empty() && (scanned->change_records > 0 || scanned->settings_records > 0)) {
+      if (scanned && unreadable.empty() &&
+          (scanned->change_records > 0 || scanned->settings_records > 0 || scanned->curve_records > 0)) {
         recovery_.journal_found = true;
         if (options.recovery == Recovery::replay) {
           ReplayOptions replay_options;
           replay_options.history = &history;
+          curves_.curves = project_.curves;
+          replay_options.curves = &curves_;
           recovery_.journal = replay_journal(file.bytes(), jpath, project_.mesh, replay_options);
           recovery_.replayed = true;
           resume_at = recovery_.journal.good_bytes;
@@ -90,6 +94,10 @@ Session::Session(const std::filesystem::path& project_path, const SessionOptions
             recovery_.message += " (painting up to " + clock_time(recovery_.journal.last_change_unix_ns) + ")";
           if (recovery_.journal.settings_records > 0)
             recovery_.message += " and the brush, registration and tracker settings";
+          if (recovery_.journal.curve_records > 0) {
+            recovery_.message += ", " + std::to_string(recovery_.journal.curve_records) + " curve changes";
+            recover_curves();
+          }
           if (!recovery_.journal.settings.empty()) {
             try {
               decode_settings(recovery_.journal.settings, jpath, project_);
@@ -156,6 +164,7 @@ void Session::journal_guarded(const std::function<void()>& write) {
     if (!journal_) journal_ = std::make_unique<JournalWriter>(journal_path(path_), saved_, options_.journal);
     if (resync_) {
       journal_->snapshot(project_.mesh);
+      journal_->append_curves(CurveOp::replace, curves_.curves);  // a snapshot holds no curves
       resync_ = false;
       return;
     }
@@ -248,6 +257,58 @@ void Session::save() {
                                      "until it can be): ") +
                              e.what());
   }
+}
+
+void Session::recover_curves() {
+  // A journal cut between a topology change and the curves' replace record leaves curves off the mesh's
+  // edges: those are dropped (the rest stay), and the curve history with them.
+  try {
+    validate_curves(curves_.curves, project_.mesh);
+  } catch (const InvalidInput&) {
+    std::vector<CurveChain> kept;
+    for (CurveChain& chain : curves_.curves) {
+      try {
+        validate_curves(std::span<const CurveChain>(&chain, 1), project_.mesh);
+        kept.push_back(std::move(chain));
+      } catch (const InvalidInput&) {
+      }
+    }
+    recovery_.message += " (" + std::to_string(curves_.curves.size() - kept.size()) +
+                         " curves no longer fitting the mesh were dropped)";
+    curves_.replace(std::move(kept));
+  }
+  project_.curves = curves_.curves;
+}
+
+void Session::journal_curves(CurveOp op, std::span<const CurveChain> chains, std::uint32_t removed) {
+  project_.curves = curves_.curves;
+  journal_guarded([&] { journal_->append_curves(op, chains, removed); });
+}
+
+void Session::curves_stroke(std::vector<CurveChain> added) {
+  if (added.empty()) return;
+  curves_.stroke(added);
+  journal_curves(CurveOp::stroke, added);
+}
+
+bool Session::curves_undo() {
+  if (curves_.undo.empty()) return false;
+  const auto removed = static_cast<std::uint32_t>(curves_.undo.back().size());
+  curves_.undo_stroke();
+  journal_curves(CurveOp::undo, {}, removed);
+  return true;
+}
+
+bool Session::curves_redo() {
+  if (curves_.redo.empty()) return false;
+  curves_.redo_stroke();
+  journal_curves(CurveOp::redo, curves_.undo.back());
+  return true;
+}
+
+void Session::curves_replace(std::vector<CurveChain> curves) {
+  curves_.replace(std::move(curves));
+  journal_curves(CurveOp::replace, curves_.curves);
 }
 
 void Session::sync_journal() {

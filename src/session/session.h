@@ -18,7 +18,9 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "paint/canvas.h"
 #include "session/journal.h"
@@ -91,6 +93,20 @@ class Session {
   //! full, no permission, the directory gone) the previous project file is intact and the journal goes on,
   //! so nothing painted is lost.
   void save();
+  // The curve network (the painter's curve tool), journaled as it changes and saved in the project (CURV).
+  // The caller (app/document.h) traces and snaps with curves::CurveTool and tells the session what the
+  // stroke, undo or redo did; the session keeps the same network and undo steps (CurveHistory), journals each
+  // change, and after a crash recovers both. Each call updates project().curves. Throws IoError when the
+  // journal write fails (the change is kept, as for paint; the next write resynchronises).
+  const CurveHistory& curves() const { return curves_; }
+  //! A stroke added these curves (as the network stores them, after snapping); nothing for none.
+  void curves_stroke(std::vector<CurveChain> added);
+  //! Undoes or redoes the last curve stroke; false (nothing journaled) when there is none.
+  bool curves_undo();
+  bool curves_redo();
+  //! The whole network replaced (a topology change rethreaded it); the curve undo history starts afresh.
+  void curves_replace(std::vector<CurveChain> curves);
+
   //! fdatasync the journal now. Throws IoError.
   void sync_journal();
   JournalStats journal_stats() const;
@@ -107,6 +123,9 @@ class Session {
   std::unique_ptr<paint::Canvas> canvas_;
   std::unique_ptr<JournalWriter> journal_;
   JournalBase saved_;
+  CurveHistory curves_;
+  void recover_curves();
+  void journal_curves(CurveOp op, std::span<const CurveChain> chains, std::uint32_t removed = 0);
   //! A journal write failed: the next one must be a full snapshot.
   bool resync_ = false;
 };

@@ -6,6 +6,7 @@ scanpaint_add_test(app_logic
     demo_test.cpp
     document_test.cpp
     input_script_test.cpp
+    painter_curves_test.cpp
     painter_object_reference_test.cpp
     painter_project_test.cpp
     painter_test.cpp

@@ -1,6 +1,7 @@
 set(curves_test_sources
   curve_tool_test.cpp
   network_test.cpp
+  rethread_test.cpp
   surface_fit_test.cpp
   trace_test.cpp)
 # The trace command's test runs the scanpaint executable when it is part of the build.

@@ -1,6 +1,7 @@
 scanpaint_add_test(session
   SOURCES
     crc32_test.cpp
+    curve_session_test.cpp
     fuzz_checksums_test.cpp
     journal_history_test.cpp
     journal_resize_test.cpp
