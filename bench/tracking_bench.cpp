@@ -11,6 +11,7 @@
 #include <map>
 #include <mutex>
 #include <random>
+#include <cstdlib>
 #include <unistd.h>
 
 #include "io/mesh_io.h"
@@ -18,6 +19,10 @@
 #include "tracking/dtrack_emulator.h"
 #include "tracking/dtrack_source.h"
 #include "tracking/fastrak_source.h"
+#ifdef SCANPAINT_HAVE_OPENXR
+#include "tracking/openxr_motion.h"
+#include "tracking/openxr_source.h"
+#endif
 #include "tracking/pose_prediction.h"
 #include "tracking/sample_age.h"
 #include "tracking/virtual_fastrak.h"
@@ -354,11 +359,92 @@ void BM_DTrackSampleAge(benchmark::State& state) {
 }
 BENCHMARK(BM_DTrackSampleAge)->Arg(2400)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+#if defined(SCANPAINT_HAVE_OPENXR) && defined(SCANPAINT_OPENXR_TEST_RUNTIME_PATH)
+// OpenXR: a sample's age from the moment its pose is for to the source's queue and to the consumer, through
+// Debian's Khronos loader and scanpaint's test runtime, polled at 240 Hz (the stylus and the object's VIVE
+// tracker). The moment a pose is for is the XrTime the source asked xrLocateSpace for, mapped back to
+// CLOCK_MONOTONIC by the runtime's own clock and taken from its locate log, not from the source (steady_clock
+// is CLOCK_MONOTONIC in libstdc++). The age therefore counts the locate and input calls through the loader
+// and the queue; a real runtime's own latency (its pose is a prediction for that time) comes before it.
+void BM_OpenXrSampleAge(benchmark::State& state) {
+  const auto wanted = static_cast<std::size_t>(state.range(0));
+  Mesh mesh = io::read_mesh("/usr/share/glmark2/models/bunny.obj");
+  const double inches_per_unit = 8.0 / bounds(mesh).diagonal();
+  const Similarity placement = random_placement(mesh, inches_per_unit, 7);
+  const VirtualWorld world(std::move(mesh), placement, HandScript{});
+  const auto dir = std::filesystem::temp_directory_path() / ("scanpaint-bench-openxr-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  OpenXrWorldOptions options;
+  options.rate_hz = 240;
+  options.object_role = "waist";
+  write_openxr_motion(openxr_motion_from_world(world, options), dir / "motion.txt");
+  write_openxr_runtime_manifest(dir / "runtime.json", SCANPAINT_OPENXR_TEST_RUNTIME_PATH, dir / "motion.txt");
+  const auto log_path = dir / "locate.log";
+  ::setenv("XR_RUNTIME_JSON", (dir / "runtime.json").c_str(), 1);
+  ::setenv("SCANPAINT_OPENXR_LOCATE_LOG", log_path.c_str(), 1);
+  std::vector<double> to_queue_ms, to_consumer_ms;
+  std::string error;
+  for (auto _ : state) {
+    std::filesystem::remove(log_path);
+    OpenXrConfig config;
+    config.poll_rate_hz = 240;
+    config.object_tracker_role = "waist";
+    OpenXrSource source(config);
+    source.start();
+    std::vector<PoseSample> samples;
+    std::vector<Clock::time_point> popped;
+    const auto give_up = Clock::now() + std::chrono::seconds(120);
+    while (samples.size() < wanted && Clock::now() < give_up) {
+      if (auto s = source.pop_for(std::chrono::milliseconds(100))) {
+        popped.push_back(Clock::now());
+        samples.push_back(*s);
+      }
+    }
+    source.stop();  // destroys the instance: the runtime writes its log
+    const std::vector<OpenXrLocateRecord> log = read_openxr_locate_log(log_path);
+    if (samples.size() != wanted) {
+      error = "the source did not deliver the samples: " + source.status_message();
+      break;
+    }
+    // Every locate was valid (no faults in the motion), so the samples and the log's records pair up in order;
+    // the positions guard the pairing.
+    if (log.size() < samples.size()) {
+      error = "the runtime's log has fewer locates than samples";
+      break;
+    }
+    for (std::size_t i = 0; i < samples.size() && error.empty(); ++i) {
+      const OpenXrLocateRecord& r = log[i];
+      const char* action = samples[i].station == 1 ? "stylus_pose" : "object_pose";
+      if (r.action != action || (samples[i].position - r.position_m).norm() > 1e-5) {
+        error = "samples and the runtime's locates do not pair up";
+        break;
+      }
+      const Clock::time_point pose_time{std::chrono::nanoseconds(r.monotonic_ns)};
+      to_queue_ms.push_back(std::chrono::duration<double, std::milli>(samples[i].received - pose_time).count());
+      to_consumer_ms.push_back(std::chrono::duration<double, std::milli>(popped[i] - pose_time).count());
+    }
+    if (!error.empty()) break;
+  }
+  ::unsetenv("SCANPAINT_OPENXR_LOCATE_LOG");
+  ::unsetenv("XR_RUNTIME_JSON");
+  std::filesystem::remove_all(dir);
+  if (!error.empty()) {
+    state.SkipWithError(error.c_str());
+    return;
+  }
+  report_sample_ages(state, to_queue_ms, to_consumer_ms);
+}
+BENCHMARK(BM_OpenXrSampleAge)->Arg(2400)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+#endif
+
 // Not a timing: the brush cursor's error with and without latency prediction. The virtual world's hand traces
 // loops around the bunny (cross-sections of its surface) at 0.5 m/s; samples at 120 Hz, with the Fastrak's
 // noise (0.03 in RMS per axis) when range(1) is 1; each is shown range(0) ms after it was measured. The error
 // is the distance from the cursor to the true tip at display time, over the pressed samples, in mm:
-// raw (the newest sample), predicted by the last difference, and by a 20 Hz low-passed velocity.
+// raw (the newest sample), predicted by the last difference, by a 20 Hz low-passed velocity, and by that
+// velocity damped where it changes (PredictionConfig::acceleration_damping = kCursorDamping, what the painter's
+// cursor uses; SCANPAINT_BENCH_DAMPING=K tries another k).
+constexpr double kCursorDamping = 1.0;
 void BM_CursorPrediction(benchmark::State& state) {
   const double latency_s = static_cast<double>(state.range(0)) * 1e-3;
   const double noise_in = state.range(1) ? 0.03 : 0.0;
@@ -386,13 +472,17 @@ void BM_CursorPrediction(benchmark::State& state) {
     script.strokes.push_back(stroke);
   }
   const VirtualWorld world(std::move(mesh), placement, script);
-  std::vector<double> raw_mm, last_mm, smooth_mm;
+  std::vector<double> raw_mm, last_mm, smooth_mm, damped_mm;
+  const char* damping_env = std::getenv("SCANPAINT_BENCH_DAMPING");
+  const double damping = damping_env ? std::atof(damping_env) : kCursorDamping;
   for (auto _ : state) {
     raw_mm.clear();
     last_mm.clear();
     smooth_mm.clear();
+    damped_mm.clear();
     PosePrediction last({latency_s, 0.0, 0.1, 0.25});
     PosePrediction smooth({latency_s, 20.0, 0.1, 0.25});
+    PosePrediction damped({latency_s, 20.0, 0.1, 0.25, damping});
     std::mt19937 rng(11);
     std::normal_distribution<double> noise(0.0, noise_in);
     for (double t = 0; t < world.script_duration_s(); t += 1.0 / 120) {
@@ -403,12 +493,13 @@ void BM_CursorPrediction(benchmark::State& state) {
       if (noise_in > 0) s.position += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
       s.orientation = hand.orientation;
       s.pressed = hand.pressed;
-      const PoseSample a = last.predict(s), b = smooth.predict(s);
+      const PoseSample a = last.predict(s), b = smooth.predict(s), c = damped.predict(s);
       if (!hand.pressed) continue;
       const Eigen::Vector3d truth = world.hand(t + latency_s).tip;
       raw_mm.push_back((s.position - truth).norm() * 25.4);
       last_mm.push_back((a.position - truth).norm() * 25.4);
       smooth_mm.push_back((b.position - truth).norm() * 25.4);
+      damped_mm.push_back((c.position - truth).norm() * 25.4);
     }
   }
   const auto summary = [](std::vector<double> v, double q) {
@@ -422,6 +513,8 @@ void BM_CursorPrediction(benchmark::State& state) {
   state.counters["last_p95_mm"] = summary(last_mm, 0.95);
   state.counters["lowpass_p50_mm"] = summary(smooth_mm, 0.5);
   state.counters["lowpass_p95_mm"] = summary(smooth_mm, 0.95);
+  state.counters["damped_p50_mm"] = summary(damped_mm, 0.5);
+  state.counters["damped_p95_mm"] = summary(damped_mm, 0.95);
 }
 BENCHMARK(BM_CursorPrediction)
     ->ArgNames({"latency_ms", "noise"})
