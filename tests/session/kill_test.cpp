@@ -23,6 +23,7 @@
 #include "core/transform.h"
 #include "io/mesh_io.h"
 #include "paint/brush_file.h"
+#include "scripted_curves.h"
 #include "scripted_painting.h"
 #include "session/hash.h"
 #include "session_test_support.h"
@@ -204,6 +205,70 @@ INSTANTIATE_TEST_SUITE_P(Paces, KillDriver, ::testing::Values(Pace{8000, 1}, Pac
                          [](const ::testing::TestParamInfo<Pace>& p) {
                            return "us" + std::to_string(p.param.period_us) + "every" + std::to_string(p.param.burst);
                          });
+
+// --- The session driver with curves: a change of the curve network after every fifth sample (strokes,
+// undos, redos, a replace), killed like the paint alone; the recovered paint and curves must be the state
+// after the last sample reported, or a later one, and the curve undo history that state's.
+
+TEST(KillDriverCurves, RecoveryAfterSigkillKeepsEveryCurveOnScreen) {
+  scanpaint::test::TempDir dir;
+  io::write_mesh(test::script_mesh(), dir / "ball.ply");
+  SessionOptions fast;
+  fast.journal.sync = false;
+  Session::create(dir / "ball.ply", dir / "reference.scanpaint", fast);
+  std::filesystem::copy_file(dir / "reference.scanpaint", dir / "killed.scanpaint");
+  // `at` orders the states: 2 i once sample i is reported (painted, and its curve change made), 2 i - 1 for
+  // the states between reports i - 1 and i (an undo or brush change before sample i's paint, or sample i
+  // painted before its curve change).
+  struct CurveState {
+    int at;
+    Mesh mesh;
+    CurveHistory curves;
+  };
+  std::vector<CurveState> states;
+  {
+    Session reference(dir / "reference.scanpaint", fast);
+    CurveHistory model;
+    for (int i = 0; i < kSamples; ++i) {
+      test::script_step(reference, i, [&] { states.push_back({2 * i - 1, reference.mesh(), model}); });
+      states.push_back({i % 5 == 4 ? 2 * i - 1 : 2 * i, reference.mesh(), model});
+      if (i % 5 == 4) {
+        test::curve_op(reference, model, i / 5);
+        states.push_back({2 * i, reference.mesh(), model});
+      }
+    }
+  }
+  int landed = 0, curve_records = 0;
+  int delay_us = 0;
+  for (int kill_at : {24, 57, 99, 141, 188}) {
+    delay_us = (delay_us + 700) % 1300;
+    std::filesystem::remove(dir / "killed.scanpaint.journal");
+    const Killed k = run_and_kill({SCANPAINT_KILL_DRIVER_PATH, (dir / "killed.scanpaint").string(),
+                                   std::to_string(kSamples), "1000", "1", "curves"},
+                                  driver_report, kill_at, delay_us);
+    if (!k.finished) ++landed;
+    ASSERT_GE(k.last_reported, kill_at);
+    Session recovered(dir / "killed.scanpaint", fast);
+    ASSERT_TRUE(recovered.recovery().replayed) << recovered.recovery().message;
+    curve_records += static_cast<int>(recovered.recovery().journal.curve_records);
+    // The recovered paint and curves (with their undo history) are one state of the uninterrupted run's, at
+    // or after the last sample reported: nothing on screen was lost.
+    int match = -2;
+    for (const CurveState& state : states)
+      if (state.at >= 2 * k.last_reported && recovered.curves() == state.curves &&
+          identical(recovered.mesh(), state.mesh)) {
+        match = state.at / 2;
+        break;
+      }
+    EXPECT_GE(match, k.last_reported) << "kill after sample " << kill_at << ": reported " << k.last_reported
+                                      << ", the recovered paint and curves are no state at or after it";
+    std::printf("curves: kill %d us after sample %d: %s, reported %d, recovered the state after sample %d; %s\n",
+                delay_us, kill_at, k.finished ? "finished first" : "killed", k.last_reported, match,
+                recovered.recovery().message.c_str());
+  }
+  EXPECT_GE(landed, 3) << "kills landed mid-session in only " << landed << " of 5 runs";
+  EXPECT_GT(curve_records, 0);
+}
 
 // --- The real painting process: `scanpaint replay --project` on a POSES.csv.
 
