@@ -1,6 +1,6 @@
 #pragma once
 // The paint engine's soak: a step interpreter that turns a byte stream into a long painting session on a
-// small mesh built in code (every brush shape, fill, occlusion mode, glue, filter, solid, volume and image
+// small mesh built in code, textured or not (every brush shape, fill, occlusion mode, glue, filter, solid, volume and image
 // textures with refine, displacement pull and push with heavy splitting, undo and redo at any point, brush
 // changes mid-stroke, strokes that leave the mesh, crash-and-recover and save through a Session), and checks
 // the engine's invariants after every step. The bytes come from a seeded generator (tests/paint/soak_test.cpp,
@@ -9,16 +9,20 @@
 //
 // Invariants after every step:
 //   - the mesh validates (every index in range, finite values) and its attribute arrays have its vertex count;
+//     a textured mesh (SoakOptions::texturing) keeps texture coordinates for every face and a texture index
+//     per face;
 //   - no degenerate, duplicate or non-manifold face or edge beyond those of the input, the same components,
 //     Euler characteristic and boundary loops (splits subdivide, never tear or fold), and the vertex and face
 //     counts never fall below the input's (original vertices keep their indices);
-//   - the change set names every vertex whose stored values changed (what the renderer and journal rely on);
+//   - the change set names every vertex whose stored values changed, and every face whose triangle or UV
+//     triangle changed (what the renderer and journal rely on);
 //   - the canvas's incremental topology equals one rebuilt from scratch, its voxel hash answers radius
 //     queries as brute force does, and its ray index (when it has one) answers rays, occlusion and closest
 //     points as a freshly built one does;
 // and at every save, and at the end: undo back to the last save is bit-identical to the mesh saved then (the
 // input, before any save), and redo back is bit-identical to the mesh before the undos; a reopened session
-// (the old one dropped without saving, its journal replayed) holds the mesh bit for bit.
+// (the old one dropped without saving, its journal replayed) holds the mesh bit for bit. Bit-identical
+// includes the texture coordinates, UV triangles, texture indices and textures.
 
 #include <algorithm>
 #include <cmath>
@@ -86,12 +90,15 @@ struct SoakOptions {
   std::size_t vertex_cap = 12000;
   //! Random queries per step against the rebuilt voxel hash and ray index.
   int queries = 24;
+  //! Whether the mesh gets texture coordinates (two charts meeting at a seam) and two textures: never,
+  //! always, or as a byte of the input says (the fuzz target).
+  enum class Texturing { never, always, by_input } texturing = Texturing::never;
 };
 
 struct SoakReport {
   std::size_t steps = 0, samples = 0, off_mesh_samples = 0, strokes = 0, brush_changes = 0, undos = 0, redos = 0;
   std::size_t reopens = 0, saves = 0, displacing_samples = 0, refining_samples = 0, visible_samples = 0;
-  std::size_t max_vertices = 0, max_faces = 0;
+  std::size_t max_vertices = 0, max_faces = 0, max_uvs = 0;
 };
 
 namespace detail {
@@ -117,7 +124,9 @@ inline bool same_materials(const Mesh& a, const Mesh& b) {
 
 inline bool same_mesh(const Mesh& a, const Mesh& b) {
   return same_bytes(a.positions, b.positions) && same_bytes(a.normals, b.normals) &&
-         same_bytes(a.colors, b.colors) && same_materials(a, b) && a.triangles == b.triangles;
+         same_bytes(a.colors, b.colors) && same_materials(a, b) && a.triangles == b.triangles &&
+         same_bytes(a.uvs, b.uvs) && a.uv_triangles == b.uv_triangles && a.face_textures == b.face_textures &&
+         a.textures == b.textures;
 }
 
 inline std::string mesh_difference(const Mesh& a, const Mesh& b) {
@@ -129,6 +138,12 @@ inline std::string mesh_difference(const Mesh& a, const Mesh& b) {
   if (!same_bytes(a.colors, b.colors)) return "colours differ";
   if (!same_materials(a, b)) return "materials differ";
   if (a.triangles != b.triangles) return "triangles differ";
+  if (a.uvs.size() != b.uvs.size()) return "texture coordinate counts " + std::to_string(a.uvs.size()) + " vs " +
+                                            std::to_string(b.uvs.size());
+  if (!same_bytes(a.uvs, b.uvs)) return "texture coordinates differ";
+  if (a.uv_triangles != b.uv_triangles) return "uv triangles differ";
+  if (a.face_textures != b.face_textures) return "face textures differ";
+  if (a.textures != b.textures) return "textures differ";
   return "equal";
 }
 
@@ -240,6 +255,44 @@ inline void write_test_png(const std::filesystem::path& path, int w, int h) {
   std::ofstream(path, std::ios::binary).write(out.data(), static_cast<std::streamsize>(out.size()));
 }
 
+//! Texture coordinates by corner in two charts, split across the mesh's longest axis by each face's centroid
+//! (each a planar map of the other two axes, side by side in [0, 1]²), so the vertices where the charts meet
+//! are on a UV seam; two textures, faces alternating between them.
+inline void give_texture_coordinates(Mesh& mesh) {
+  const Aabb box = bounds(mesh);
+  const Vec3f extent = box.extent().cwiseMax(Vec3f::Constant(1e-6f));
+  int axis = 0;
+  for (int a = 1; a < 3; ++a)
+    if (extent[a] > extent[axis]) axis = a;
+  const int s = (axis + 1) % 3, t = (axis + 2) % 3;
+  const float middle = 0.5f * (box.min[axis] + box.max[axis]);
+  const auto n = static_cast<std::uint32_t>(mesh.vertex_count());
+  mesh.uvs.clear();
+  for (int chart = 0; chart < 2; ++chart)
+    for (std::uint32_t v = 0; v < n; ++v) {
+      const Vec3f q = (mesh.positions[v] - box.min).cwiseQuotient(extent);
+      mesh.uvs.push_back(Vec2f(0.5f * q[s] + 0.5f * static_cast<float>(chart), q[t]));
+    }
+  mesh.uv_triangles.clear();
+  mesh.face_textures.clear();
+  for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+    const Triangle& tri = mesh.triangles[f];
+    const float centroid = (mesh.positions[tri[0]][axis] + mesh.positions[tri[1]][axis] + mesh.positions[tri[2]][axis]) / 3.0f;
+    const std::uint32_t offset = centroid < middle ? 0 : n;
+    mesh.uv_triangles.push_back({tri[0] + offset, tri[1] + offset, tri[2] + offset});
+    mesh.face_textures.push_back(static_cast<std::uint16_t>(f % 2));
+  }
+  for (int k = 0; k < 2; ++k) {
+    Texture texture;
+    texture.name = k == 0 ? "soak_a.png" : "soak_b.png";
+    texture.width = 8 + 4 * k;
+    texture.height = 6;
+    for (int i = 0; i < texture.width * texture.height; ++i)
+      texture.texels.push_back({static_cast<std::uint8_t>(i * 29 + k), static_cast<std::uint8_t>(i * 7), 200, 255});
+    mesh.textures.push_back(std::move(texture));
+  }
+}
+
 inline float mean_edge_length(const Mesh& mesh) {
   double total = 0;
   std::size_t n = 0;
@@ -286,6 +339,9 @@ class PaintSoak {
       default: mesh = test::icosphere(3); break;
     }
     compute_vertex_normals(mesh);
+    if (options_.texturing == SoakOptions::Texturing::always ||
+        (options_.texturing == SoakOptions::Texturing::by_input && in_.chance(128)))
+      detail::give_texture_coordinates(mesh);
     mesh.ensure_colors();
     if (in_.chance(128)) mesh.ensure_materials();
     if (in_.chance(128)) test::randomize_colors(mesh, in_.byte());
@@ -347,6 +403,7 @@ class PaintSoak {
     if (canvas().history().dropped() > 0) history_lost_ = true;
     report_.max_vertices = std::max(report_.max_vertices, mesh().vertex_count());
     report_.max_faces = std::max(report_.max_faces, mesh().face_count());
+    report_.max_uvs = std::max(report_.max_uvs, mesh().uvs.size());
   }
 
   std::string brush_json() {
@@ -493,6 +550,10 @@ class PaintSoak {
       fail("an attribute array does not have the vertex count");
     if (m.vertex_count() < input_.vertex_count() || m.face_count() < input_.face_count())
       fail("fewer vertices or faces than the input");
+    if (m.has_uvs() != input_.has_uvs() || (m.has_uvs() && m.uv_triangles.size() != m.face_count()) ||
+        m.face_textures.size() != (input_.face_textures.empty() ? 0 : m.face_count()) ||
+        m.uvs.size() < input_.uvs.size() || m.textures != input_.textures)
+      fail("the texture coordinates or textures lost step with the mesh");
     if (changes && before) check_change_set(*before, *changes);
     const Topology fresh = build_topology(m);
     const detail::Shape s = detail::shape_of(m, fresh);
@@ -535,6 +596,10 @@ class PaintSoak {
     for (std::size_t f = 0; f < faces; ++f)
       if (before.triangles[f] != after.triangles[f] && !face_listed[f])
         fail("face " + std::to_string(f) + " was rewritten but is not in the change set");
+    if (before.has_uvs() && after.has_uvs())
+      for (std::size_t f = 0; f < faces; ++f)
+        if (before.uv_triangles[f] != after.uv_triangles[f] && !face_listed[f])
+          fail("face " + std::to_string(f) + "'s texture coordinates changed but it is not in the change set");
     for (std::size_t f = faces; f < after.face_count(); ++f)
       if (!face_listed[f]) fail("appended face " + std::to_string(f) + " is not in the change set");
   }

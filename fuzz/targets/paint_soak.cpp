@@ -25,6 +25,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.max_steps = 48;  // each input is a short session; libFuzzer explores many
   options.vertex_cap = 1500;
   options.queries = 6;
+  options.texturing = scanpaint::soak::SoakOptions::Texturing::by_input;
   try {
     scanpaint::soak::PaintSoak soak(input, options);
     soak.run();

@@ -46,5 +46,44 @@ TEST_P(PaintSoakSeed, EveryInvariantHoldsAfterEveryStep) {
 
 INSTANTIATE_TEST_SUITE_P(Seeds, PaintSoakSeed, ::testing::Values(1u, 2u, 3u, 4u));
 
+// The same sessions on textured meshes (two UV charts meeting at a seam, two textures): splitting under
+// displacement and refine carries the texture coordinates through undo, redo, the journal and recovery, bit
+// for bit.
+class PaintSoakTexturedSeed : public ::testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(PaintSoakTexturedSeed, EveryInvariantHoldsAfterEveryStep) {
+  scanpaint::test::TempDir dir;
+  SoakInput input(GetParam());
+  SoakOptions options;
+  options.dir = dir.path();
+  options.max_steps = 700;  // shorter than the seeds above, for the suite's time
+  options.vertex_cap = 2500;
+  options.queries = 12;
+  options.texturing = SoakOptions::Texturing::always;
+  SoakReport report;
+  std::size_t vertices_at_start = 0, uvs_at_start = 0;
+  try {
+    PaintSoak soak(input, options);
+    vertices_at_start = soak.mesh().vertex_count();
+    uvs_at_start = soak.mesh().uvs.size();
+    report = soak.run();
+  } catch (const SoakFailure& e) {
+    FAIL() << e.what();
+  }
+  EXPECT_EQ(report.steps, options.max_steps);
+  EXPECT_GT(report.undos, 30u);
+  EXPECT_GT(report.reopens, 15u);
+  EXPECT_GT(report.displacing_samples, 20u);
+  EXPECT_GT(report.refining_samples, 20u);
+  // Edges were split, with new texture coordinates (checked through everything above).
+  EXPECT_GT(uvs_at_start, 0u);
+  EXPECT_GT(report.max_vertices, vertices_at_start);
+  EXPECT_GT(report.max_uvs, uvs_at_start);
+  RecordProperty("max_uvs", static_cast<int>(report.max_uvs));
+  RecordProperty("max_vertices", static_cast<int>(report.max_vertices));
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, PaintSoakTexturedSeed, ::testing::Values(12u));
+
 }  // namespace
 }  // namespace scanpaint::soak
