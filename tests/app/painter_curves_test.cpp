@@ -256,6 +256,62 @@ TEST(PainterCurves, CurvesExportAsCurvesJsonThatReadsBack) {
   EXPECT_EQ(network_chains(back), network_chains(scene.network()));
 }
 
+// Every curve runs along edges of the mesh as it is now.
+::testing::AssertionResult along_edges(const curves::CurveNetwork& network, const Mesh& mesh) {
+  const Topology topology = build_topology(mesh);
+  for (const curves::Curve& c : network.curves())
+    for (std::size_t i = 1; i < c.vertices.size(); ++i) {
+      if (c.vertices[i] >= mesh.vertex_count() || c.vertices[i - 1] >= mesh.vertex_count())
+        return ::testing::AssertionFailure() << "vertex out of range";
+      const auto row = topology.vertex_vertices.row(c.vertices[i - 1]);
+      if (std::find(row.begin(), row.end(), c.vertices[i]) == row.end())
+        return ::testing::AssertionFailure() << c.vertices[i - 1] << " and " << c.vertices[i] << " share no edge";
+    }
+  return ::testing::AssertionSuccess();
+}
+
+TEST(PainterCurves, DisplacementSplittingEdgesRethreadsTheCurvesAndRecoveryKeepsThem) {
+  scanpaint::test::TempDir dir;
+  std::vector<std::vector<std::uint32_t>> before, split;
+  std::filesystem::path project;
+  {
+    CurveScene scene(dir / "grid.ply");
+    ASSERT_TRUE(scene.painter.document().save());
+    scene.drag(90, 150, 210, 150, 12);
+    before = network_chains(scene.network());
+    ASSERT_EQ(before.size(), 1u);
+    // A displacement that splits the edges under it (shorter than the grid's), across the curve.
+    scene.painter.tools().set_tool(Tool::paint);
+    paint::Brush brush = scene.painter.brushes().brush();
+    brush.shape.radius = 0.15f;
+    brush.filter.kind = paint::FilterKind::distance;
+    brush.displace = paint::Displacement{0.01f, 1, 0.02f};
+    ASSERT_TRUE(scene.painter.brushes().set_brush(brush));
+    const std::size_t vertices = scene.painter.document().mesh().vertex_count();
+    scene.drag(150, 140, 150, 160, 3);
+    const Mesh& mesh = scene.painter.document().mesh();
+    ASSERT_GT(mesh.vertex_count(), vertices) << "no edge was split";
+    split = network_chains(scene.network());
+    ASSERT_EQ(split.size(), 1u);
+    EXPECT_TRUE(along_edges(scene.network(), mesh));
+    EXPECT_GT(split[0].size(), before[0].size());  // the split edges' midpoints joined the curve
+    EXPECT_EQ(split[0].front(), before[0].front());
+    EXPECT_EQ(split[0].back(), before[0].back());
+    // Undoing the displacement takes the new vertices away: the curve is the one traced.
+    ASSERT_TRUE(scene.painter.document().undo());
+    EXPECT_EQ(scene.painter.document().mesh().vertex_count(), vertices);
+    EXPECT_EQ(network_chains(scene.network()), before);
+    ASSERT_TRUE(scene.painter.document().redo());
+    EXPECT_EQ(network_chains(scene.network()), split);
+    project = scene.painter.document().path();
+  }
+  CurveScene reopened;
+  ASSERT_TRUE(reopened.painter.document().open(project));
+  ASSERT_TRUE(reopened.painter.document().recover(session::Recovery::replay));
+  EXPECT_EQ(network_chains(reopened.network()), split);
+  EXPECT_TRUE(along_edges(reopened.network(), reopened.painter.document().mesh()));
+}
+
 TEST(PainterCurves, CrashRecoveryRestoresTheCurvesAndTheirUndo) {
   scanpaint::test::TempDir dir;
   std::vector<std::vector<std::uint32_t>> on_screen, after_undo;
