@@ -21,6 +21,7 @@ scanpaint_add_test(app_logic
 scanpaint_add_test(app
   SOURCES
     gui_test.cpp
+    projector_window_test.cpp
     volume_dialog_test.cpp
     window_test.cpp
   DEPS scanpaint::app scanpaint::io PkgConfig::IMGUI
