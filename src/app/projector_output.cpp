@@ -154,7 +154,7 @@ std::optional<ProjectorPlacement> ProjectorOutput::placement(std::chrono::steady
   if (!reference || !reference->anchor() || !latest) return std::nullopt;
   tracking::PoseSample now = *latest;
   if (predict) {
-    const double horizon_s = std::chrono::duration<double>(display - latest->received).count();
+    const double horizon_s = std::chrono::duration<double>(display - latest->received).count() + std::max(0.0, device_latency_s);
     now = prediction_.predict(*latest, horizon_s);
     if (now.status & tracking::pose_status::kPredicted)
       out.horizon_ms = 1000.0 * std::clamp(horizon_s, 0.0, prediction_.config().max_horizon_s);

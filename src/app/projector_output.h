@@ -58,6 +58,9 @@ class ProjectorOutput final : private DocumentObserver {
   void set_color_options(const projector::ProjectorColorOptions& options);
   //! Predict the object sensor's pose to the display time (on by default).
   bool predict = true;
+  //! The tracker's own latency before a sample reaches the host (the device's estimate), seconds: added to
+  //! the horizon, which otherwise counts from the sample's arrival. The window sets it from TrackerSession.
+  double device_latency_s = 0;
 
   //! The mesh in the projector's colours (positions and triangles as the document's), nullptr with no
   //! document open.

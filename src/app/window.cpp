@@ -497,7 +497,9 @@ int run_window(const WindowOptions& options) {
     ImGuiFrontend::render();
     if (!write_screenshot(renderer, scripted.screenshot_ui)) exit_code = 1;
     glfwSwapBuffers(window.get());
-    // The projector's frame, shown about one frame period from now (its sample's age is added to that).
+    // The projector's frame, shown about one frame period from now (the sample's age since it arrived and
+    // the device's own latency are added to that).
+    projector_output.device_latency_s = std::max(0.0, tracker.latency_ms() - tracker.sample_age_ms()) * 1e-3;
     projector_window.frame(projector_output,
                            std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                                   std::chrono::duration<double, std::milli>(frame_ms)),

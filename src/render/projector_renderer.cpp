@@ -151,8 +151,11 @@ GLuint link_projector_program(const char* vertex_source, const char* fragment_so
   return program;
 }
 
+}  // namespace
+
+// Outside the anonymous namespace: GlProjectorRenderer::Impl holds two.
 // A framebuffer with an RGBA8 colour texture (and a depth renderbuffer when asked).
-struct TextureTarget {
+struct ProjectorTextureTarget {
   GLuint framebuffer = 0, color = 0, depth = 0;
   int width = 0, height = 0;
 
@@ -205,8 +208,6 @@ struct TextureTarget {
   }
 };
 
-}  // namespace
-
 struct GlProjectorRenderer::Impl {
   explicit Impl(const projector::ProjectorModel& model) : view(model) {}
   ProjectorView view;
@@ -218,7 +219,7 @@ struct GlProjectorRenderer::Impl {
   std::size_t vertex_count = 0, index_count = 0;
   bool uploaded = false;
   Aabb box;
-  TextureTarget undistorted, image;
+  ProjectorTextureTarget undistorted, image;
 };
 
 GlProjectorRenderer::GlProjectorRenderer(const projector::ProjectorModel& model)
