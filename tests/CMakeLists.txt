@@ -1,4 +1,5 @@
-add_library(scanpaint_test_support STATIC support/test_meshes.cpp support/temp_dir.cpp support/run.cpp)
+add_library(scanpaint_test_support STATIC support/test_meshes.cpp support/temp_dir.cpp support/run.cpp
+  support/virtual_display.cpp)
 target_link_libraries(scanpaint_test_support PUBLIC scanpaint::core GTest::gtest)
 target_include_directories(scanpaint_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 scanpaint_target_defaults(scanpaint_test_support)

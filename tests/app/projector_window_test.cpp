@@ -4,13 +4,6 @@
 // the X display lock with the other window tests; skipped, with the reason, when no X server can be started.
 #include <gtest/gtest.h>
 
-#include <fcntl.h>
-#include <poll.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <chrono>
 #include <cstdlib>
 #include <fstream>
 #include <memory>
@@ -24,65 +17,11 @@
 #include "render/projector_renderer.h"
 #include "support/temp_dir.h"
 #include "support/test_meshes.h"
+#include "support/virtual_display.h"
 
 #ifdef SCANPAINT_CLI_PATH
 namespace scanpaint::app {
 namespace {
-
-// An Xvfb of the test's own that reports its display number through -displayfd once it accepts clients
-// (as window_test.cpp's, named apart for the unity build).
-class ProjectorTestDisplay {
- public:
-  explicit ProjectorTestDisplay(const std::filesystem::path& log) {
-    int fds[2];
-    if (::pipe(fds) != 0) return;
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      ::close(fds[0]);
-      const int out = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      if (out >= 0) {
-        ::dup2(out, 1);
-        ::dup2(out, 2);
-      }
-      const std::string fd = std::to_string(fds[1]);
-      ::execlp("Xvfb", "Xvfb", "-displayfd", fd.c_str(), "-screen", "0", "1024x768x24", "-nolisten", "tcp",
-               "-noreset", static_cast<char*>(nullptr));
-      ::_exit(127);
-    }
-    ::close(fds[1]);
-    if (pid_ < 0) {
-      ::close(fds[0]);
-      return;
-    }
-    std::string text;
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (text.find('\n') == std::string::npos) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-      if (left.count() <= 0) break;
-      pollfd p{fds[0], POLLIN, 0};
-      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) break;
-      char buffer[32];
-      const ssize_t n = ::read(fds[0], buffer, sizeof buffer);
-      if (n <= 0) break;
-      text.append(buffer, static_cast<std::size_t>(n));
-    }
-    ::close(fds[0]);
-    if (text.find('\n') != std::string::npos) display_ = ":" + text.substr(0, text.find('\n'));
-  }
-  ~ProjectorTestDisplay() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGTERM);
-      ::waitpid(pid_, nullptr, 0);
-    }
-  }
-  ProjectorTestDisplay(const ProjectorTestDisplay&) = delete;
-  ProjectorTestDisplay& operator=(const ProjectorTestDisplay&) = delete;
-  const std::string& display() const { return display_; }
-
- private:
-  pid_t pid_ = -1;
-  std::string display_;
-};
 
 //! 320 × 180, looking down -Z at the origin from z = 4 (tracker = mesh frame), with lens distortion.
 projector::ProjectorRecord window_test_projector() {
@@ -102,7 +41,7 @@ projector::ProjectorRecord window_test_projector() {
 }
 
 TEST(PainterWindow, ProjectorWindowShowsThePaintAsTheHeadlessPassDoes) {
-  if (std::system("command -v Xvfb >/dev/null 2>&1") != 0) GTEST_SKIP() << "Xvfb is not installed (package xvfb)";
+  if (!test::have_xvfb()) GTEST_SKIP() << "Xvfb is not installed (package xvfb)";
   test::TempDir dir;
   Mesh ball = test::icosphere(4);
   ball.colors.assign(ball.vertex_count(), kDefaultColor);
@@ -110,10 +49,9 @@ TEST(PainterWindow, ProjectorWindowShowsThePaintAsTheHeadlessPassDoes) {
   projector::write_projector(window_test_projector(), dir / "projector.json");
   std::ofstream(dir / "script.txt") << "registration identity\nwait 2\ndrag 300 300 500 300 20\nwait 3\nsave "
                                     << (dir / "painted.ply").string() << "\nquit\n";
-  const ProjectorTestDisplay display(dir / "xvfb.txt");
-  if (display.display().empty()) GTEST_SKIP() << "no X server could be started";
-  const std::string command = "ASAN_OPTIONS=detect_leaks=0 DISPLAY=" + display.display() + " " +
-                              std::string(SCANPAINT_CLI_PATH) + " paint " + (dir / "ball.ply").string() +
+  const test::VirtualDisplay display(dir / "xvfb.txt");
+  if (!display.ok()) GTEST_SKIP() << "no X server could be started: " << display.error();
+  const std::string command = display.env() + std::string(SCANPAINT_CLI_PATH) + " paint " + (dir / "ball.ply").string() +
                               " --width 800 --height 600 --no-ui --no-vsync --projector " +
                               (dir / "projector.json").string() + " --projector-screenshot " +
                               (dir / "projected.png").string() + " --play " + (dir / "script.txt").string() + " >" +

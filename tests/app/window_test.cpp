@@ -5,13 +5,6 @@
 // can be started.
 #include <gtest/gtest.h>
 
-#include <fcntl.h>
-#include <poll.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -21,92 +14,14 @@
 #include "render/image.h"
 #include "support/temp_dir.h"
 #include "support/test_meshes.h"
+#include "support/virtual_display.h"
 
 #ifdef SCANPAINT_CLI_PATH
 namespace scanpaint::app {
 namespace {
 
-// The windowed painter runs Mesa's GLX driver, which is unloaded at exit and leaves allocations that
-// LeakSanitizer cannot attribute to any module (in a sanitized build the process would exit 1 for them).
-// Leak checking stays on for everything else, in-process EGL rendering included.
-constexpr const char* kNoLeakCheck = "ASAN_OPTIONS=detect_leaks=0 ";
-
-// An X server of the test's own: Xvfb started with -displayfd writes its display number once it accepts
-// connections, so the client never starts too early, and it picks a free number itself. (xvfb-run, used
-// before, waited for a readiness signal that a loaded machine sometimes raced past, and failed with "Failed
-// to open display" three times in a row.) -noreset: by default the server resets when its last client
-// disconnects, and a client connecting during the reset (the demo connects twice) fails to open the display,
-// more often the more loaded the machine. Local connections need no authorization cookie.
-class VirtualDisplay {
- public:
-  explicit VirtualDisplay(const std::filesystem::path& log) {
-    int fds[2];
-    if (::pipe(fds) != 0) {
-      error_ = "pipe failed";
-      return;
-    }
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      ::close(fds[0]);
-      const int out = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      if (out >= 0) {
-        ::dup2(out, 1);
-        ::dup2(out, 2);
-      }
-      const std::string fd = std::to_string(fds[1]);
-      ::execlp("Xvfb", "Xvfb", "-displayfd", fd.c_str(), "-screen", "0", "1024x768x24", "-nolisten", "tcp",
-               "-noreset", static_cast<char*>(nullptr));
-      ::_exit(127);
-    }
-    ::close(fds[1]);
-    if (pid_ < 0) {
-      ::close(fds[0]);
-      error_ = "fork failed";
-      return;
-    }
-    // Wait for the number (a minute: a loaded machine starts Xvfb slowly).
-    std::string text;
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (text.find('\n') == std::string::npos) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-      if (left.count() <= 0) break;
-      pollfd p{fds[0], POLLIN, 0};
-      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) break;
-      char buffer[32];
-      const ssize_t n = ::read(fds[0], buffer, sizeof buffer);
-      if (n <= 0) break;
-      text.append(buffer, static_cast<std::size_t>(n));
-    }
-    ::close(fds[0]);
-    if (text.find('\n') == std::string::npos) {
-      std::ifstream in(log);
-      error_ = "Xvfb reported no display within 60 s: " +
-               std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-      return;
-    }
-    display_ = ":" + text.substr(0, text.find('\n'));
-  }
-  ~VirtualDisplay() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGTERM);
-      ::waitpid(pid_, nullptr, 0);
-    }
-  }
-  VirtualDisplay(const VirtualDisplay&) = delete;
-  VirtualDisplay& operator=(const VirtualDisplay&) = delete;
-
-  bool ok() const { return !display_.empty(); }
-  const std::string& error() const { return error_; }
-  //! A shell prefix that runs a command on this display.
-  std::string env() const { return "DISPLAY=" + display_ + " " + kNoLeakCheck; }
-
- private:
-  pid_t pid_ = -1;
-  std::string display_;
-  std::string error_;
-};
-
-bool have_xvfb() { return std::system("command -v Xvfb >/dev/null 2>&1") == 0; }
+using test::have_xvfb;
+using test::VirtualDisplay;
 
 float distance_to_segment(float x, float y, float x0, float y0, float x1, float y1) {
   const float dx = x1 - x0, dy = y1 - y0;
